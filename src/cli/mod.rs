@@ -1,0 +1,46 @@
+//! The command-line interface: one file per subcommand, each turning its
+//! clap arguments into calls on the library.
+
+mod params_cmd;
+
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
+
+/// Check air-bearing space-manipulator recordings against the barycentric
+/// dynamics model (Papadopoulos; thesis "An experimental evaluation of space
+/// manipulator dynamics", UMD 2012).
+#[derive(Debug, Parser)]
+#[command(name = "spacearm", version, about, long_about = None, propagate_version = true)]
+#[command(
+    after_help = "Examples:\n  spacearm params                    chapter-3 tables and the audit of the thesis's numbers\n  spacearm params --json > p.json    the same, machine-readable"
+)]
+pub struct Cli {
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Derive the chapter-3 tables (μ, barycentric vectors, inertias, H⁺) and audit the thesis's printed tables.
+    Params(params_cmd::ParamsArgs),
+}
+
+/// Run a parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Params(a) => params_cmd::run(a),
+    }
+}
+
+/// Resolve a default data path: relative to the working directory if it
+/// exists there, else relative to the source tree spacearm was built from
+/// (so that `spacearm params` works from any directory of a checkout).
+pub fn resolve_default(path: &Path) -> PathBuf {
+    if path.is_absolute() || path.exists() {
+        return path.to_path_buf();
+    }
+    let alt = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+    if alt.exists() { alt } else { path.to_path_buf() }
+}

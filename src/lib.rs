@@ -1,0 +1,23 @@
+//! # spacearm
+//!
+//! Check recordings of free-floating and free-flying air-bearing manipulators
+//! against the barycentric-vector dynamics model of Papadopoulos, as done in
+//! "An experimental evaluation of space manipulator dynamics" (Univ. of
+//! Maryland, 2012).
+//!
+//! The pipeline, module by module (see ARCHITECTURE.md):
+//!
+//! * [`params`]: vehicle parameter files (TOML), validated;
+//! * [`model`]: the chapter-3 model: barycentric vectors, H⁺, C⁺, J⁺,
+//!   forward and inverse dynamics, for any planar chain;
+//! * [`audit`]: the chapter-3 tables and their internal consistency.
+#![warn(missing_docs)]
+// Numerical loops index several arrays by the same thesis subscript (D_ij, v_ik);
+// iterator chains would hide the formulas.
+#![allow(clippy::needless_range_loop)]
+
+pub mod audit;
+pub mod math;
+pub mod model;
+pub mod params;
+pub mod rng;

@@ -1,0 +1,280 @@
+//! Physics checks of the barycentric model against laws and against an
+//! independent derivation. Each test names the law it verifies.
+
+mod support;
+
+use spacearm::math::{Vec2, rotate};
+use spacearm::model::{Assembly, Lock, Model, Workspace};
+use spacearm::rng::Rng;
+use support::lagrange::Direct;
+use support::{abv, max_abs, random_chain};
+
+fn random_state(r: &mut Rng, n: usize) -> (Vec<f64>, Vec<f64>) {
+    let u: Vec<f64> = (0..n + 3).map(|_| r.range(-3.0, 3.0)).collect();
+    let ud: Vec<f64> = (0..n + 3).map(|_| r.range(-4.0, 4.0)).collect();
+    (u, ud)
+}
+
+/// Lagrange's equations: H⁺ and C⁺ of the barycentric model equal those of
+/// the kinetic energy of the link CMs, differentiated exactly, for chains of
+/// 1, 2, 3 and 5 links.
+#[test]
+fn h_and_c_match_independent_lagrangian() {
+    for &n in &[1usize, 2, 3, 5] {
+        for seed in 0..6u64 {
+            let params = random_chain(n, 100 * n as u64 + seed);
+            let model = Model::new(&params, &Assembly::default()).unwrap();
+            let direct = Direct::from_params(&params);
+            let mut r = Rng::new(seed + 17);
+            let mut ws = Workspace::new();
+            for _ in 0..5 {
+                let (u, ud) = random_state(&mut r, n);
+                ws.update(&model, &u[3..], &ud[2..]);
+                let h = ws.h_plus(&model);
+                let c = ws.c_plus();
+                let (hl, _) = direct.h_and_hdot(&u, &ud);
+                let cl = direct.c(&u, &ud);
+                let hscale = max_abs(hl.iter().flatten().copied());
+                let herr = max_abs(
+                    (0..n + 3)
+                        .flat_map(|i| (0..n + 3).map(move |j| (i, j)))
+                        .map(|(i, j)| h[(i, j)] - hl[i][j]),
+                );
+                assert!(
+                    herr <= 1e-8 * hscale,
+                    "N={n} seed={seed}: H⁺ error {herr:e} vs scale {hscale:e}"
+                );
+                let cscale = max_abs(cl.iter().copied()).max(1e-12);
+                let cerr = max_abs((0..n + 3).map(|i| c[i] - cl[i]));
+                assert!(
+                    cerr <= 1e-8 * cscale,
+                    "N={n} seed={seed}: C⁺ error {cerr:e} vs scale {cscale:e}\n{c:?}\n{cl:?}"
+                );
+            }
+        }
+    }
+}
+
+/// Positive definiteness: H⁺ is a symmetric positive-definite matrix at every
+/// pose (it is the metric of the kinetic energy), and the link CMs balance
+/// about the system CM, Σ m_k ρ_k = 0.
+#[test]
+fn h_is_spd_and_cms_balance() {
+    for &n in &[1usize, 2, 3, 5] {
+        let params = random_chain(n, 7 + n as u64);
+        let model = Model::new(&params, &Assembly::default()).unwrap();
+        let mut ws = Workspace::new();
+        let mut r = Rng::new(99);
+        for _ in 0..200 {
+            let (u, ud) = random_state(&mut r, n);
+            ws.update(&model, &u[3..], &ud[2..]);
+            let h = ws.h_plus(&model);
+            let asym = (&h - h.transpose()).abs().max();
+            assert!(asym <= 1e-12 * h.abs().max(), "H⁺ not symmetric: {asym:e}");
+            let eig = h.clone().symmetric_eigen();
+            assert!(
+                eig.eigenvalues.min() > 0.0,
+                "H⁺ not positive definite: {}",
+                eig.eigenvalues
+            );
+            let rho = ws.body_positions(&model);
+            let sum: Vec2 = (0..=n).map(|k| rho[k] * model.mass(k)).sum();
+            assert!(sum.norm() < 1e-12 * model.total_mass(), "Σ m ρ = {sum:?}");
+        }
+    }
+}
+
+/// Barycentric kinematics against direct kinematics: r_cm + T₀ρ_k is the
+/// link CM position the joint chain gives, and its derivative is the link
+/// CM velocity.
+#[test]
+fn barycentric_positions_match_direct_kinematics() {
+    for &n in &[1usize, 2, 3, 5] {
+        let params = random_chain(n, 31 + n as u64);
+        let model = Model::new(&params, &Assembly::default()).unwrap();
+        let direct = Direct::from_params(&params);
+        let mut ws = Workspace::new();
+        let mut r = Rng::new(5);
+        for _ in 0..20 {
+            let (u, ud) = random_state(&mut r, n);
+            ws.update(&model, &u[3..], &ud[2..]);
+            let (p, v, _, _) = direct.velocities(&u, &ud);
+            let theta = u[2];
+            // ⁰ṙ_cm: the inertial CM velocity in link 0 components.
+            let vcm0 = rotate(-theta, Vec2::new(ud[0], ud[1]));
+            for k in 0..=n {
+                let pt = model.body_cm(k);
+                let pos = Vec2::new(u[0], u[1]) + rotate(theta, ws.position(&model, &pt));
+                let vel = rotate(theta, vcm0 + ws.velocity(&model, &pt));
+                assert!(
+                    (pos - Vec2::new(p[k][0], p[k][1])).norm() < 1e-12,
+                    "position of link {k}"
+                );
+                assert!(
+                    (vel - Vec2::new(v[k][0], v[k][1])).norm() < 1e-11,
+                    "velocity of link {k}"
+                );
+            }
+        }
+    }
+}
+
+/// Virtual work: the generalized force of a point force is F·∂r_p/∂u, and
+/// the thesis's J_S⁺ᵀ[f; n] route gives the same numbers at the base CM.
+#[test]
+fn point_force_matches_virtual_work_and_jacobian_transpose() {
+    let params = abv();
+    let model = Model::new(&params, &Assembly::default()).unwrap();
+    let mut ws = Workspace::new();
+    let mut r = Rng::new(11);
+    for _ in 0..20 {
+        let q = [r.range(-2.0, 2.0), r.range(-2.0, 2.0)];
+        ws.update(&model, &q, &[0.0, 0.0, 0.0]);
+        let f0 = Vec2::new(r.range(-1.0, 1.0), r.range(-1.0, 1.0));
+        // Virtual work by finite differences of the point position.
+        for point in model.pucks().iter().chain(std::iter::once(&model.imu())) {
+            let mut g = model.zero_force();
+            ws.add_point_force(&model, point, f0, &mut g);
+            let h = 1e-6;
+            for m in 0..3 {
+                // perturb θ (m=0) or q_m
+                let mut qp = q;
+                let mut qm = q;
+                let (dp, dm);
+                if m == 0 {
+                    // rotating the whole system about the CM by δθ moves the point by δθ ẑ×ρ.
+                    let rho = ws.position(&model, point);
+                    dp = rotate(h, rho);
+                    dm = rotate(-h, rho);
+                } else {
+                    qp[m - 1] += h;
+                    qm[m - 1] -= h;
+                    let mut w = Workspace::new();
+                    w.update(&model, &qp, &[0.0; 3]);
+                    dp = w.position(&model, point);
+                    w.update(&model, &qm, &[0.0; 3]);
+                    dm = w.position(&model, point);
+                }
+                let vw = f0.dot(&((dp - dm) / (2.0 * h)));
+                assert!((g.v[m + 2] - vw).abs() < 1e-8, "Q[{m}] {} vs {}", g.v[m + 2], vw);
+            }
+        }
+        // J_S⁺ᵀ route for a wrench at the base CM.
+        let n0 = r.range(-0.3, 0.3);
+        let gj = ws.base_wrench(&model, f0, n0);
+        let mut gp = model.zero_force();
+        ws.add_point_force(&model, &model.body_cm(0), f0, &mut gp);
+        ws.add_body_torque(0, n0, &mut gp);
+        for i in 0..5 {
+            assert!((gj.v[i] - gp.v[i]).abs() < 1e-12);
+        }
+    }
+}
+
+/// Locked joints: a model with joint j welded at angle a is the full model
+/// with q_j = a and q̇_j = q̈_j = 0 (rows and columns of the free
+/// coordinates of H⁺ and C⁺ coincide).
+#[test]
+fn locked_model_equals_full_model_with_joint_held() {
+    for &(n, lock) in &[(2usize, 2usize), (2, 1), (3, 2), (5, 3)] {
+        let params = random_chain(n, 400 + (n * 10 + lock) as u64);
+        let full = Model::new(&params, &Assembly::default()).unwrap();
+        let mut r = Rng::new(3);
+        for _ in 0..10 {
+            let a = r.range(-2.0, 2.0);
+            let locked = Model::new(
+                &params,
+                &Assembly {
+                    locks: vec![Lock { joint: lock, angle: a }],
+                    braces: vec![],
+                },
+            )
+            .unwrap();
+            let (u, mut ud) = random_state(&mut r, n);
+            let mut q: Vec<f64> = u[3..].to_vec();
+            q[lock - 1] = a;
+            ud[2 + lock] = 0.0;
+            let mut ws_f = Workspace::new();
+            ws_f.update(&full, &q, &ud[2..]);
+            let free: Vec<usize> = (0..n + 3).filter(|&i| i != 2 + lock).collect();
+            let ql: Vec<f64> = (1..=n).filter(|&j| j != lock).map(|j| q[j - 1]).collect();
+            let rl: Vec<f64> = free[2..].iter().map(|&i| ud[i]).collect();
+            let mut ws_l = Workspace::new();
+            ws_l.update(&locked, &ql, &rl);
+            let hf = ws_f.h_plus(&full);
+            let hl = ws_l.h_plus(&locked);
+            let cf = ws_f.c_plus();
+            let cl = ws_l.c_plus();
+            let scale = hf.abs().max();
+            for (a_, &i) in free.iter().enumerate() {
+                for (b_, &j) in free.iter().enumerate() {
+                    assert!((hf[(i, j)] - hl[(a_, b_)]).abs() < 1e-11 * scale, "H n={n} lock={lock}");
+                }
+                assert!(
+                    (cf[i] - cl[a_]).abs() < 1e-10 * (1.0 + cf.abs().max()),
+                    "C n={n} lock={lock}"
+                );
+            }
+        }
+    }
+}
+
+/// The brace of the 1-DOF experiment: welding joint 2 with the brace
+/// attached gives the same free-coordinate dynamics as the free model of the
+/// vehicle with the brace as an extra body and joint 2 held.
+#[test]
+fn brace_locked_model_equals_extra_body_model_held() {
+    let text = std::fs::read_to_string(support::repo("params/abv.toml")).unwrap();
+    let with_body = text.replace("[[brace]]", "[[extra_body]]");
+    let p_body = spacearm::params::Params::from_str(&with_body, "abv-extra.toml".as_ref()).unwrap();
+    let p = abv();
+    let full = Model::new(&p_body, &Assembly::default()).unwrap();
+    let q2 = 0.0194;
+    let locked = Model::new(
+        &p,
+        &Assembly {
+            locks: vec![Lock { joint: 2, angle: q2 }],
+            braces: vec!["brace".into()],
+        },
+    )
+    .unwrap();
+    assert!((locked.total_mass() - (14.39 + 4.189 + 3.518 + 0.5)).abs() < 1e-12);
+    let mut wf = Workspace::new();
+    let mut wl = Workspace::new();
+    wf.update(&full, &[1.2, q2], &[0.3, -2.0, 0.0]);
+    wl.update(&locked, &[1.2], &[0.3, -2.0]);
+    let hf = wf.h_plus(&full);
+    let hl = wl.h_plus(&locked);
+    for i in 0..4 {
+        for j in 0..4 {
+            assert!((hf[(i, j)] - hl[(i, j)]).abs() < 1e-12, "H[{i},{j}]");
+        }
+        assert!((wf.c_plus()[i] - wl.c_plus()[i]).abs() < 1e-12);
+    }
+}
+
+/// Inverse dynamics inverts forward dynamics.
+#[test]
+fn inverse_dynamics_inverts_forward() {
+    let params = random_chain(3, 5);
+    let model = Model::new(&params, &Assembly::default()).unwrap();
+    let mut ws = Workspace::new();
+    let mut r = Rng::new(8);
+    for _ in 0..50 {
+        let (u, ud) = random_state(&mut r, 3);
+        ws.update(&model, &u[3..], &ud[2..]);
+        let tau = [r.range(-5.0, 5.0), r.range(-5.0, 5.0), r.range(-5.0, 5.0)];
+        let mut q = model.zero_force();
+        ws.add_point_force(&model, &model.pucks()[1], Vec2::new(0.3, -0.2), &mut q);
+        let acc = ws.forward(&model, &tau, &q);
+        let g = ws.inverse(&model, &acc);
+        for i in 0..6 {
+            let expect = q.v[i] + if i >= 3 { tau[i - 3] } else { 0.0 };
+            assert!(
+                (g.v[i] - expect).abs() < 1e-9 * (1.0 + expect.abs()),
+                "{i}: {} vs {expect}",
+                g.v[i]
+            );
+        }
+    }
+}
