@@ -17,7 +17,9 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod audit;
+pub mod io;
 pub mod math;
 pub mod model;
 pub mod params;
+pub mod recording;
 pub mod rng;
