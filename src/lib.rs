@@ -17,9 +17,12 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod audit;
+pub mod effects;
 pub mod io;
 pub mod math;
 pub mod model;
 pub mod params;
 pub mod recording;
 pub mod rng;
+pub mod signal;
+pub mod sim;

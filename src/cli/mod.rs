@@ -2,6 +2,8 @@
 //! clap arguments into calls on the library.
 
 mod params_cmd;
+mod progress;
+mod simulate_cmd;
 
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -25,12 +27,15 @@ pub struct Cli {
 pub enum Command {
     /// Derive the chapter-3 tables (μ, barycentric vectors, inertias, H⁺) and audit the thesis's printed tables.
     Params(params_cmd::ParamsArgs),
+    /// Simulate runs of an experiment with realistic sensors and optional unmodelled effects, written as Data.txt files.
+    Simulate(simulate_cmd::SimulateArgs),
 }
 
 /// Run a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Params(a) => params_cmd::run(a),
+        Command::Simulate(a) => simulate_cmd::run(a),
     }
 }
 

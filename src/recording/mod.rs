@@ -2,6 +2,28 @@
 //!
 //! Units and frames are converted at the reading boundary only (thesis table
 //! 4.2, conventions.md); everything downstream is SI.
+//!
+//! * [`columns`]: [`ColumnMap`], the text layout of a logger (the
+//!   conventions' `Data.txt` built in, others from TOML);
+//! * [`units`]: the unit conversions, in one place;
+//! * [`reader`]: [`read_run`] / [`parse_run`], text → [`Recording`];
+//! * [`writer`]: [`write_run`] / [`format_data_txt`], [`Recording`] → text;
+//! * [`folder`]: [`list_runs`] / [`read_runs`], a folder of runs;
+//! * [`experiment`]: `experiment.toml`, presets and flags → [`Experiment`].
+
+pub mod columns;
+pub mod experiment;
+pub mod folder;
+pub mod reader;
+pub mod units;
+pub mod writer;
+
+pub use columns::{Column, ColumnMap, ColumnMapError, Delimiter, Frame, Quantity};
+pub use experiment::{Experiment, ExperimentError, ExperimentKind, ExperimentOverrides, LockAngle, LockSpec, resolve};
+pub use folder::{FolderError, FolderRuns, list_runs, read_paths, read_runs};
+pub use reader::{RecordingError, parse_run, read_run};
+pub use units::Unit;
+pub use writer::{WriteError, format_data_txt, format_run, write_run, write_run_with};
 
 use std::path::PathBuf;
 
@@ -83,5 +105,40 @@ impl Recording {
             q_rate_reported: (0..n_joints).map(|_| v()).collect(),
             current: (0..n_joints).map(|_| v()).collect(),
         }
+    }
+}
+
+impl Recording {
+    /// Number of samples with a vision dropout (NaN pose).
+    pub fn vision_dropouts(&self) -> usize {
+        (0..self.base_x.len().min(self.base_y.len()).min(self.theta.len()))
+            .filter(|&i| !self.vision_ok(i))
+            .count()
+    }
+
+    /// True when every channel has one value per time stamp and every
+    /// per-joint channel has one column per joint.
+    pub fn channels_consistent(&self) -> bool {
+        let n = self.t.len();
+        let nj = self.q.len();
+        [
+            &self.base_x,
+            &self.base_y,
+            &self.theta,
+            &self.gyro_rate,
+            &self.accel_x,
+            &self.accel_y,
+            &self.thrust,
+        ]
+        .iter()
+        .all(|v| v.len() == n)
+            && self.q_rate_reported.len() == nj
+            && self.current.len() == nj
+            && self
+                .q
+                .iter()
+                .chain(&self.q_rate_reported)
+                .chain(&self.current)
+                .all(|v| v.len() == n)
     }
 }

@@ -1,0 +1,130 @@
+//! Folders of runs.
+//!
+//! A run folder holds one file per run: every `*.txt` file directly in it,
+//! plus every subdirectory that holds a `Data.txt` (the thesis's layout, one
+//! `Data.txt` per run folder). `experiment.toml`, `truth.json` and hidden
+//! files (names starting with `.`) are never runs.
+
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+
+use super::Recording;
+use super::columns::ColumnMap;
+use super::reader::{RecordingError, read_run};
+
+/// File name of a run inside a per-run subdirectory.
+pub const DATA_TXT: &str = "Data.txt";
+
+/// Errors from listing a folder of runs.
+#[derive(Debug, thiserror::Error)]
+pub enum FolderError {
+    /// The folder does not exist or is not a directory.
+    #[error("{dir}: no such folder of runs")]
+    NotFound {
+        /// The folder.
+        dir: PathBuf,
+    },
+    /// The folder could not be listed.
+    #[error("{dir}: cannot list folder: {source}")]
+    Io {
+        /// The folder.
+        dir: PathBuf,
+        /// The underlying I/O error.
+        source: std::io::Error,
+    },
+    /// The folder holds no run.
+    #[error("{dir}: no runs (expected *.txt files, or subfolders holding a Data.txt)")]
+    NoRuns {
+        /// The folder.
+        dir: PathBuf,
+    },
+}
+
+/// The runs of a folder, read.
+#[derive(Debug)]
+pub struct FolderRuns {
+    /// The runs that were read, in file-name order.
+    pub runs: Vec<Recording>,
+    /// The runs that could not be read, in file-name order, with why.
+    pub failures: Vec<(PathBuf, RecordingError)>,
+}
+
+impl FolderRuns {
+    /// True when every run was read.
+    pub fn all_ok(&self) -> bool {
+        self.failures.is_empty()
+    }
+}
+
+/// Names that are never runs.
+fn excluded(name: &str) -> bool {
+    name.starts_with('.') || name == "experiment.toml" || name == "truth.json"
+}
+
+/// The run files of a folder, sorted by name (the file name, or the
+/// subfolder's name for a `Data.txt` in a subfolder).
+pub fn list_runs(dir: &Path) -> Result<Vec<PathBuf>, FolderError> {
+    if !dir.is_dir() {
+        return Err(FolderError::NotFound { dir: dir.to_path_buf() });
+    }
+    let io = |source| FolderError::Io {
+        dir: dir.to_path_buf(),
+        source,
+    };
+    let mut found: Vec<(std::ffi::OsString, PathBuf)> = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(io)? {
+        let entry = entry.map_err(io)?;
+        let name = entry.file_name();
+        let Some(name_str) = name.to_str() else {
+            continue;
+        };
+        if excluded(name_str) {
+            continue;
+        }
+        let path = entry.path();
+        if path.is_file() {
+            let is_txt = path
+                .extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| e.eq_ignore_ascii_case("txt"));
+            if is_txt {
+                found.push((name, path));
+            }
+        } else if path.is_dir() {
+            let data = path.join(DATA_TXT);
+            if data.is_file() {
+                found.push((name, data));
+            }
+        }
+    }
+    if found.is_empty() {
+        return Err(FolderError::NoRuns { dir: dir.to_path_buf() });
+    }
+    found.sort();
+    Ok(found.into_iter().map(|(_, p)| p).collect())
+}
+
+/// Read the given run files in parallel (order preserved), collecting the
+/// runs that fail instead of stopping at the first.
+pub fn read_paths(paths: &[PathBuf], map: &ColumnMap) -> FolderRuns {
+    let results: Vec<(PathBuf, Result<Recording, RecordingError>)> =
+        paths.par_iter().map(|p| (p.clone(), read_run(p, map))).collect();
+    let mut runs = Vec::with_capacity(results.len());
+    let mut failures = Vec::new();
+    for (path, r) in results {
+        match r {
+            Ok(rec) => runs.push(rec),
+            Err(e) => failures.push((path, e)),
+        }
+    }
+    FolderRuns { runs, failures }
+}
+
+/// List a folder's runs and read them all in parallel (see [`read_paths`]).
+/// Only the listing can fail; a run that cannot be read lands in
+/// [`FolderRuns::failures`], so that the caller can report and skip it (or
+/// refuse the folder when strict).
+pub fn read_runs(dir: &Path, map: &ColumnMap) -> Result<FolderRuns, FolderError> {
+    Ok(read_paths(&list_runs(dir)?, map))
+}

@@ -1,0 +1,284 @@
+//! The simulator: the ABV on its air-bearing table, flying the thesis's
+//! maneuvers under Black-Jaguar-like joint control, recorded by a logger
+//! with realistic sensors, with any effect of the vocabulary switched on.
+//!
+//! One run: draw the maneuver and the initial drift from the run's seed,
+//! build the true plant (effects applied), integrate the full equations of
+//! motion with Dormand–Prince 5(4) in two segments (before and after the
+//! command at line 101), sample the state by dense output at the logger's
+//! time stamps, and pass the samples through the sensor models.
+
+pub mod integrator;
+pub mod output;
+pub mod plant;
+pub mod scenario;
+pub mod sensors;
+mod truth;
+
+pub use truth::{RunTruth, Truth};
+
+use crate::effects::Effect;
+use crate::math::{Vec2, v2};
+use crate::model::{Assembly, Lock, Model, Workspace};
+use crate::params::Params;
+use crate::recording::{COMMAND_LINE, Recording};
+use crate::rng::Rng;
+use anyhow::Context;
+use integrator::{Stats, Tolerances};
+use plant::{DriveSim, Instant, Plant};
+use scenario::{Maneuver, Scenario};
+use sensors::{JointSource, SensorEffects, stream};
+use std::path::PathBuf;
+
+/// Everything a simulation needs.
+#[derive(Debug, Clone)]
+pub struct SimConfig {
+    /// Experiment name (a key of the scenario's `[experiment.*]`).
+    pub experiment: String,
+    /// Nominal vehicle parameters.
+    pub params: Params,
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Effects switched on.
+    pub effects: Vec<Effect>,
+    /// Base seed.
+    pub seed: u64,
+    /// Perfect sensors: no noise, quantisation, dropouts or stalls (time
+    /// stamps still jitter).
+    pub noise_free: bool,
+    /// Integrator tolerances.
+    pub tol: Tolerances,
+}
+
+/// One simulated run.
+#[derive(Debug, Clone)]
+pub struct SimRun {
+    /// The recording (SI).
+    pub recording: Recording,
+    /// What went into it.
+    pub truth: RunTruth,
+    /// The true state at every line.
+    pub samples: Vec<Instant>,
+    /// The plant that produced it.
+    pub plant: Plant,
+}
+
+/// The seed of run `index` (0-based).
+pub fn run_seed(seed: u64, index: usize) -> u64 {
+    let mut r = Rng::derive(seed, index as u64 + 1);
+    r.next_u64()
+}
+
+fn spread(r: &mut Rng, centre: f64, half: f64) -> f64 {
+    centre + r.range(-half, half)
+}
+
+/// Build the true plant of a run: true inertias, locks, brace, drives, effects.
+pub fn build_plant(cfg: &SimConfig, m: &Maneuver, locks: &[(usize, f64, Option<String>)]) -> anyhow::Result<Plant> {
+    let mut truep = cfg.params.clone();
+    for e in &cfg.effects {
+        if let Effect::InertiaError { link, inertia } = *e {
+            truep.file.links[link].inertia = inertia;
+        }
+    }
+    let assembly = Assembly {
+        locks: locks.iter().map(|&(joint, angle, _)| Lock { joint, angle }).collect(),
+        braces: locks.iter().filter_map(|(_, _, b)| b.clone()).collect(),
+    };
+    let model = Model::new(&truep, &assembly)?;
+    let free = model.free_joints().to_vec();
+    if free != m.joints_moving {
+        anyhow::bail!(
+            "experiment `{}`: joints_moving = {:?} but the locks leave joints {:?} free",
+            cfg.experiment,
+            m.joints_moving,
+            free
+        );
+    }
+    let drives = model
+        .drives()
+        .iter()
+        .enumerate()
+        .map(|(k, d)| {
+            Ok(DriveSim {
+                kp: m.kp[k],
+                kd: m.kd[k],
+                k_nominal: d.torque_constant,
+                k_true: d.torque_constant,
+                current_limit: d.current_limit,
+                stall_current: d.stall_current.with_context(|| {
+                    format!(
+                        "{}: joint[{}].stall_current is needed to simulate the motor",
+                        cfg.params.source.display(),
+                        d.joint - 1
+                    )
+                })?,
+                no_load_speed: d.no_load_speed.with_context(|| {
+                    format!(
+                        "{}: joint[{}].no_load_speed is needed to simulate the motor",
+                        cfg.params.source.display(),
+                        d.joint - 1
+                    )
+                })?,
+                viscous: 0.0,
+                coulomb: 0.0,
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    for id in &m.thrusters {
+        if model.thruster(*id).is_none() {
+            anyhow::bail!(
+                "experiment `{}` fires thruster {id}, which {} does not define",
+                cfg.experiment,
+                cfg.params.source.display()
+            );
+        }
+    }
+    let mut plant = Plant {
+        model,
+        drives,
+        thrusters: m.thrusters.clone(),
+        puck_drag: 0.0,
+        tilt: Vec2::zeros(),
+    };
+    plant.apply_effects(&cfg.effects);
+    Ok(plant)
+}
+
+/// Simulate run `index` (0-based) of the configuration.
+pub fn simulate_run(cfg: &SimConfig, index: usize) -> anyhow::Result<SimRun> {
+    let m = cfg.scenario.maneuver(&cfg.experiment)?;
+    let seed = run_seed(cfg.seed, index);
+    let rng = |s: u64| Rng::derive(seed, s);
+    let mut mr = rng(stream::MANEUVER);
+    let q_start: Vec<f64> = (0..m.q_start.len())
+        .map(|k| spread(&mut mr, m.q_start[k], m.q_start_spread[k]))
+        .collect();
+    let q_end: Vec<f64> = (0..m.q_end.len())
+        .map(|k| spread(&mut mr, m.q_end[k], m.q_end_spread[k]))
+        .collect();
+    let locks: Vec<(usize, f64, Option<String>)> = m
+        .lock
+        .iter()
+        .map(|l| (l.joint, spread(&mut mr, l.angle, l.spread), l.brace.clone()))
+        .collect();
+    let plant = build_plant(cfg, m, &locks)?;
+    let n = plant.n();
+    let d = n + 3;
+
+    // Logger time stamps; line 101 is the command.
+    let mut tr = rng(stream::TIMING);
+    let t = sensors::time_stamps(&cfg.scenario.timing, &mut tr, !cfg.noise_free);
+    let clock0 = tr.range(cfg.scenario.timing.clock_start[0], cfg.scenario.timing.clock_start[1]);
+    let t_cmd = t[COMMAND_LINE];
+    let t_end = *t.last().expect("timing.lines > 0");
+
+    // Initial state: at rest at q_start, drifting slowly.
+    let mut ir = rng(stream::INITIAL);
+    let init = &cfg.scenario.initial;
+    let mut y = vec![0.0; 2 * d];
+    y[0] = ir.range(-init.position_spread, init.position_spread);
+    y[1] = ir.range(-init.position_spread, init.position_spread);
+    y[2] = ir.range(-std::f64::consts::PI, std::f64::consts::PI);
+    y[3..d].copy_from_slice(&q_start);
+    y[d] = ir.normal() * init.velocity_sd;
+    y[d + 1] = ir.normal() * init.velocity_sd;
+    y[d + 2] = (ir.normal() * init.rate_sd).to_radians();
+    let initial = y.clone();
+
+    let mut samples: Vec<Option<Instant>> = vec![None; t.len()];
+    let mut ws = Workspace::new();
+    let mut ws_out = Workspace::new();
+    let mut stats = Stats::default();
+    for (seg, (t0, t1, cmd)) in [(0.0, t_cmd, &q_start), (t_cmd, t_end, &q_end)].into_iter().enumerate() {
+        // Samples of this segment: before the command in the first, from it on in the second.
+        let idx: Vec<usize> = (0..t.len())
+            .filter(|&i| if seg == 0 { t[i] < t_cmd } else { t[i] >= t_cmd })
+            .collect();
+        let at: Vec<f64> = idx.iter().map(|&i| t[i]).collect();
+        let st = integrator::integrate_dense(
+            |_, y, dy| plant.rhs(&mut ws, y, cmd, dy),
+            t0,
+            &mut y,
+            t1,
+            &cfg.tol,
+            &at,
+            |k, _, ys| samples[idx[k]] = Some(plant.evaluate(&mut ws_out, ys, cmd)),
+        )
+        .with_context(|| format!("run {}: integration failed", index + 1))?;
+        stats.evals += st.evals;
+        stats.accepted += st.accepted;
+        stats.rejected += st.rejected;
+    }
+    let samples: Vec<Instant> = samples.into_iter().map(|s| s.expect("every line sampled")).collect();
+
+    // The full vehicle's joints: free ones from the state, locked ones fixed.
+    let n_full = cfg.params.n_joints();
+    let joints: Vec<JointSource> = (1..=n_full)
+        .map(|j| match plant.model.free_joints().iter().position(|&f| f == j) {
+            Some(k) => JointSource::Free(k),
+            None => JointSource::Locked(locks.iter().find(|l| l.0 == j).map(|l| l.1).unwrap_or(0.0)),
+        })
+        .collect();
+    let thrust: f64 = m
+        .thrusters
+        .iter()
+        .filter_map(|id| plant.model.thruster(*id))
+        .fold(0.0, |a, t| a + t.force);
+    let fx = SensorEffects::from_effects(&cfg.effects);
+    let mut recording = sensors::record(
+        &plant.model,
+        &samples,
+        &t,
+        clock0,
+        &joints,
+        thrust,
+        plant.tilt,
+        &cfg.scenario.sensors,
+        &fx,
+        !cfg.noise_free,
+        rng,
+    );
+    let file = format!("run{:02}.txt", index + 1);
+    recording.source = PathBuf::from(&file);
+    let truth = RunTruth {
+        file,
+        seed,
+        q_start,
+        q_end,
+        kp: m.kp.clone(),
+        kd: m.kd.clone(),
+        q2_locked: locks.iter().find(|l| l.0 == 2).map(|l| l.1),
+        locks: locks
+            .iter()
+            .map(|l| truth::LockTruth {
+                joint: l.0,
+                angle: l.1,
+                brace: l.2.clone(),
+            })
+            .collect(),
+        thrusters: m.thrusters.clone(),
+        initial_state: initial,
+        clock_start: clock0,
+        rhs_evaluations: stats.evals,
+        steps_accepted: stats.accepted,
+        steps_rejected: stats.rejected,
+    };
+    Ok(SimRun {
+        recording,
+        truth,
+        samples,
+        plant,
+    })
+}
+
+/// Simulate `runs` runs in parallel (deterministic: each run has its own seed).
+pub fn simulate(cfg: &SimConfig, runs: usize) -> anyhow::Result<Vec<SimRun>> {
+    use rayon::prelude::*;
+    (0..runs).into_par_iter().map(|i| simulate_run(cfg, i)).collect()
+}
+
+/// The nominal position of the IMU (for reports).
+pub fn nominal_imu(params: &Params) -> Vec2 {
+    v2(params.file.imu.at)
+}

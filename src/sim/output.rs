@@ -1,0 +1,197 @@
+//! Writing a folder of simulated runs: the `Data.txt`-format runs,
+//! `truth.json` and an `experiment.toml` that lets `spacearm analyze DIR`
+//! read the folder with no flags. The folder appears complete or not at all:
+//! everything is written into a temporary sibling, which is then renamed.
+
+use super::truth::{CONTROLLER, Truth};
+use super::{SimConfig, SimRun};
+use crate::recording::format_data_txt;
+use anyhow::{Context, bail};
+use std::fmt::Write as _;
+use std::path::{Component, Path, PathBuf};
+
+/// `to` relative to the directory `from` (both made absolute first).
+pub fn relative_path(from: &Path, to: &Path) -> PathBuf {
+    let abs = |p: &Path| -> PathBuf {
+        let p = if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            std::env::current_dir().unwrap_or_default().join(p)
+        };
+        // Normalise `.` and `..` lexically.
+        let mut out = PathBuf::new();
+        for c in p.components() {
+            match c {
+                Component::CurDir => {}
+                Component::ParentDir => {
+                    out.pop();
+                }
+                other => out.push(other.as_os_str()),
+            }
+        }
+        out
+    };
+    let (f, t) = (abs(from), abs(to));
+    let fc: Vec<_> = f.components().collect();
+    let tc: Vec<_> = t.components().collect();
+    let common = fc.iter().zip(&tc).take_while(|(a, b)| a == b).count();
+    let mut rel = PathBuf::new();
+    for _ in common..fc.len() {
+        rel.push("..");
+    }
+    for c in &tc[common..] {
+        rel.push(c.as_os_str());
+    }
+    rel
+}
+
+/// The folder-level truth of a simulation.
+pub fn truth(cfg: &SimConfig, runs: &[SimRun], params_path: &str, scenario_path: &str) -> Truth {
+    Truth {
+        experiment: cfg.experiment.clone(),
+        effects: cfg.effects.clone(),
+        runs: runs.iter().map(|r| r.truth.clone()).collect(),
+        sensor_noise: !cfg.noise_free,
+        controller: CONTROLLER.to_string(),
+        sensors: if cfg.noise_free {
+            None
+        } else {
+            Some(cfg.scenario.sensors.clone())
+        },
+        timing: cfg.scenario.timing.clone(),
+        seed: cfg.seed,
+        tolerances: [cfg.tol.rtol, cfg.tol.atol],
+        params: params_path.to_string(),
+        scenario: scenario_path.to_string(),
+        note: format!(
+            "made by spacearm {} simulate, following conventions.md",
+            env!("CARGO_PKG_VERSION")
+        ),
+    }
+}
+
+fn experiment_toml(cfg: &SimConfig, params_rel: &Path) -> anyhow::Result<String> {
+    let m = cfg.scenario.maneuver(&cfg.experiment)?;
+    let kind = match cfg.experiment.as_str() {
+        "1dof" | "2dof" | "thruster" => cfg.experiment.as_str(),
+        _ => "custom",
+    };
+    let mut s = String::new();
+    writeln!(
+        s,
+        "# Written by `spacearm simulate`: how to read the runs in this folder."
+    )?;
+    writeln!(s, "experiment = \"{kind}\"")?;
+    writeln!(
+        s,
+        "params = \"{}\"",
+        params_rel.display().to_string().replace('\\', "/")
+    )?;
+    writeln!(
+        s,
+        "thrusters = [{}]",
+        m.thrusters.iter().map(|t| t.to_string()).collect::<Vec<_>>().join(", ")
+    )?;
+    for l in &m.lock {
+        writeln!(s, "[[lock]]\njoint = {}\nangle = \"recorded\"", l.joint)?;
+        if let Some(b) = &l.brace {
+            writeln!(s, "brace = \"{b}\"")?;
+        }
+    }
+    Ok(s)
+}
+
+/// Write the runs, `truth.json` and `experiment.toml` into `out`.
+/// An existing non-empty `out` is replaced only with `force`.
+pub fn write_folder(
+    out: &Path,
+    cfg: &SimConfig,
+    runs: &[SimRun],
+    params_path: &Path,
+    scenario_path: &Path,
+    force: bool,
+) -> anyhow::Result<()> {
+    if out.exists() {
+        let non_empty = std::fs::read_dir(out)
+            .with_context(|| format!("{} exists and cannot be read", out.display()))?
+            .next()
+            .is_some();
+        if non_empty && !force {
+            bail!(
+                "{} already exists and is not empty; pass --force to replace it",
+                out.display()
+            );
+        }
+        if !out.is_dir() {
+            bail!("{} exists and is not a directory", out.display());
+        }
+    }
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    crate::io::create_dir_all(&parent)?;
+    let name = out
+        .file_name()
+        .with_context(|| format!("{}: not a directory name", out.display()))?
+        .to_string_lossy()
+        .to_string();
+    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).ok();
+    }
+    crate::io::create_dir_all(&tmp)?;
+    let result = (|| -> anyhow::Result<()> {
+        for r in runs {
+            let text = format_data_txt(&r.recording).with_context(|| format!("cannot format {}", r.truth.file))?;
+            let p = tmp.join(&r.truth.file);
+            crate::io::atomic_write(&p, text.as_bytes()).with_context(|| format!("cannot write {}", p.display()))?;
+        }
+        let params_rel = relative_path(out, params_path);
+        let scenario_rel = relative_path(out, scenario_path);
+        let t = truth(
+            cfg,
+            runs,
+            &params_rel.display().to_string(),
+            &scenario_rel.display().to_string(),
+        );
+        let json = serde_json::to_string_pretty(&t)? + "\n";
+        crate::io::atomic_write(&tmp.join("truth.json"), json.as_bytes())?;
+        crate::io::atomic_write(
+            &tmp.join("experiment.toml"),
+            experiment_toml(cfg, &params_rel)?.as_bytes(),
+        )?;
+        Ok(())
+    })();
+    if let Err(e) = result {
+        std::fs::remove_dir_all(&tmp).ok();
+        return Err(e);
+    }
+    // Swap the new folder in.
+    if out.exists() {
+        let old = parent.join(format!(".{name}.old-{}", std::process::id()));
+        std::fs::rename(out, &old).with_context(|| format!("cannot move the old {} aside", out.display()))?;
+        std::fs::rename(&tmp, out).with_context(|| format!("cannot rename {} to {}", tmp.display(), out.display()))?;
+        std::fs::remove_dir_all(&old).ok();
+    } else {
+        std::fs::rename(&tmp, out).with_context(|| format!("cannot rename {} to {}", tmp.display(), out.display()))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn relative_paths() {
+        assert_eq!(
+            relative_path(Path::new("/a/b/data/1dof"), Path::new("/a/b/params/abv.toml")),
+            PathBuf::from("../../params/abv.toml")
+        );
+        assert_eq!(
+            relative_path(Path::new("/a/x"), Path::new("/a/x/y.toml")),
+            PathBuf::from("y.toml")
+        );
+    }
+}

@@ -1,0 +1,196 @@
+//! The simulated vehicle: the full equations of motion with the joint drives
+//! of the Black Jaguar modules and the physical effects of the vocabulary.
+//!
+//! State y = (x_cm, y_cm, θ, q_1..q_n, ẋ_cm, ẏ_cm, θ̇, q̇_1..q̇_n) with the
+//! system CM in the (inertial) Table frame.
+
+use crate::effects::Effect;
+use crate::math::{Vec2, rotate};
+use crate::model::{MAX_JOINTS, Model, Workspace};
+
+/// One joint drive: PD position control in the motor controller, its current
+/// limit, and the DC motor's voltage limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DriveSim {
+    /// Proportional gain (N m/rad), applied through the nominal k_τ.
+    pub kp: f64,
+    /// Derivative gain (N m s/rad).
+    pub kd: f64,
+    /// Nominal torque constant the controller assumes (N m/A).
+    pub k_nominal: f64,
+    /// True torque constant (N m/A).
+    pub k_true: f64,
+    /// Current limit of the controller (A).
+    pub current_limit: f64,
+    /// Stall current at full voltage (A).
+    pub stall_current: f64,
+    /// No-load speed (rad/s).
+    pub no_load_speed: f64,
+    /// Viscous friction (N m s/rad).
+    pub viscous: f64,
+    /// Coulomb friction (N m).
+    pub coulomb: f64,
+}
+
+/// Width of the Coulomb-friction smoothing: f·tanh(q̇/ε) (rad/s).
+pub const COULOMB_SMOOTHING: f64 = 0.01;
+
+impl DriveSim {
+    /// Motor current for command `q_cmd` at the true angle and rate:
+    /// i = clip((k_p (q_cmd − q) − k_d q̇)/k_nom, ±i_limit), then the voltage
+    /// limit i ∈ [−i_s (1 + q̇/ω₀), i_s (1 − q̇/ω₀)] (back-EMF of a DC motor).
+    #[inline]
+    pub fn current(&self, q_cmd: f64, q: f64, qd: f64) -> f64 {
+        let demand = (self.kp * (q_cmd - q) - self.kd * qd) / self.k_nominal;
+        let i = demand.clamp(-self.current_limit, self.current_limit);
+        let back = self.stall_current * qd / self.no_load_speed;
+        i.clamp(-self.stall_current - back, self.stall_current - back)
+    }
+
+    /// Friction torque at rate `qd` (N m).
+    #[inline]
+    pub fn friction(&self, qd: f64) -> f64 {
+        -self.viscous * qd - self.coulomb * (qd / COULOMB_SMOOTHING).tanh()
+    }
+}
+
+/// The plant: a model with drives, thrusters and effects.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    /// The true dynamics model (true inertias, experiment's assembly).
+    pub model: Model,
+    /// One drive per free joint.
+    pub drives: Vec<DriveSim>,
+    /// Thrusters firing (ids) and their force each (N).
+    pub thrusters: Vec<u32>,
+    /// Puck drag coefficient (N s/m).
+    pub puck_drag: f64,
+    /// In-plane gravity, Table frame (m/s²).
+    pub tilt: Vec2,
+}
+
+/// Everything the sensors need at one instant.
+#[derive(Debug, Clone, Copy)]
+pub struct Instant {
+    /// State.
+    pub y: [f64; 2 * crate::model::MAX_DOF],
+    /// (θ̈, q̈).
+    pub rot_acc: [f64; crate::model::MAX_BODIES],
+    /// System CM acceleration, link 0 components, gravity included (m/s²).
+    pub cm_acc0: Vec2,
+    /// True motor currents (A).
+    pub current: [f64; MAX_JOINTS],
+    /// Joint torques actually applied, motor plus friction (N m).
+    pub torque: [f64; MAX_JOINTS],
+    /// Motor torques only (N m).
+    pub motor_torque: [f64; MAX_JOINTS],
+}
+
+impl Plant {
+    /// Number of free joints.
+    pub fn n(&self) -> usize {
+        self.model.n_joints()
+    }
+
+    /// State dimension 2(n+3).
+    pub fn dim(&self) -> usize {
+        2 * (self.n() + 3)
+    }
+
+    /// Evaluate the dynamics at (t, y) with joint commands `q_cmd`.
+    #[inline]
+    pub fn evaluate(&self, ws: &mut Workspace, y: &[f64], q_cmd: &[f64]) -> Instant {
+        let n = self.n();
+        let d = n + 3;
+        let theta = y[2];
+        let q = &y[3..d];
+        let rates = &y[d + 2..2 * d];
+        ws.update(&self.model, q, rates);
+        let mut current = [0.0; MAX_JOINTS];
+        let mut torque = [0.0; MAX_JOINTS];
+        let mut motor = [0.0; MAX_JOINTS];
+        for j in 0..n {
+            let dr = &self.drives[j];
+            let qd = rates[1 + j];
+            current[j] = dr.current(q_cmd[j], q[j], qd);
+            motor[j] = dr.k_true * current[j];
+            torque[j] = motor[j] + dr.friction(qd);
+        }
+        let mut g = self.model.zero_force();
+        for id in &self.thrusters {
+            if let Some(t) = self.model.thruster(*id) {
+                ws.add_point_force(&self.model, &t.point, t.direction * t.force, &mut g);
+            }
+        }
+        let v_cm0 = rotate(-theta, Vec2::new(y[d], y[d + 1]));
+        if self.puck_drag > 0.0 {
+            for p in self.model.pucks() {
+                let v = v_cm0 + ws.velocity(&self.model, p);
+                ws.add_point_force(&self.model, p, -self.puck_drag * v, &mut g);
+            }
+        }
+        if self.tilt != Vec2::zeros() {
+            // Uniform gravity acts at the system CM: translation only.
+            let f0 = rotate(-theta, self.tilt) * self.model.total_mass();
+            g.v[0] += f0.x;
+            g.v[1] += f0.y;
+        }
+        let acc = ws.forward(&self.model, &torque[..n], &g);
+        let mut yy = [0.0; 2 * crate::model::MAX_DOF];
+        yy[..2 * d].copy_from_slice(&y[..2 * d]);
+        Instant {
+            y: yy,
+            rot_acc: acc.rot,
+            cm_acc0: acc.cm,
+            current,
+            torque,
+            motor_torque: motor,
+        }
+    }
+
+    /// dy/dt at y.
+    #[inline]
+    pub fn rhs(&self, ws: &mut Workspace, y: &[f64], q_cmd: &[f64], dy: &mut [f64]) {
+        let d = self.n() + 3;
+        let s = self.evaluate(ws, y, q_cmd);
+        dy[..d].copy_from_slice(&y[d..2 * d]);
+        let a = rotate(y[2], s.cm_acc0);
+        dy[d] = a.x;
+        dy[d + 1] = a.y;
+        dy[d + 2..2 * d].copy_from_slice(&s.rot_acc[..d - 2]);
+    }
+
+    /// Apply the plant-side effects of the vocabulary (friction, drag, tilt,
+    /// torque constants). Inertia errors are applied to the parameters before
+    /// the model is built; sensor effects belong to the sensors.
+    pub fn apply_effects(&mut self, effects: &[Effect]) {
+        for e in effects {
+            match *e {
+                Effect::JointViscous { joint, b } => {
+                    if let Some(d) = self.drive_of_joint(joint) {
+                        d.viscous += b;
+                    }
+                }
+                Effect::JointCoulomb { joint, f } => {
+                    if let Some(d) = self.drive_of_joint(joint) {
+                        d.coulomb += f;
+                    }
+                }
+                Effect::PuckDrag { c } => self.puck_drag += c,
+                Effect::TableTilt { gx, gy } => self.tilt += Vec2::new(gx, gy),
+                Effect::TorqueConstant { joint, k_tau } => {
+                    if let Some(d) = self.drive_of_joint(joint) {
+                        d.k_true = k_tau;
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// The drive of an original joint, if that joint is free.
+    fn drive_of_joint(&mut self, joint: usize) -> Option<&mut DriveSim> {
+        let pos = self.model.free_joints().iter().position(|&j| j == joint)?;
+        self.drives.get_mut(pos)
+    }
+}

@@ -1,0 +1,235 @@
+//! The logger and its sensors (conventions.md, "Recording file"; thesis §2.1,
+//! §4.1): OS time stamps, ARToolkit, the IMU, the absolute encoders, the
+//! motor controllers' rate reports and the current sensors.
+
+use super::plant::Instant;
+use super::scenario::{Sensors, Timing};
+use crate::effects::Effect;
+use crate::math::{Vec2, rotate, wrap_angle};
+use crate::model::{BodyPoint, Model, Workspace};
+use crate::recording::Recording;
+use crate::rng::Rng;
+use std::f64::consts::TAU;
+
+/// Independent random streams, so that switching one sensor on or off does
+/// not change the others' noise.
+pub(crate) mod stream {
+    pub const TIMING: u64 = 1;
+    pub const VISION: u64 = 2;
+    pub const GYRO: u64 = 3;
+    pub const ACCEL: u64 = 4;
+    pub const CURRENT: u64 = 5;
+    pub const RATE: u64 = 6;
+    pub const MANEUVER: u64 = 7;
+    pub const INITIAL: u64 = 8;
+}
+
+/// OS time stamps from line 1 (sim time 0): each cycle takes the minimum
+/// period plus an exponential scheduling delay; sometimes a cycle stalls
+/// for one more period.
+pub fn time_stamps(timing: &Timing, rng: &mut Rng, stalls: bool) -> Vec<f64> {
+    let mut t = Vec::with_capacity(timing.lines);
+    let mut now = 0.0;
+    for _ in 0..timing.lines {
+        t.push(now);
+        let mut dt = timing.min_period + timing.mean_delay * (-(1.0 - rng.uniform()).ln());
+        if stalls && rng.chance(timing.stall_probability) {
+            dt += timing.min_period + timing.mean_delay;
+        }
+        now += dt;
+    }
+    t
+}
+
+/// The sensor side of the effects.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SensorEffects {
+    /// True IMU point, if offset.
+    pub imu_offset: Option<Vec2>,
+    /// Gyro bias (deg/s, added to field 5).
+    pub gyro_bias_dps: f64,
+    /// Current readings clip at ±this (A).
+    pub current_clip: Option<f64>,
+    /// Encoder fields lag by this many lines.
+    pub encoder_delay: usize,
+}
+
+impl SensorEffects {
+    /// Collect from the effect list.
+    pub fn from_effects(effects: &[Effect]) -> SensorEffects {
+        let mut s = SensorEffects::default();
+        for e in effects {
+            match *e {
+                Effect::ImuOffset { x, y } => s.imu_offset = Some(Vec2::new(x, y)),
+                Effect::GyroBias { bias } => s.gyro_bias_dps += bias,
+                Effect::CurrentClip { i_max } => s.current_clip = Some(i_max),
+                Effect::EncoderDelay { samples } => s.encoder_delay = samples as usize,
+                _ => {}
+            }
+        }
+        s
+    }
+}
+
+/// What the full vehicle's joints are doing: free (index into the plant's
+/// joints) or locked at an angle.
+#[derive(Debug, Clone, Copy)]
+pub enum JointSource {
+    /// A free joint: index among the plant's free joints.
+    Free(usize),
+    /// A locked joint and its angle.
+    Locked(f64),
+}
+
+/// Turn the true trajectory into a recording.
+#[allow(clippy::too_many_arguments)]
+pub fn record(
+    model: &Model,
+    samples: &[Instant],
+    t: &[f64],
+    clock0: f64,
+    joints: &[JointSource],
+    thrust_n: f64,
+    tilt: Vec2,
+    sensors: &Sensors,
+    fx: &SensorEffects,
+    noisy: bool,
+    seed_rng: impl Fn(u64) -> Rng,
+) -> Recording {
+    let n_lines = samples.len();
+    let n_full = joints.len();
+    let n = model.n_joints();
+    let d = n + 3;
+    let mut rec = Recording::with_capacity(std::path::PathBuf::new(), n_full, n_lines);
+    let origin = model.base_origin();
+    let imu: BodyPoint = match fx.imu_offset {
+        Some(p) => model.point_on_link(0, p),
+        None => model.imu(),
+    };
+    let mut ws = Workspace::new();
+    let mut vision_rng = seed_rng(stream::VISION);
+    let mut gyro_rng = seed_rng(stream::GYRO);
+    let mut accel_rng = seed_rng(stream::ACCEL);
+    let mut cur_rng = seed_rng(stream::CURRENT);
+    let mut rate_rng = seed_rng(stream::RATE);
+    let g = crate::recording::units::STANDARD_GRAVITY;
+    let enc_step = TAU / sensors.encoder_counts as f64;
+    let p_start = if sensors.vision_dropout_rate > 0.0 {
+        sensors.vision_dropout_rate / (sensors.vision_dropout_mean_length * (1.0 - sensors.vision_dropout_rate))
+    } else {
+        0.0
+    };
+    let p_continue = 1.0 - 1.0 / sensors.vision_dropout_mean_length.max(1.0);
+    let mut in_dropout = false;
+    let lag_lines = (sensors.rate_report_lag / 0.0104).round() as usize;
+    let mut last_rate = vec![0.0; n_full];
+
+    let joint_angle = |s: &Instant, j: usize| -> f64 {
+        match joints[j] {
+            JointSource::Free(k) => s.y[3 + k],
+            JointSource::Locked(a) => a,
+        }
+    };
+
+    for (i, s) in samples.iter().enumerate() {
+        let y = &s.y[..2 * d];
+        let theta = y[2];
+        ws.update(model, &y[3..d], &y[d + 2..2 * d]);
+        // ARToolkit: the link 0 frame origin and attitude.
+        let base = Vec2::new(y[0], y[1]) + rotate(theta, ws.position(model, &origin));
+        let dropout = if noisy {
+            in_dropout = if in_dropout {
+                vision_rng.chance(p_continue)
+            } else {
+                vision_rng.chance(p_start)
+            };
+            in_dropout
+        } else {
+            false
+        };
+        let (nx, ny, nt) = if noisy {
+            (
+                vision_rng.normal() * sensors.vision_m,
+                vision_rng.normal() * sensors.vision_m,
+                vision_rng.normal() * sensors.vision_rad,
+            )
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        if dropout {
+            rec.base_x.push(f64::NAN);
+            rec.base_y.push(f64::NAN);
+            rec.theta.push(f64::NAN);
+        } else {
+            rec.base_x.push(base.x + nx);
+            rec.base_y.push(base.y + ny);
+            rec.theta.push(wrap_angle(theta + nt));
+        }
+        // Gyro: field 5 = −θ̇ (deg/s) + bias; the recording holds θ̇ about +z.
+        let gyro_noise = if noisy {
+            gyro_rng.normal() * sensors.gyro_dps
+        } else {
+            0.0
+        };
+        rec.gyro_rate
+            .push(y[d + 2] - (fx.gyro_bias_dps + gyro_noise).to_radians());
+        // Accelerometer: specific force at the IMU point, link 0 axes; the
+        // in-plane gravity of a tilted table is not sensed.
+        let a_imu = s.cm_acc0 + ws.acceleration(model, &imu, &s.rot_acc[..d - 2]);
+        let f = a_imu - rotate(-theta, tilt);
+        let (ax, ay) = if noisy {
+            (
+                accel_rng.normal() * sensors.accel_g * g,
+                accel_rng.normal() * sensors.accel_g * g,
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        rec.accel_x.push(f.x + ax);
+        rec.accel_y.push(f.y + ay);
+        rec.thrust.push(thrust_n);
+        rec.t.push(clock0 + t[i]);
+        // Joints.
+        let delayed = &samples[i.saturating_sub(fx.encoder_delay)];
+        for j in 0..n_full {
+            let q = joint_angle(delayed, j);
+            rec.q[j].push(if noisy { (q / enc_step).round() * enc_step } else { q });
+            let (current, rate) = match joints[j] {
+                JointSource::Free(k) => {
+                    let lagged = &samples[i.saturating_sub(lag_lines)];
+                    (s.current[k], lagged.y[d + 3 + k])
+                }
+                JointSource::Locked(_) => (0.0, 0.0),
+            };
+            // Current sensor: noise, saturation (effect), 10-bit ADC.
+            let mut c = current
+                + if noisy {
+                    cur_rng.normal() * sensors.current_noise
+                } else {
+                    0.0
+                };
+            if let Some(m) = fx.current_clip {
+                c = c.clamp(-m, m);
+            }
+            if noisy {
+                c = (c / sensors.current_lsb).round() * sensors.current_lsb + 0.0; // count 0 reads as +0 A
+            }
+            rec.current[j].push(c);
+            // Motor controller speed report: lagging, under-reading, noisy, sometimes stale.
+            let r = match (noisy, joints[j]) {
+                (_, JointSource::Locked(_)) => 0.0,
+                (false, JointSource::Free(k)) => s.y[d + 3 + k],
+                (true, JointSource::Free(_)) => {
+                    if i > 0 && rate_rng.chance(sensors.rate_report_stale) {
+                        last_rate[j]
+                    } else {
+                        rate * sensors.rate_report_scale + rate_rng.normal() * sensors.rate_report_noise
+                    }
+                }
+            };
+            last_rate[j] = r;
+            rec.q_rate_reported[j].push(r);
+        }
+    }
+    rec
+}

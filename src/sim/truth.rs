@@ -1,0 +1,83 @@
+//! `truth.json`: what went into a folder of simulated runs (effects in the
+//! conventions' vocabulary, seeds, maneuvers, controller, sensor settings),
+//! in the layout of the independent simulator's truth files where they
+//! overlap.
+
+use crate::effects::Effect;
+use serde::{Deserialize, Serialize};
+
+/// A locked joint of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LockTruth {
+    /// Joint (1-based).
+    pub joint: usize,
+    /// Angle (rad).
+    pub angle: f64,
+    /// Brace attached.
+    pub brace: Option<String>,
+}
+
+/// One run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunTruth {
+    /// File name.
+    pub file: String,
+    /// The run's own seed.
+    pub seed: u64,
+    /// Start angles of the free joints (rad).
+    pub q_start: Vec<f64>,
+    /// Commanded end angles (rad).
+    pub q_end: Vec<f64>,
+    /// PD gains (N m/rad).
+    pub kp: Vec<f64>,
+    /// PD gains (N m s/rad).
+    pub kd: Vec<f64>,
+    /// Braced joint-2 angle (1-DOF), as the independent simulator writes it.
+    pub q2_locked: Option<f64>,
+    /// All locked joints.
+    pub locks: Vec<LockTruth>,
+    /// Thrusters fired.
+    pub thrusters: Vec<u32>,
+    /// Initial state (x_cm, y_cm, θ, q…, ẋ_cm, ẏ_cm, θ̇, q̇…), Table frame, SI.
+    pub initial_state: Vec<f64>,
+    /// OS clock at line 1 (s).
+    pub clock_start: f64,
+    /// Integrator right-hand-side evaluations.
+    pub rhs_evaluations: usize,
+    /// Accepted steps.
+    pub steps_accepted: usize,
+    /// Rejected steps.
+    pub steps_rejected: usize,
+}
+
+/// The whole folder.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Truth {
+    /// Experiment name.
+    pub experiment: String,
+    /// Effects switched on.
+    pub effects: Vec<Effect>,
+    /// Runs.
+    pub runs: Vec<RunTruth>,
+    /// False for perfect sensors.
+    pub sensor_noise: bool,
+    /// The controller, in words.
+    pub controller: String,
+    /// Sensor settings (absent for perfect sensors).
+    pub sensors: Option<super::scenario::Sensors>,
+    /// Logger timing.
+    pub timing: super::scenario::Timing,
+    /// Base seed.
+    pub seed: u64,
+    /// Integrator tolerances (rtol, atol).
+    pub tolerances: [f64; 2],
+    /// The nominal parameter file used.
+    pub params: String,
+    /// The scenario file used.
+    pub scenario: String,
+    /// Who made it.
+    pub note: String,
+}
+
+/// The controller description written into truth files.
+pub const CONTROLLER: &str = "PD position control in the motor controller: current = clip((kp*(q_cmd - q) - kd*qd)/k_tau_nominal, +-current_limit), then the DC motor voltage limit current in [-i_stall*(1 + qd/w0), i_stall*(1 - qd/w0)]; torque = k_tau_true * current; command steps from q_start to q_end at line 101";
