@@ -121,7 +121,8 @@ pub fn record(
     };
     let p_continue = 1.0 - 1.0 / sensors.vision_dropout_mean_length.max(1.0);
     let mut in_dropout = false;
-    let lag_lines = (sensors.rate_report_lag / 0.0104).round() as usize;
+    let mean_dt = (t[t.len() - 1] - t[0]) / (t.len().max(2) - 1) as f64;
+    let lag_lines = (sensors.rate_report_lag / mean_dt).round() as usize;
     let mut last_rate = vec![0.0; n_full];
 
     let joint_angle = |s: &Instant, j: usize| -> f64 {

@@ -1,0 +1,64 @@
+//! Simulating one 2-DOF run to a file, and reading the 30 bundled runs.
+//!
+//! Run: `cargo bench --bench simulate`.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use spacearm::params::Params;
+use spacearm::recording::{ColumnMap, list_runs, read_paths, read_run};
+use spacearm::sim::integrator::Tolerances;
+use spacearm::sim::scenario::Scenario;
+use spacearm::sim::{SimConfig, simulate_run};
+use std::hint::black_box;
+use std::path::Path;
+
+fn repo(p: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
+}
+
+fn bench(c: &mut Criterion) {
+    let cfg = SimConfig {
+        experiment: "2dof".into(),
+        params: Params::load(&repo("params/abv.toml")).unwrap(),
+        scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),
+        effects: spacearm::effects::load(&repo("params/effects/thesis-suspected.toml"), 2).unwrap(),
+        seed: 1,
+        noise_free: false,
+        tol: Tolerances::default(),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut i = 0;
+    c.bench_function("simulate_2dof_run_to_file", |b| {
+        b.iter(|| {
+            let run = simulate_run(&cfg, i % 10).unwrap();
+            let text = spacearm::recording::format_data_txt(&run.recording).unwrap();
+            spacearm::io::atomic_write(&dir.path().join("run.txt"), text.as_bytes()).unwrap();
+            i += 1;
+            black_box(run.truth.rhs_evaluations)
+        })
+    });
+    let mut paths = Vec::new();
+    for d in ["data/1dof", "data/2dof", "data/thruster"] {
+        paths.extend(list_runs(&repo(d)).unwrap());
+    }
+    assert_eq!(paths.len(), 30);
+    let map = ColumnMap::data_txt();
+    c.bench_function("read_30_runs_serial", |b| {
+        b.iter(|| {
+            let mut n = 0;
+            for p in &paths {
+                n += read_run(p, &map).unwrap().len();
+            }
+            black_box(n)
+        })
+    });
+    c.bench_function("read_30_runs_parallel", |b| {
+        b.iter(|| black_box(read_paths(&paths, &map).runs.len()))
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().without_plots().sample_size(30);
+    targets = bench
+}
+criterion_main!(benches);
