@@ -1,0 +1,153 @@
+//! Every effect of the vocabulary can be switched on, and each changes the
+//! channels its physics says it changes, and no others (noise-free runs, the
+//! same seed with and without the effect).
+
+mod support;
+
+use spacearm::effects::Effect;
+use spacearm::params::Params;
+use spacearm::recording::Recording;
+use spacearm::sim::integrator::Tolerances;
+use spacearm::sim::scenario::Scenario;
+use spacearm::sim::{SimConfig, simulate_run};
+use support::repo;
+
+fn run(effects: Vec<Effect>) -> Recording {
+    let cfg = SimConfig {
+        experiment: "2dof".into(),
+        params: Params::load(&repo("params/abv.toml")).unwrap(),
+        scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),
+        effects,
+        seed: 21,
+        noise_free: true,
+        tol: Tolerances::default(),
+    };
+    simulate_run(&cfg, 0).unwrap().recording
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+struct Diff {
+    q: f64,
+    base: f64,
+    gyro: f64,
+    accel: f64,
+    current: f64,
+}
+
+fn diff(a: &Recording, b: &Recording) -> Diff {
+    Diff {
+        q: max_diff(&a.q[0], &b.q[0]).max(max_diff(&a.q[1], &b.q[1])),
+        base: max_diff(&a.base_x, &b.base_x).max(max_diff(&a.base_y, &b.base_y)),
+        gyro: max_diff(&a.gyro_rate, &b.gyro_rate),
+        accel: max_diff(&a.accel_x, &b.accel_x).max(max_diff(&a.accel_y, &b.accel_y)),
+        current: max_diff(&a.current[0], &b.current[0]).max(max_diff(&a.current[1], &b.current[1])),
+    }
+}
+
+#[test]
+fn joint_friction_slows_the_joints() {
+    let base = run(vec![]);
+    for e in [
+        Effect::JointViscous { joint: 2, b: 0.1 },
+        Effect::JointCoulomb { joint: 1, f: 0.3 },
+    ] {
+        let d = diff(&base, &run(vec![e]));
+        assert!(d.q > 1e-3, "{e:?}: joint angles must change ({})", d.q);
+    }
+}
+
+/// Puck drag is an external force: the base path changes.
+#[test]
+fn puck_drag_moves_the_base() {
+    let d = diff(&run(vec![]), &run(vec![Effect::PuckDrag { c: 0.5 }]));
+    assert!(d.base > 1e-4 && d.q > 1e-6, "base {} q {}", d.base, d.q);
+}
+
+/// A tilted table pulls every body equally: the CM drifts downhill, but the
+/// internal motion and the accelerometer (which senses specific force) are
+/// exactly as on a level table.
+#[test]
+fn table_tilt_moves_the_cm_only() {
+    // The two integrations take different adaptive steps, so they agree to
+    // the integration error (~1e-6 here), against a 0.011 m/s² pull that
+    // moves the base by centimetres.
+    let d = diff(&run(vec![]), &run(vec![Effect::TableTilt { gx: 0.01, gy: -0.005 }]));
+    assert!(d.base > 1e-2, "base drift {}", d.base);
+    assert!(
+        d.q < 1e-5 && d.gyro < 1e-4,
+        "internal motion unchanged: q {} gyro {}",
+        d.q,
+        d.gyro
+    );
+    assert!(d.accel < 1e-4, "accelerometer blind to the tilt: {}", d.accel);
+}
+
+/// A higher true torque constant drives the joints harder for the same current.
+#[test]
+fn torque_constant_changes_motion_not_the_law() {
+    let d = diff(
+        &run(vec![]),
+        &run(vec![Effect::TorqueConstant { joint: 1, k_tau: 7.5 }]),
+    );
+    assert!(d.q > 1e-3, "{}", d.q);
+}
+
+/// Current clipping is a sensor effect: the motion is unchanged, the readings saturate.
+#[test]
+fn current_clip_only_clips_readings() {
+    let a = run(vec![]);
+    let b = run(vec![Effect::CurrentClip { i_max: 0.6 }]);
+    let d = diff(&a, &b);
+    assert!(d.q < 1e-12 && d.base < 1e-12, "motion unchanged");
+    assert!(b.current[0].iter().all(|c| c.abs() <= 0.6 + 1e-12));
+    assert!(a.current[0].iter().any(|c| c.abs() > 0.8));
+}
+
+/// A misplaced IMU changes only the accelerometer.
+#[test]
+fn imu_offset_changes_the_accelerometer_only() {
+    let d = diff(&run(vec![]), &run(vec![Effect::ImuOffset { x: -0.10, y: 0.03 }]));
+    assert!(
+        d.accel > 0.05 && d.q < 1e-12 && d.gyro < 1e-12,
+        "accel {} q {}",
+        d.accel,
+        d.q
+    );
+}
+
+/// A gyro bias adds a constant to field 5 (= −θ̇ in deg/s), so θ̇ reads low by it.
+#[test]
+fn gyro_bias_offsets_the_rate() {
+    let a = run(vec![]);
+    let b = run(vec![Effect::GyroBias { bias: 0.8 }]);
+    for (x, y) in a.gyro_rate.iter().zip(&b.gyro_rate) {
+        assert!(((x - y) - 0.8f64.to_radians()).abs() < 1e-12);
+    }
+    assert!(diff(&a, &b).q < 1e-12);
+}
+
+/// A different true inertia changes the dynamics.
+#[test]
+fn inertia_error_changes_the_dynamics() {
+    let d = diff(
+        &run(vec![]),
+        &run(vec![Effect::InertiaError { link: 0, inertia: 0.30 }]),
+    );
+    assert!(d.gyro > 1e-3 && d.q > 1e-4, "gyro {} q {}", d.gyro, d.q);
+}
+
+/// Encoder delay: fields 9–10 lag the others by exactly k lines.
+#[test]
+fn encoder_delay_lags_the_encoders() {
+    let a = run(vec![]);
+    let b = run(vec![Effect::EncoderDelay { samples: 3 }]);
+    for i in 3..a.len() {
+        assert_eq!(b.q[0][i], a.q[0][i - 3]);
+        assert_eq!(b.q[1][i], a.q[1][i - 3]);
+    }
+    assert_eq!(max_diff(&a.gyro_rate, &b.gyro_rate), 0.0);
+    assert_eq!(diff(&a, &b).current, 0.0);
+}
