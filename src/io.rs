@@ -36,6 +36,46 @@ pub fn create_dir_all(path: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(path).with_context(|| format!("cannot create directory {}", path.display()))
 }
 
+/// Build a directory atomically: `fill` writes into a fresh temporary
+/// sibling of `dest`, which then replaces `dest` (an existing `dest` is moved
+/// aside and deleted only after the rename succeeded). If `fill` fails,
+/// nothing at `dest` changes.
+pub fn build_dir_atomically(dest: &Path, fill: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let parent = match dest.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    };
+    create_dir_all(&parent)?;
+    let name = dest
+        .file_name()
+        .with_context(|| format!("{}: not a directory name", dest.display()))?
+        .to_string_lossy()
+        .to_string();
+    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp).ok();
+    }
+    create_dir_all(&tmp)?;
+    if let Err(e) = fill(&tmp) {
+        std::fs::remove_dir_all(&tmp).ok();
+        return Err(e);
+    }
+    if dest.exists() {
+        let old = parent.join(format!(".{name}.old-{}", std::process::id()));
+        std::fs::rename(dest, &old).with_context(|| format!("cannot move the old {} aside", dest.display()))?;
+        if let Err(e) = std::fs::rename(&tmp, dest) {
+            let _ = std::fs::rename(&old, dest);
+            return Err(e).with_context(|| format!("cannot rename {} to {}", tmp.display(), dest.display()));
+        }
+        std::fs::remove_dir_all(&old).ok();
+    } else {
+        std::fs::rename(&tmp, dest)
+            .with_context(|| format!("cannot rename {} to {}", tmp.display(), dest.display()))?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

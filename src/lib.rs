@@ -16,13 +16,16 @@
 // iterator chains would hide the formulas.
 #![allow(clippy::needless_range_loop)]
 
+pub mod analysis;
 pub mod audit;
 pub mod effects;
 pub mod io;
 pub mod math;
 pub mod model;
 pub mod params;
+pub mod plot;
 pub mod recording;
+pub mod report;
 pub mod rng;
 pub mod signal;
 pub mod sim;

@@ -174,3 +174,44 @@ mod sincos_tests {
         assert!(s.is_nan() && c.is_nan());
     }
 }
+
+/// Unwrap a series of angles (rad) so that consecutive finite values never
+/// jump by more than π; NaN entries stay NaN and do not break continuity.
+pub fn unwrap_angles(a: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(a.len());
+    let mut offset = 0.0;
+    let mut prev: Option<f64> = None;
+    for &x in a {
+        if !x.is_finite() {
+            out.push(f64::NAN);
+            continue;
+        }
+        if let Some(p) = prev {
+            let d = x + offset - p;
+            if d > std::f64::consts::PI {
+                offset -= std::f64::consts::TAU * ((d + std::f64::consts::PI) / std::f64::consts::TAU).floor();
+            } else if d < -std::f64::consts::PI {
+                offset += std::f64::consts::TAU * ((-d + std::f64::consts::PI) / std::f64::consts::TAU).floor();
+            }
+        }
+        let v = x + offset;
+        out.push(v);
+        prev = Some(v);
+    }
+    out
+}
+
+#[cfg(test)]
+mod unwrap_tests {
+    use super::unwrap_angles;
+
+    #[test]
+    fn unwraps_across_pi_and_nan() {
+        let a = [3.0, 3.1, -3.1, f64::NAN, -3.0, 3.1];
+        let u = unwrap_angles(&a);
+        assert!((u[2] - (-3.1 + std::f64::consts::TAU)).abs() < 1e-12);
+        assert!(u[3].is_nan());
+        assert!((u[4] - (-3.0 + std::f64::consts::TAU)).abs() < 1e-12);
+        assert!((u[5] - 3.1).abs() < 1e-12);
+    }
+}

@@ -1,5 +1,7 @@
 //! The chapter-3 tables and the audit of the thesis's printed numbers.
 
+#![allow(clippy::needless_range_loop)]
+
 mod support;
 
 use spacearm::audit::{self, Published};

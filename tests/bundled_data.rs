@@ -2,6 +2,8 @@
 //! produces: each `simulate` line of the script is run again into a
 //! temporary folder and compared byte for byte.
 
+#![allow(clippy::needless_range_loop)]
+
 mod support;
 
 use assert_cmd::Command;

@@ -1,5 +1,7 @@
 //! `spacearm simulate` end to end.
 
+#![allow(clippy::needless_range_loop)]
+
 mod support;
 
 use assert_cmd::Command;

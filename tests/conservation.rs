@@ -2,6 +2,8 @@
 //! RK4 inside the test. The invariants are measured by the independent
 //! direct-kinematics code (tests/support/lagrange.rs), not by the model.
 
+#![allow(clippy::needless_range_loop)]
+
 mod support;
 
 use spacearm::math::{Vec2, rotate};

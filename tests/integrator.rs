@@ -2,6 +2,8 @@
 //! at its order, and error control that respects the tolerances, against a
 //! tight reference on the vehicle itself.
 
+#![allow(clippy::needless_range_loop)]
+
 mod support;
 
 use spacearm::params::Params;

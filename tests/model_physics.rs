@@ -1,6 +1,8 @@
 //! Physics checks of the barycentric model against laws and against an
 //! independent derivation. Each test names the law it verifies.
 
+#![allow(clippy::needless_range_loop)]
+
 mod support;
 
 use spacearm::math::{Vec2, rotate};

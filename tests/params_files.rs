@@ -1,6 +1,8 @@
 //! Parameter files: the nominal vehicle loads as conventions.md fixes it,
 //! and every kind of bad file gets an error naming the file and the key.
 
+#![allow(clippy::needless_range_loop)]
+
 mod support;
 
 use spacearm::params::{Params, ParamsError};

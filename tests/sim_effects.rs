@@ -2,6 +2,8 @@
 //! channels its physics says it changes, and no others (noise-free runs, the
 //! same seed with and without the effect).
 
+#![allow(clippy::needless_range_loop)]
+
 mod support;
 
 use spacearm::effects::Effect;

@@ -2,6 +2,8 @@
 //! and the energy bookkeeping of the motors. Invariants are measured with
 //! the independent direct-kinematics code of tests/support.
 
+#![allow(clippy::needless_range_loop)]
+
 mod support;
 
 use spacearm::effects::Effect;

@@ -3,6 +3,8 @@
 //! derivatives of the recorded signals, on the independent simulator's
 //! noise-free runs and on spacearm's own.
 
+#![allow(clippy::needless_range_loop)]
+
 mod support;
 
 use spacearm::math::Vec2;

@@ -1,8 +1,11 @@
 //! The command-line interface: one file per subcommand, each turning its
 //! clap arguments into calls on the library.
 
+mod analyze_cmd;
 mod params_cmd;
 mod progress;
+mod reproduce_cmd;
+mod runs_args;
 mod simulate_cmd;
 
 use clap::{Parser, Subcommand};
@@ -27,6 +30,10 @@ pub struct Cli {
 pub enum Command {
     /// Derive the chapter-3 tables (μ, barycentric vectors, inertias, H⁺) and audit the thesis's printed tables.
     Params(params_cmd::ParamsArgs),
+    /// The main job: regenerate the thesis's chapter-3 tables and chapter-4 figures from the bundled data into out/index.html.
+    Reproduce(reproduce_cmd::ReproduceArgs),
+    /// Chapter-4 analysis of folders of runs: observed against calculated accelerations, tables and figures.
+    Analyze(analyze_cmd::AnalyzeArgs),
     /// Simulate runs of an experiment with realistic sensors and optional unmodelled effects, written as Data.txt files.
     Simulate(simulate_cmd::SimulateArgs),
 }
@@ -36,6 +43,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Params(a) => params_cmd::run(a),
         Command::Simulate(a) => simulate_cmd::run(a),
+        Command::Analyze(a) => analyze_cmd::run(a),
+        Command::Reproduce(a) => reproduce_cmd::run(a),
     }
 }
 

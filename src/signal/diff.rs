@@ -176,7 +176,7 @@ mod tests {
         f[10] = f64::NAN;
         let d = s.apply(&f);
         for i in 0..20 {
-            let bad = i < 2 || i > 17 || (8..=12).contains(&i);
+            let bad = !(2..=17).contains(&i) || (8..=12).contains(&i);
             assert_eq!(d[i].is_nan(), bad, "{i}");
         }
     }

@@ -137,7 +137,7 @@ mod tests {
         }
         .apply(&x);
         for i in 0..20 {
-            assert_eq!(y[i].is_nan(), i < 2 || i > 17 || (8..=12).contains(&i), "{i}");
+            assert_eq!(y[i].is_nan(), !(2..=17).contains(&i) || (8..=12).contains(&i), "{i}");
         }
     }
 }

@@ -126,22 +126,7 @@ pub fn write_folder(
             bail!("{} exists and is not a directory", out.display());
         }
     }
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    crate::io::create_dir_all(&parent)?;
-    let name = out
-        .file_name()
-        .with_context(|| format!("{}: not a directory name", out.display()))?
-        .to_string_lossy()
-        .to_string();
-    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-    if tmp.exists() {
-        std::fs::remove_dir_all(&tmp).ok();
-    }
-    crate::io::create_dir_all(&tmp)?;
-    let result = (|| -> anyhow::Result<()> {
+    crate::io::build_dir_atomically(out, |tmp| {
         for r in runs {
             let text = format_data_txt(&r.recording).with_context(|| format!("cannot format {}", r.truth.file))?;
             let p = tmp.join(&r.truth.file);
@@ -162,21 +147,7 @@ pub fn write_folder(
             experiment_toml(cfg, &params_rel)?.as_bytes(),
         )?;
         Ok(())
-    })();
-    if let Err(e) = result {
-        std::fs::remove_dir_all(&tmp).ok();
-        return Err(e);
-    }
-    // Swap the new folder in.
-    if out.exists() {
-        let old = parent.join(format!(".{name}.old-{}", std::process::id()));
-        std::fs::rename(out, &old).with_context(|| format!("cannot move the old {} aside", out.display()))?;
-        std::fs::rename(&tmp, out).with_context(|| format!("cannot rename {} to {}", tmp.display(), out.display()))?;
-        std::fs::remove_dir_all(&old).ok();
-    } else {
-        std::fs::rename(&tmp, out).with_context(|| format!("cannot rename {} to {}", tmp.display(), out.display()))?;
-    }
-    Ok(())
+    })
 }
 
 #[cfg(test)]

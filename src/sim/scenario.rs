@@ -139,7 +139,7 @@ impl Scenario {
                 self.timing.lines
             ));
         }
-        if !(self.timing.min_period > 0.0) {
+        if self.timing.min_period.is_nan() || self.timing.min_period <= 0.0 {
             return Err("timing.min_period must be positive".into());
         }
         for (name, m) in &self.experiment {

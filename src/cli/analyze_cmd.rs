@@ -1,0 +1,170 @@
+//! `spacearm analyze`.
+
+use super::runs_args::RunsArgs;
+use super::{progress, resolve_default};
+use anyhow::Context;
+use clap::Args;
+use spacearm::analysis::folder::{FolderAnalysis, analyze_folder};
+use spacearm::analysis::{AnalysisOptions, DEFAULT_WINDOW, FilterStage, output};
+use spacearm::plot::{self, Format};
+use spacearm::signal::{Differencing, FilterKind};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `spacearm analyze`.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  spacearm analyze data/2dof\n  spacearm analyze data/1dof data/2dof data/thruster --out out/ch4\n  spacearm analyze my-runs/ --experiment 2dof --params params/abv.toml --thrusters 3\n  spacearm analyze data/2dof --thesis            the thesis's own method, for comparison\n\nFor each run: time realigned on line 101; q̇ from the encoders, q̈ from the\nunfiltered q̇ and θ̈ from the gyro by five-point central differences; the\nobserved system-CM acceleration is the accelerometer minus the IMU point's\nacceleration about the CM; the calculated accelerations are\nH⁺⁻¹([0; τ] + J_S⁺ᵀ[f; n] − C⁺) from the measured state, k_τ × current and\nthe thrust of field 8.\n\nDefaults, and why: exact differencing (the time stamps jitter by ~7 %, and the\nmean-step formula is then not exact even for a parabola); a centred 5-sample\n(~52 ms) moving average, short enough to keep the drives' saturation switching\nand zero-lag; the same filter on observed and calculated so that a residual\nmeans physics, not filtering. --thesis switches to the thesis's choices.\n\nOutputs, per folder in OUT/<folder name>/: <run>.csv, summary.csv,\nsummary.md, COLUMNS.md and the figures (PNG and SVG)."
+)]
+pub struct AnalyzeArgs {
+    /// Runs to read.
+    #[command(flatten)]
+    pub runs: RunsArgs,
+    /// Output folder; each input folder gets a subfolder of its name.
+    #[arg(long, default_value = "out/analysis", value_name = "OUT")]
+    pub out: PathBuf,
+    /// Differencing: exact weights from the time stamps, or the thesis's mean step.
+    #[arg(long, value_enum)]
+    pub differencing: Option<Differencing>,
+    /// Moving-average filter: centered (zero lag), thesis (causal, MATLAB filter), none.
+    #[arg(long, value_enum)]
+    pub filter: Option<FilterKind>,
+    /// Filter window in samples.
+    #[arg(long, value_name = "N")]
+    pub window: Option<usize>,
+    /// The thesis's method: mean-step differences, causal filter on the derivatives, no IMU lever arm, calculated unfiltered.
+    #[arg(long)]
+    pub thesis: bool,
+    /// Use the base CM instead of the IMU's mounting point for the accelerometer (as the thesis did).
+    #[arg(long)]
+    pub no_lever_arm: bool,
+    /// Figure formats.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Format::Png, Format::Svg])]
+    pub format: Vec<Format>,
+    /// Skip the figures.
+    #[arg(long)]
+    pub no_figures: bool,
+}
+
+/// The analysis options the flags select.
+pub fn options(a: &AnalyzeArgs) -> anyhow::Result<AnalysisOptions> {
+    let window = a.window.unwrap_or(DEFAULT_WINDOW);
+    anyhow::ensure!(window >= 1, "--window must be at least 1");
+    let mut o = if a.thesis {
+        AnalysisOptions::thesis(window)
+    } else {
+        AnalysisOptions::default()
+    };
+    o.filter.window = window;
+    if let Some(d) = a.differencing {
+        o.differencing = d;
+    }
+    if let Some(f) = a.filter {
+        o.filter.kind = f;
+        if f == FilterKind::Thesis && !a.thesis {
+            o.stage = FilterStage::Channels;
+        }
+    }
+    if o.filter.kind == FilterKind::Centered && window % 2 == 0 {
+        anyhow::bail!("--window {window}: a centred filter needs an odd window");
+    }
+    if a.no_lever_arm {
+        o.lever_arm = false;
+    }
+    Ok(o)
+}
+
+/// Analyse each folder and write its outputs; returns the analyses.
+pub fn analyze_dirs(
+    runs: &RunsArgs,
+    out: &Path,
+    opt: &AnalysisOptions,
+    formats: &[Format],
+    figures: bool,
+) -> anyhow::Result<Vec<(FolderAnalysis, PathBuf)>> {
+    let overrides = runs.overrides()?;
+    let default_params = resolve_default(Path::new("params/abv.toml"));
+    let mut total = 0;
+    for d in &runs.dirs {
+        total += spacearm::recording::list_runs(d).map(|v| v.len()).unwrap_or(0);
+    }
+    let pb = progress::bar(total as u64, runs.quiet, "analysing");
+    let mut done = Vec::new();
+    for dir in &runs.dirs {
+        let fa = analyze_folder(dir, &overrides, &default_params, opt, runs.strict, &|| pb.inc(1))?;
+        for (p, e) in &fa.failures {
+            pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
+        }
+        let name = dir
+            .file_name()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| "runs".into());
+        let dest = out.join(name);
+        write_outputs(&fa, &dest, formats, figures)?;
+        done.push((fa, dest));
+    }
+    pb.finish_and_clear();
+    Ok(done)
+}
+
+/// Tables and figures of one folder.
+pub fn write_outputs(fa: &FolderAnalysis, dest: &Path, formats: &[Format], figures: bool) -> anyhow::Result<()> {
+    output::write_tables(dest, &fa.title(), &fa.runs, &fa.stats)
+        .with_context(|| format!("cannot write the tables to {}", dest.display()))?;
+    if figures {
+        use rayon::prelude::*;
+        plot::chapter4::figures(fa)
+            .par_iter()
+            .map(|f| plot::render(&f.figure, dest, formats).map(|_| ()))
+            .collect::<anyhow::Result<Vec<()>>>()?;
+    }
+    Ok(())
+}
+
+/// Print the per-channel medians of a folder.
+pub fn print_summary(fa: &FolderAnalysis, dest: &Path) {
+    println!(
+        "{}: {} run(s) analysed, {} skipped → {}",
+        fa.title(),
+        fa.runs.len(),
+        fa.failures.len(),
+        dest.display()
+    );
+    let mut ids: Vec<&str> = Vec::new();
+    for s in &fa.stats {
+        if !ids.contains(&s.channel.as_str()) {
+            ids.push(&s.channel);
+        }
+    }
+    println!(
+        "  {:<10} {:>12} {:>12} {:>12} {:>8} {:>8}",
+        "channel", "RMS obs", "RMS calc", "RMS diff", "corr", "slope"
+    );
+    for id in ids {
+        let rows: Vec<_> = fa.stats.iter().filter(|s| s.channel == id).collect();
+        let med = |f: &dyn Fn(&&spacearm::analysis::stats::ChannelStats) -> f64| {
+            let mut v: Vec<f64> = rows.iter().map(f).filter(|x| x.is_finite()).collect();
+            v.sort_by(|a, b| a.total_cmp(b));
+            if v.is_empty() { f64::NAN } else { v[v.len() / 2] }
+        };
+        println!(
+            "  {:<10} {:>12.4} {:>12.4} {:>12.4} {:>8.3} {:>8.3}  [{}] (medians over runs)",
+            id,
+            med(&|s| s.rms_observed),
+            med(&|s| s.rms_calculated),
+            med(&|s| s.rms_difference),
+            med(&|s| s.correlation),
+            med(&|s| s.slope),
+            rows[0].unit
+        );
+    }
+}
+
+/// Run it.
+pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
+    let opt = options(&a)?;
+    let done = analyze_dirs(&a.runs, &a.out, &opt, &a.format, !a.no_figures)?;
+    for (fa, dest) in &done {
+        print_summary(fa, dest);
+    }
+    Ok(())
+}

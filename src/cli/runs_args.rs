@@ -1,0 +1,108 @@
+//! The flags every command that reads folders of runs shares: the same
+//! choices an `experiment.toml` makes, so that a bare folder of `Data.txt`
+//! files works.
+
+use clap::Args;
+use spacearm::recording::{ExperimentKind, ExperimentOverrides, LockAngle, LockSpec};
+use std::path::PathBuf;
+
+/// Folder-reading flags.
+#[derive(Debug, Args, Clone)]
+pub struct RunsArgs {
+    /// Folders of runs (each: *.txt run files, or subfolders holding a Data.txt).
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Experiment preset: 1dof (joint 2 braced), 2dof (sidearm), thruster (sidearm with thruster 3), custom. Overrides experiment.toml.
+    #[arg(long, value_name = "KIND")]
+    pub experiment: Option<String>,
+    /// Vehicle parameter file. Overrides experiment.toml; default params/abv.toml.
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Thrusters fired when field 8 is non-zero, e.g. `--thrusters 3` or `--thrusters 3,7`.
+    #[arg(long, value_name = "IDS", value_delimiter = ',')]
+    pub thrusters: Option<Vec<u32>>,
+    /// Column map of another logger's layout (TOML; see params/columns/).
+    #[arg(long, value_name = "FILE")]
+    pub columns: Option<PathBuf>,
+    /// Locked joints: JOINT[=ANGLE][:BRACE], e.g. `--lock 2:brace` (angle from the recording) or `--lock 2=0.05`. Repeatable; `--lock none` for no lock.
+    #[arg(long, value_name = "SPEC")]
+    pub lock: Vec<String>,
+    /// Refuse the whole folder if any run is bad (default: report and skip it).
+    #[arg(long)]
+    pub strict: bool,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+fn parse_lock(s: &str) -> anyhow::Result<LockSpec> {
+    let (head, brace) = match s.split_once(':') {
+        Some((h, b)) => (h, Some(b.to_string())),
+        None => (s, None),
+    };
+    let (joint, angle) = match head.split_once('=') {
+        Some((j, a)) => (
+            j,
+            LockAngle::Fixed(
+                a.trim()
+                    .parse()
+                    .map_err(|_| anyhow::anyhow!("--lock {s}: `{a}` is not an angle in rad"))?,
+            ),
+        ),
+        None => (head, LockAngle::Recorded),
+    };
+    let joint: usize = joint
+        .trim()
+        .parse()
+        .map_err(|_| anyhow::anyhow!("--lock {s}: `{joint}` is not a joint number"))?;
+    Ok(LockSpec { joint, angle, brace })
+}
+
+impl RunsArgs {
+    /// The experiment overrides these flags make.
+    pub fn overrides(&self) -> anyhow::Result<ExperimentOverrides> {
+        let experiment = match &self.experiment {
+            Some(e) => Some(
+                ExperimentKind::from_name(e)
+                    .ok_or_else(|| anyhow::anyhow!("--experiment {e}: expected one of 1dof, 2dof, thruster, custom"))?,
+            ),
+            None => None,
+        };
+        let locks = if self.lock.is_empty() {
+            None
+        } else if self.lock.iter().any(|l| l == "none") {
+            Some(Vec::new())
+        } else {
+            Some(
+                self.lock
+                    .iter()
+                    .map(|l| parse_lock(l))
+                    .collect::<anyhow::Result<Vec<_>>>()?,
+            )
+        };
+        Ok(ExperimentOverrides {
+            experiment,
+            params: self.params.clone(),
+            thrusters: self.thrusters.clone(),
+            columns: self.columns.clone(),
+            locks,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lock_specs_parse() {
+        let l = parse_lock("2:brace").unwrap();
+        assert_eq!(
+            (l.joint, l.angle, l.brace.as_deref()),
+            (2, LockAngle::Recorded, Some("brace"))
+        );
+        let l = parse_lock("1=0.25").unwrap();
+        assert_eq!((l.joint, l.angle, l.brace), (1, LockAngle::Fixed(0.25), None));
+        assert!(parse_lock("x").is_err());
+    }
+}

@@ -1,0 +1,134 @@
+//! The chapter-3 section of a report, from the `spacearm params` report.
+
+use super::{Block, Section};
+use crate::audit::Report;
+
+fn f4(v: f64) -> String {
+    format!("{v:.4}")
+}
+
+fn opt(v: Option<f64>, p: usize) -> String {
+    v.map(|x| format!("{x:.p$}")).unwrap_or_else(|| "—".into())
+}
+
+fn pair(v: Option<[f64; 2]>) -> String {
+    v.map(|p| format!("({:+.4}, {:+.4})", p[0], p[1]))
+        .unwrap_or_else(|| "—".into())
+}
+
+/// Tables 3.3, 3.4, 3.5, H⁺ at the home pose and the audit, as a section.
+pub fn section(r: &Report, links: Vec<(String, String)>) -> Section {
+    let mut blocks = vec![Block::Paragraph(format!(
+        "Derived from {} ({} joints, M = {:.3} kg), beside the values the thesis printed. The same numbers come from `spacearm params`.",
+        r.params, r.n_joints, r.total_mass
+    ))];
+    blocks.push(Block::Links(links));
+    blocks.push(Block::Paragraph("Table 3.3: mass distribution μᵢ.".into()));
+    blocks.push(Block::Table {
+        header: vec!["".into(), "thesis".into(), "derived".into(), "difference".into()],
+        rows: r
+            .mu
+            .iter()
+            .map(|c| {
+                vec![
+                    c.name.clone(),
+                    opt(c.thesis, 3),
+                    f4(c.derived),
+                    c.diff.map(|d| format!("{d:+.4}")).unwrap_or_else(|| "—".into()),
+                ]
+            })
+            .collect(),
+    });
+    blocks.push(Block::Paragraph(
+        "Table 3.4: barycentric vectors (m, in each link's own frame).".into(),
+    ));
+    blocks.push(Block::Table {
+        header: vec![
+            "".into(),
+            "thesis".into(),
+            "derived".into(),
+            "difference (mm)".into(),
+            "within 0.5 mm".into(),
+        ],
+        rows: r
+            .barycentric
+            .iter()
+            .map(|v| {
+                vec![
+                    format!("{}_{}", v.vector, v.link),
+                    pair(v.thesis),
+                    pair(Some(v.derived)),
+                    v.diff
+                        .map(|d| format!("({:+.1}, {:+.1})", d[0] * 1e3, d[1] * 1e3))
+                        .unwrap_or_else(|| "—".into()),
+                    v.reproduced
+                        .map(|b| if b { "yes" } else { "no" }.to_string())
+                        .unwrap_or_else(|| "—".into()),
+                ]
+            })
+            .collect(),
+    });
+    blocks.push(Block::Paragraph(
+        "Table 3.5: moments of inertia about each link CM (kg m²).".into(),
+    ));
+    blocks.push(Block::Table {
+        header: vec!["".into(), "thesis".into(), "derived".into(), "difference".into()],
+        rows: r
+            .inertia
+            .iter()
+            .map(|c| {
+                vec![
+                    c.name.clone(),
+                    opt(c.thesis, 4),
+                    f4(c.derived),
+                    c.diff.map(|d| format!("{d:+.4}")).unwrap_or_else(|| "—".into()),
+                ]
+            })
+            .collect(),
+    });
+    let n = r.home.h_plus.len();
+    blocks.push(Block::Paragraph(
+        "H⁺ at the home pose q = 0 (§3.1.4.2; kg in the x, y block, kg m² elsewhere).".into(),
+    ));
+    blocks.push(Block::Table {
+        header: std::iter::once(String::new())
+            .chain((0..n).map(|j| j.to_string()))
+            .collect(),
+        rows: r
+            .home
+            .h_plus
+            .iter()
+            .enumerate()
+            .map(|(i, row)| {
+                std::iter::once(i.to_string())
+                    .chain(row.iter().map(|x| format!("{x:.5}")))
+                    .collect()
+            })
+            .collect(),
+    });
+    blocks.push(Block::Paragraph(format!(
+        "Audit of the published tables: {} checks, {} inconsistent.",
+        r.findings.len(),
+        r.findings.iter().filter(|f| !f.consistent).count()
+    )));
+    blocks.push(Block::List(
+        r.findings
+            .iter()
+            .map(|f| {
+                format!(
+                    "[{}] {} ({}): {} Meaning: {}",
+                    if f.consistent { "consistent" } else { "inconsistent" },
+                    f.id,
+                    f.tables,
+                    f.summary,
+                    f.meaning
+                )
+            })
+            .collect(),
+    ));
+    Section {
+        id: "chapter3".into(),
+        heading: "Chapter 3: the model's parameters (tables 3.3–3.5)".into(),
+        blocks,
+    }
+}

@@ -1,0 +1,170 @@
+//! `spacearm analyze` and `spacearm reproduce` end to end.
+
+#![allow(clippy::needless_range_loop)]
+
+mod support;
+
+use assert_cmd::Command;
+use support::repo;
+
+fn spacearm() -> Command {
+    let mut c = Command::cargo_bin("spacearm").unwrap();
+    c.current_dir(repo("."));
+    c
+}
+
+#[test]
+fn analyze_writes_tables_and_figures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = spacearm()
+        .args(["analyze", "data/2dof", "--quiet", "--out"])
+        .arg(tmp.path())
+        .assert()
+        .success();
+    let stdout = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(
+        stdout.contains("q2_dd") && stdout.contains("10 run(s) analysed"),
+        "{stdout}"
+    );
+    let d = tmp.path().join("2dof");
+    for f in [
+        "summary.csv",
+        "summary.md",
+        "COLUMNS.md",
+        "run01.csv",
+        "run10.csv",
+        "joint_motion.png",
+        "cm_acceleration.svg",
+        "cm_acceleration_closeup.png",
+        "base_angular_acceleration.png",
+        "joint_acceleration.svg",
+    ] {
+        assert!(d.join(f).exists(), "missing {f}");
+    }
+    let csv = std::fs::read_to_string(d.join("run01.csv")).unwrap();
+    assert!(csv.starts_with("t_s,q1_rad,q2_rad,"));
+    assert_eq!(csv.lines().count(), 434);
+}
+
+/// A bare folder of Data.txt-format files (no experiment.toml) analyses
+/// with the choices given as flags.
+#[test]
+fn bare_folder_with_flags() {
+    let tmp = tempfile::tempdir().unwrap();
+    let runs = tmp.path().join("runs");
+    std::fs::create_dir(&runs).unwrap();
+    for r in ["run01.txt", "run02.txt"] {
+        std::fs::copy(repo("data/clean/thruster").join(r), runs.join(r)).unwrap();
+    }
+    spacearm()
+        .args([
+            "analyze",
+            "--experiment",
+            "2dof",
+            "--params",
+            "params/abv.toml",
+            "--thrusters",
+            "3",
+            "--no-figures",
+            "--quiet",
+            "--out",
+        ])
+        .arg(tmp.path().join("out"))
+        .arg(&runs)
+        .assert()
+        .success();
+    let summary = std::fs::read_to_string(tmp.path().join("out/runs/summary.csv")).unwrap();
+    // The thruster's force reaches the calculated CM acceleration: 0.383 N / 22.097 kg.
+    let cm_x = summary.lines().find(|l| l.starts_with("run01,cm_x")).unwrap();
+    let rms_calc: f64 = cm_x.split(',').nth(5).unwrap().parse().unwrap();
+    assert!((rms_calc - 0.383 / 22.097).abs() < 1e-4, "{cm_x}");
+}
+
+#[test]
+fn broken_run_is_reported_and_skipped() {
+    let tmp = tempfile::tempdir().unwrap();
+    let runs = tmp.path().join("runs");
+    std::fs::create_dir(&runs).unwrap();
+    std::fs::copy(repo("data/clean/2dof/run01.txt"), runs.join("run01.txt")).unwrap();
+    std::fs::write(runs.join("run02.txt"), "1.0\t2.0\n").unwrap();
+    let out = spacearm()
+        .args(["analyze", "--no-figures", "--quiet", "--out"])
+        .arg(tmp.path().join("out"))
+        .arg(&runs)
+        .assert()
+        .success();
+    let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert!(err.contains("run02.txt") && err.contains("line 1"), "{err}");
+    let out = spacearm()
+        .args(["analyze", "--strict", "--no-figures", "--quiet", "--out"])
+        .arg(tmp.path().join("out2"))
+        .arg(&runs)
+        .assert()
+        .failure();
+    let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert!(err.contains("--strict"), "{err}");
+}
+
+#[test]
+fn empty_folder_is_a_clear_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = spacearm()
+        .args(["analyze", "--quiet", "--out"])
+        .arg(tmp.path().join("o"))
+        .arg(tmp.path())
+        .assert()
+        .failure();
+    let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert!(err.contains(&tmp.path().display().to_string()), "{err}");
+}
+
+#[test]
+fn reproduce_writes_index_with_every_figure() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    spacearm()
+        .args(["reproduce", "--quiet", "--out"])
+        .arg(&out)
+        .assert()
+        .success();
+    let index = std::fs::read_to_string(out.join("index.html")).unwrap();
+    for n in [
+        "Figure 4.3",
+        "Figure 4.4",
+        "Figure 4.5",
+        "Figure 4.6",
+        "Figure 4.7",
+        "Figure 4.8",
+        "Figure 4.9",
+        "Figure 4.10",
+        "Figure 4.11",
+        "Figure 4.12",
+        "Figure 4.12(b)",
+        "Figure 4.13",
+        "Figure 4.14",
+        "Table 3.3",
+        "Table 3.4",
+        "Table 3.5",
+    ] {
+        assert!(index.contains(n), "index.html lacks {n}");
+    }
+    // Every image the page shows exists.
+    for part in index.split("src=\"").skip(1) {
+        let src = &part[..part.find('"').unwrap()];
+        assert!(out.join(src).exists(), "{src} missing");
+    }
+    assert!(out.join("chapter3/params.json").exists());
+}
+
+#[test]
+fn help_has_examples() {
+    for cmd in ["analyze", "reproduce", "simulate"] {
+        let out = spacearm().args([cmd, "--help"]).assert().success();
+        assert!(
+            String::from_utf8(out.get_output().stdout.clone())
+                .unwrap()
+                .contains("Examples"),
+            "{cmd}"
+        );
+    }
+}
