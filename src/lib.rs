@@ -19,6 +19,7 @@
 pub mod analysis;
 pub mod audit;
 pub mod effects;
+pub mod integrate;
 pub mod io;
 pub mod math;
 pub mod model;

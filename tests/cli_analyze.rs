@@ -168,3 +168,47 @@ fn help_has_examples() {
         );
     }
 }
+
+#[test]
+fn integrate_writes_figures_tables_and_verdict() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = spacearm()
+        .args(["integrate", "data/1dof", "--quiet", "--out"])
+        .arg(tmp.path())
+        .assert()
+        .success();
+    let stdout = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(stdout.contains("reproduce the motion"), "{stdout}");
+    let d = tmp.path().join("1dof");
+    for f in [
+        "summary.csv",
+        "summary.md",
+        "summary.json",
+        "run01.csv",
+        "base_position_pd.png",
+        "base_orientation_fitted.svg",
+        "joint_position_measured.png",
+    ] {
+        assert!(d.join(f).exists(), "missing {f}");
+    }
+    let csv = std::fs::read_to_string(d.join("run01.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().contains("vision_filled"));
+}
+
+#[test]
+fn same_named_folders_get_distinct_outputs() {
+    let tmp = tempfile::tempdir().unwrap();
+    spacearm()
+        .args([
+            "analyze",
+            "data/2dof",
+            "data/clean/2dof",
+            "--no-figures",
+            "--quiet",
+            "--out",
+        ])
+        .arg(tmp.path())
+        .assert()
+        .success();
+    assert!(tmp.path().join("data-2dof/summary.csv").exists() && tmp.path().join("clean-2dof/summary.csv").exists());
+}

@@ -89,15 +89,12 @@ pub fn analyze_dirs(
     }
     let pb = progress::bar(total as u64, runs.quiet, "analysing");
     let mut done = Vec::new();
-    for dir in &runs.dirs {
+    let names = super::runs_args::dest_names(&runs.dirs);
+    for (dir, name) in runs.dirs.iter().zip(names) {
         let fa = analyze_folder(dir, &overrides, &default_params, opt, runs.strict, &|| pb.inc(1))?;
         for (p, e) in &fa.failures {
             pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
         }
-        let name = dir
-            .file_name()
-            .map(|s| s.to_string_lossy().to_string())
-            .unwrap_or_else(|| "runs".into());
         let dest = out.join(name);
         write_outputs(&fa, &dest, formats, figures)?;
         done.push((fa, dest));

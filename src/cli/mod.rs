@@ -2,6 +2,7 @@
 //! clap arguments into calls on the library.
 
 mod analyze_cmd;
+mod integrate_cmd;
 mod params_cmd;
 mod progress;
 mod reproduce_cmd;
@@ -34,6 +35,8 @@ pub enum Command {
     Reproduce(reproduce_cmd::ReproduceArgs),
     /// Chapter-4 analysis of folders of runs: observed against calculated accelerations, tables and figures.
     Analyze(analyze_cmd::AnalyzeArgs),
+    /// The alternate analysis (§4.6): integrate the equations of motion against the recorded positions, with measured, PD or fitted torques.
+    Integrate(integrate_cmd::IntegrateArgs),
     /// Simulate runs of an experiment with realistic sensors and optional unmodelled effects, written as Data.txt files.
     Simulate(simulate_cmd::SimulateArgs),
 }
@@ -45,6 +48,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate(a) => simulate_cmd::run(a),
         Command::Analyze(a) => analyze_cmd::run(a),
         Command::Reproduce(a) => reproduce_cmd::run(a),
+        Command::Integrate(a) => integrate_cmd::run(a),
     }
 }
 

@@ -1,11 +1,12 @@
 //! `spacearm reproduce`: the main job.
 
-use super::{analyze_cmd, progress, resolve_default};
+use super::{analyze_cmd, integrate_cmd, progress, resolve_default};
 use anyhow::Context;
 use clap::Args;
 use spacearm::analysis::AnalysisOptions;
 use spacearm::analysis::folder::analyze_folder;
 use spacearm::audit::{self, Published};
+use spacearm::integrate::folder::{Settings, integrate_folder};
 use spacearm::io::atomic_write;
 use spacearm::params::Params;
 use spacearm::plot::{Format, chapter4};
@@ -16,7 +17,7 @@ use std::path::PathBuf;
 /// Arguments of `spacearm reproduce`.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  spacearm reproduce                 everything into out/, then open out/index.html\n  spacearm reproduce --out /tmp/r\n\nFrom the bundled recordings (data/1dof, data/2dof, data/thruster) and\nparams/abv.toml it regenerates the thesis's chapter-3 tables (the same\ncode as `spacearm params`) and chapter-4 figures 4.3-4.14 (the same code as\n`spacearm analyze`), and writes index.html with every table and figure,\ncaptioned with the thesis number it stands for and the key numbers.\nThe output folder is replaced as a whole, only once everything succeeded."
+    after_help = "Examples:\n  spacearm reproduce                 everything into out/, then open out/index.html\n  spacearm reproduce --out /tmp/r\n\nFrom the bundled recordings (data/1dof, data/2dof, data/thruster) and\nparams/abv.toml it regenerates the thesis's chapter-3 tables (the same\ncode as `spacearm params`) chapter-4 figures 4.3-4.14 (the same code as\n`spacearm analyze`) and the alternate analysis of §4.6 with figures 4.15-4.20\n(the same code as `spacearm integrate`), and writes index.html with every table and figure,\ncaptioned with the thesis number it stands for and the key numbers.\nThe output folder is replaced as a whole, only once everything succeeded."
 )]
 pub struct ReproduceArgs {
     /// Output folder (replaced).
@@ -52,7 +53,7 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
             .with_context(|| format!("the bundled data {} is missing", data.join(e).display()))?
             .len();
     }
-    let pb = progress::bar(total as u64, a.quiet, "reproducing");
+    let pb = progress::bar(2 * total as u64, a.quiet, "reproducing");
     let mut lines = Vec::new();
     spacearm::io::build_dir_atomically(&a.out, |tmp| {
         let mut page = Page {
@@ -88,6 +89,19 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
             let figs = chapter4::figures(&fa);
             page.sections.push(report::chapter4::section(&fa, &figs, &format!("chapter4/{e}"), e));
             lines.push(format!("chapter 4, {}: {} runs, {} figures", fa.title(), fa.runs.len(), figs.len()));
+        }
+        // §4.6, the alternate analysis.
+        let settings = Settings::default();
+        for e in EXPERIMENTS {
+            let dir = data.join(e);
+            let fi = integrate_folder(&dir, &overrides, &params_path, &settings, true, &|| pb.inc(1))?;
+            let dest = tmp.join("alternate").join(e);
+            integrate_cmd::write_outputs(&fi, &dest, &formats, true)?;
+            let figs = spacearm::plot::alternate::figures(&fi);
+            let heading = format!("§4.6 alternate analysis: {}", spacearm::analysis::folder::experiment_label(&fi.experiment));
+            page.sections.push(report::alternate::section(&fi, &figs, &format!("alternate/{e}"), &format!("alternate-{e}"), &heading));
+            let v = spacearm::integrate::output::verdict(&fi);
+            lines.push(format!("§4.6, {}: {}", fi.dir.display(), v.first().cloned().unwrap_or_default()));
         }
         atomic_write(&tmp.join("index.html"), report::render(&page).as_bytes())?;
         Ok(())

@@ -90,9 +90,46 @@ impl RunsArgs {
     }
 }
 
+/// Output subfolder names for the input folders: the last path component,
+/// or the last two joined by `-` where two inputs share a last component
+/// (`data/2dof` and `data/clean/2dof` → `2dof` and `clean-2dof`).
+pub fn dest_names(dirs: &[PathBuf]) -> Vec<String> {
+    let last = |p: &PathBuf| {
+        p.file_name()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| "runs".into())
+    };
+    let two = |p: &PathBuf| {
+        let parent = p
+            .parent()
+            .and_then(|q| q.file_name())
+            .map(|s| s.to_string_lossy().to_string());
+        match parent {
+            Some(pp) if !pp.is_empty() && pp != "." => format!("{pp}-{}", last(p)),
+            _ => last(p),
+        }
+    };
+    dirs.iter()
+        .map(|d| {
+            let clash = dirs.iter().filter(|o| last(o) == last(d)).count() > 1;
+            if clash { two(d) } else { last(d) }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn dest_names_disambiguate() {
+        let d = dest_names(&[
+            PathBuf::from("data/2dof"),
+            PathBuf::from("data/clean/2dof"),
+            PathBuf::from("x/1dof"),
+        ]);
+        assert_eq!(d, vec!["data-2dof", "clean-2dof", "1dof"]);
+    }
 
     #[test]
     fn lock_specs_parse() {

@@ -5,6 +5,7 @@
 //! One file per figure family: [`chapter4`] (the observed-vs-calculated
 //! figures 4.3–4.14) and, as later analyses land, their own files.
 
+pub mod alternate;
 pub mod chapter4;
 
 use anyhow::Context;

@@ -2,6 +2,7 @@
 //! the reports of later analyses): a page of sections, each a list of
 //! blocks (paragraphs, tables, figures with captions).
 
+pub mod alternate;
 pub mod chapter3;
 pub mod chapter4;
 

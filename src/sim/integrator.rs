@@ -160,13 +160,32 @@ fn norm(n: usize, e: &V, y0: &V, y1: &V, tol: &Tolerances) -> f64 {
 ///
 /// `f(t, y, dy)` writes dy; its slices have the state's length.
 pub fn integrate<F, S>(
+    f: F,
+    t0: f64,
+    y: &mut [f64],
+    t_end: f64,
+    tol: &Tolerances,
+    on_step: S,
+) -> Result<Stats, IntegrationError>
+where
+    F: FnMut(f64, &[f64], &mut [f64]),
+    S: FnMut(&Step),
+{
+    integrate_from(f, t0, y, t_end, tol, None, on_step).map(|(s, _)| s)
+}
+
+/// As [`integrate`], starting with step `h0` when given (for a sequence of
+/// short segments, each continuing with the step the previous one ended
+/// with); also returns the step size it would take next.
+pub fn integrate_from<F, S>(
     mut f: F,
     t0: f64,
     y: &mut [f64],
     t_end: f64,
     tol: &Tolerances,
+    h0: Option<f64>,
     mut on_step: S,
-) -> Result<Stats, IntegrationError>
+) -> Result<(Stats, f64), IntegrationError>
 where
     F: FnMut(f64, &[f64], &mut [f64]),
     S: FnMut(&Step),
@@ -175,7 +194,7 @@ where
     assert!(n <= MAX_STATE, "state of {n} entries exceeds {MAX_STATE}");
     let mut stats = Stats::default();
     if t_end <= t0 {
-        return Ok(stats);
+        return Ok((stats, h0.unwrap_or(0.0)));
     }
     let mut y0: V = [0.0; MAX_STATE];
     y0[..n].copy_from_slice(y);
@@ -195,9 +214,11 @@ where
     f(t0, &y0[..n], &mut k1[..n]);
     stats.evals += 1;
 
-    // Initial step (Hairer's hinit).
+    // Initial step (Hairer's hinit), unless the caller knows one.
     let span = t_end - t0;
-    let mut h = {
+    let mut h = if let Some(h0) = h0.filter(|h| *h > 0.0 && h.is_finite()) {
+        h0.min(tol.h_max)
+    } else {
         let sc = |i: usize| tol.atol + tol.rtol * y0[i].abs();
         let d0 = (0..n).map(|i| (y0[i] / sc(i)).powi(2)).sum::<f64>().sqrt() / (n as f64).sqrt();
         let d1 = (0..n).map(|i| (k1[i] / sc(i)).powi(2)).sum::<f64>().sqrt() / (n as f64).sqrt();
@@ -219,6 +240,8 @@ where
 
     let mut t = t0;
     let mut reject = false;
+    #[allow(unused_assignments)] // every path out of the loop accepts a step first
+    let mut next_h = h;
     loop {
         if stats.accepted + stats.rejected >= tol.max_steps {
             return Err(IntegrationError::TooManySteps { max: tol.max_steps, t });
@@ -263,6 +286,12 @@ where
             continue;
         }
         if e <= 1.0 {
+            let mut fac = 0.9 * e.max(1e-10).powf(-0.2);
+            fac = fac.clamp(0.2, 10.0);
+            if reject {
+                fac = fac.min(1.0);
+            }
+            next_h = (h * fac).min(tol.h_max);
             // Accept; build the continuous extension.
             let mut step = Step {
                 n,
@@ -291,13 +320,8 @@ where
             if last {
                 break;
             }
-            let mut fac = 0.9 * e.max(1e-10).powf(-0.2);
-            fac = fac.clamp(0.2, 10.0);
-            if reject {
-                fac = fac.min(1.0);
-            }
             reject = false;
-            h = (h * fac).min(tol.h_max);
+            h = next_h;
         } else {
             stats.rejected += 1;
             reject = true;
@@ -305,7 +329,7 @@ where
         }
     }
     y.copy_from_slice(&y0[..n]);
-    Ok(stats)
+    Ok((stats, next_h))
 }
 
 /// Integrate and sample the solution at the sorted times `at` (all within

@@ -1,0 +1,134 @@
+//! `spacearm integrate`.
+
+use super::runs_args::RunsArgs;
+use super::{progress, resolve_default};
+use anyhow::Context;
+use clap::Args;
+use spacearm::integrate::folder::{Choice, FolderIntegration, Settings, integrate_folder};
+use spacearm::integrate::{IntegrateOptions, PdVariant, output};
+use spacearm::plot::{self, Format};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `spacearm integrate`.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  spacearm integrate data/2dof\n  spacearm integrate data/1dof --torque pd --pd-variant printed\n  spacearm integrate my-runs/ --experiment 2dof --torque measured,fitted --span 0.5\n\nThe thesis's alternate analysis (§4.6): integrate the equations of motion from\nthe state just before the maneuver (a least-squares line over --span seconds\nbefore line 101, evaluated at t = 0) with Dormand-Prince 5(4), and compare the\nintegrated base position, attitude and joint angles with the recorded ones.\n\nTorques (--torque, default all three):\n  measured  recorded current × k_τ, linearly interpolated between lines; the\n            report also fits one scale factor on them (> 1: they read low)\n  pd        the thesis's law τ1 = -7 q̇1 - 125 (q1 - q1ss), τ2 = -8 q̇2 - 80 (q2 - q2ss),\n            q_ss the recording's steady state. The thesis prints q̇1 in τ2,\n            probably a typo: --pd-variant printed uses it; the default\n            (corrected) damps joint 2 with its own rate, as a joint PD does\n  fitted    PD gains per joint fitted by least squares on the recorded joint\n            angles, with a torque limit when the BIC says the data saturates,\n            each with its one-sigma uncertainty\n\nVision dropouts are filled by linear interpolation for the plots and the\ncomparison only (CSV column vision_filled marks them).\nOutputs, per folder in OUT/<folder name>/: <run>.csv, summary.csv,\nsummary.md, summary.json, figures base_position_<torque>,\nbase_orientation_<torque>, joint_position_<torque> (PNG and SVG)."
+)]
+pub struct IntegrateArgs {
+    /// Runs to read.
+    #[command(flatten)]
+    pub runs: RunsArgs,
+    /// Output folder; each input folder gets a subfolder of its name.
+    #[arg(long, default_value = "out/integrate", value_name = "OUT")]
+    pub out: PathBuf,
+    /// Torque choices.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Choice::Measured, Choice::Pd, Choice::Fitted])]
+    pub torque: Vec<Choice>,
+    /// Span before line 101 averaged for the initial state (s).
+    #[arg(long, default_value_t = 0.3)]
+    pub span: f64,
+    /// The thesis PD gains as kd1,kp1,kd2,kp2[,…].
+    #[arg(long, value_delimiter = ',', value_name = "GAINS", default_values_t = [7.0, 125.0, 8.0, 80.0])]
+    pub pd_gains: Vec<f64>,
+    /// Which printed τ₂: corrected (q̇₂, default) or printed (q̇₁).
+    #[arg(long, value_enum, default_value_t = PdVariant::Corrected)]
+    pub pd_variant: PdVariant,
+    /// Integrator relative tolerance.
+    #[arg(long, default_value_t = 1e-8)]
+    pub rtol: f64,
+    /// Integrator absolute tolerance.
+    #[arg(long, default_value_t = 1e-10)]
+    pub atol: f64,
+    /// Figure formats.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Format::Png, Format::Svg])]
+    pub format: Vec<Format>,
+    /// Skip the figures.
+    #[arg(long)]
+    pub no_figures: bool,
+}
+
+/// The settings the flags select.
+pub fn settings(a: &IntegrateArgs) -> anyhow::Result<Settings> {
+    anyhow::ensure!(a.span > 0.0, "--span must be positive");
+    anyhow::ensure!(
+        a.pd_gains.len() >= 2 && a.pd_gains.len() % 2 == 0,
+        "--pd-gains takes pairs kd,kp per joint"
+    );
+    anyhow::ensure!(a.rtol > 0.0 && a.atol > 0.0, "--rtol and --atol must be positive");
+    Ok(Settings {
+        options: IntegrateOptions {
+            span: a.span,
+            rtol: a.rtol,
+            atol: a.atol,
+            ..Default::default()
+        },
+        choices: a.torque.clone(),
+        pd_gains: a.pd_gains.chunks(2).map(|c| (c[0], c[1])).collect(),
+        pd_variant: a.pd_variant,
+    })
+}
+
+/// Integrate each folder and write its outputs.
+pub fn integrate_dirs(
+    runs: &RunsArgs,
+    out: &Path,
+    s: &Settings,
+    formats: &[Format],
+    figures: bool,
+) -> anyhow::Result<Vec<(FolderIntegration, PathBuf)>> {
+    let overrides = runs.overrides()?;
+    let default_params = resolve_default(Path::new("params/abv.toml"));
+    let total: usize = runs
+        .dirs
+        .iter()
+        .map(|d| spacearm::recording::list_runs(d).map(|v| v.len()).unwrap_or(0))
+        .sum();
+    let pb = progress::bar(total as u64, runs.quiet, "integrating");
+    let mut done = Vec::new();
+    let names = super::runs_args::dest_names(&runs.dirs);
+    for (dir, name) in runs.dirs.iter().zip(names) {
+        let fi = integrate_folder(dir, &overrides, &default_params, s, runs.strict, &|| pb.inc(1))?;
+        for (p, e) in &fi.failures {
+            pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
+        }
+        let dest = out.join(name);
+        write_outputs(&fi, &dest, formats, figures)?;
+        done.push((fi, dest));
+    }
+    pb.finish_and_clear();
+    Ok(done)
+}
+
+/// Tables and figures of one folder.
+pub fn write_outputs(fi: &FolderIntegration, dest: &Path, formats: &[Format], figures: bool) -> anyhow::Result<()> {
+    let title = spacearm::analysis::folder::experiment_label(&fi.experiment);
+    output::write_tables(dest, &format!("{title} ({})", fi.dir.display()), fi)
+        .with_context(|| format!("cannot write the tables to {}", dest.display()))?;
+    if figures {
+        use rayon::prelude::*;
+        plot::alternate::figures(fi)
+            .par_iter()
+            .map(|f| plot::render(&f.figure, dest, formats).map(|_| ()))
+            .collect::<anyhow::Result<Vec<()>>>()?;
+    }
+    Ok(())
+}
+
+/// Run it.
+pub fn run(a: IntegrateArgs) -> anyhow::Result<()> {
+    let s = settings(&a)?;
+    for (fi, dest) in integrate_dirs(&a.runs, &a.out, &s, &a.format, !a.no_figures)? {
+        println!(
+            "{} ({}): {} run(s) integrated, {} skipped → {}",
+            spacearm::analysis::folder::experiment_label(&fi.experiment),
+            fi.dir.display(),
+            fi.runs.len(),
+            fi.failures.len(),
+            dest.display()
+        );
+        for v in output::verdict(&fi) {
+            println!("  {v}");
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,59 @@
+//! The alternate-analysis section of a report (thesis §4.6, figs 4.15–4.20).
+
+use super::{Block, Section};
+use crate::integrate::folder::FolderIntegration;
+use crate::integrate::output::verdict;
+use crate::plot::chapter4::Numbered;
+
+/// One section per integrated folder. `rel` is its path relative to the page.
+pub fn section(f: &FolderIntegration, figures: &[Numbered], rel: &str, id: &str, heading: &str) -> Section {
+    let mut blocks: Vec<Block> = verdict(f).into_iter().map(Block::Paragraph).collect();
+    blocks.push(Block::Links(vec![
+        ("summary (Markdown)".into(), format!("{rel}/summary.md")),
+        ("summary (CSV)".into(), format!("{rel}/summary.csv")),
+        ("summary (JSON)".into(), format!("{rel}/summary.json")),
+    ]));
+    let choices: Vec<String> = f
+        .runs
+        .first()
+        .map(|r| r.results.iter().map(|c| c.choice.name().to_string()).collect())
+        .unwrap_or_default();
+    let mut header = vec!["run".to_string()];
+    header.extend(choices.iter().map(|c| format!("{c}: joints RMS (rad)")));
+    header.push("noise explains (rad)".into());
+    blocks.push(Block::Paragraph("Torque choices compared on every run (the thesis's finding was that the measured torques did not reproduce the motion while a PD law did):".into()));
+    blocks.push(Block::Table {
+        header,
+        rows: f
+            .runs
+            .iter()
+            .map(|r| {
+                let mut row = vec![r.name.clone()];
+                row.extend(r.results.iter().map(|c| format!("{:.4}", c.rms_joints)));
+                row.push(
+                    r.noise_envelope
+                        .map(|e| format!("{e:.4}"))
+                        .unwrap_or_else(|| "—".into()),
+                );
+                row
+            })
+            .collect(),
+    });
+    for fig in figures {
+        let number = if fig.thesis.is_empty() {
+            String::new()
+        } else {
+            format!("Figure {}: ", fig.thesis)
+        };
+        blocks.push(Block::Figure {
+            src: format!("{rel}/{}.png", fig.figure.stem),
+            caption: format!("{number}{}", fig.caption),
+            links: vec![("SVG".into(), format!("{rel}/{}.svg", fig.figure.stem))],
+        });
+    }
+    Section {
+        id: id.into(),
+        heading: heading.into(),
+        blocks,
+    }
+}
