@@ -10,7 +10,13 @@
 //! * [`params`]: vehicle parameter files (TOML), validated;
 //! * [`model`]: the chapter-3 model: barycentric vectors, H⁺, C⁺, J⁺,
 //!   forward and inverse dynamics, for any planar chain;
-//! * [`audit`]: the chapter-3 tables and their internal consistency.
+//! * [`audit`]: the chapter-3 tables and their internal consistency;
+//! * [`recording`]: reading and writing runs, column maps, experiments;
+//! * [`signal`], [`analysis`]: the chapter-4 observed-vs-calculated analysis;
+//! * [`integrate`]: the alternate analysis of §4.6;
+//! * [`sim`], [`effects`]: the simulator and the vocabulary of unmodelled effects;
+//! * [`sweep`]: batch comparison of parameter variants;
+//! * [`plot`], [`report`]: figures and HTML reports.
 #![warn(missing_docs)]
 // Numerical loops index several arrays by the same thesis subscript (D_ij, v_ik);
 // iterator chains would hide the formulas.
@@ -30,3 +36,4 @@ pub mod report;
 pub mod rng;
 pub mod signal;
 pub mod sim;
+pub mod sweep;

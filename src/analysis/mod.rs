@@ -25,6 +25,7 @@
 
 pub mod folder;
 pub mod output;
+pub mod prepared;
 pub mod stats;
 
 use crate::math::{Vec2, unwrap_angles};

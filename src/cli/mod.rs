@@ -8,6 +8,7 @@ mod progress;
 mod reproduce_cmd;
 mod runs_args;
 mod simulate_cmd;
+mod sweep_cmd;
 
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -37,6 +38,8 @@ pub enum Command {
     Analyze(analyze_cmd::AnalyzeArgs),
     /// The alternate analysis (§4.6): integrate the equations of motion against the recorded positions, with measured, PD or fitted torques.
     Integrate(integrate_cmd::IntegrateArgs),
+    /// Batch-compare parameter variants (named, grids, Monte Carlo) on folders of runs.
+    Sweep(sweep_cmd::SweepArgs),
     /// Simulate runs of an experiment with realistic sensors and optional unmodelled effects, written as Data.txt files.
     Simulate(simulate_cmd::SimulateArgs),
 }
@@ -49,6 +52,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Analyze(a) => analyze_cmd::run(a),
         Command::Reproduce(a) => reproduce_cmd::run(a),
         Command::Integrate(a) => integrate_cmd::run(a),
+        Command::Sweep(a) => sweep_cmd::run(a),
     }
 }
 

@@ -7,6 +7,7 @@
 
 pub mod alternate;
 pub mod chapter4;
+pub mod sweep;
 
 use anyhow::Context;
 use plotters::coord::Shift;
@@ -92,7 +93,7 @@ impl Format {
 
 static FONT: Once = Once::new();
 
-fn register_font() {
+pub(crate) fn register_font() {
     FONT.call_once(|| {
         // DejaVu Sans (free licence, src/plot/DejaVuSans-LICENSE.txt) is
         // bundled so that PNGs render the same on any machine.

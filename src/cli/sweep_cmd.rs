@@ -1,0 +1,140 @@
+//! `spacearm sweep`: batch-compare parameter variants on folders of runs.
+
+use super::runs_args::RunsArgs;
+use super::{progress, resolve_default};
+use anyhow::Context;
+use clap::Args;
+use spacearm::analysis::AnalysisOptions;
+use spacearm::integrate::IntegrateOptions;
+use spacearm::integrate::folder::Choice;
+use spacearm::plot::Format;
+use spacearm::sweep::variants::VariantsFile;
+use spacearm::sweep::{self, Level, SweepOptions, data, output, score};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `spacearm sweep`.
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  spacearm sweep data/2dof --variants params/variants-thesis.toml\n  spacearm sweep data/1dof data/2dof data/thruster --variants params/variants-grid-example.toml --out out/grid\n  spacearm sweep data/* --variants params/variants-mc-10k.toml --level accel --threads 2\n  spacearm sweep my-runs/ --experiment 2dof --variants my-variants.toml --torque measured\n\nEach variant (named overrides, grid points, Monte Carlo draws; the file's format\nis in params/variants-thesis.toml and params/variants-grid-example.toml) is\napplied to each folder's parameter file through the same override and\nvalidation as a parameter file, then scored on every run:\n\n  accel     the chapter-4 analysis (default options): per channel (CM x, y, θ̈, q̈)\n            the RMS difference of observed and calculated, correlation, slope\n  position  the alternate analysis (§4.6): the equations of motion integrated\n            from line 101 with the torque law fixed per run under the nominal\n            parameters (--torque, default fitted PD gains), RMS errors of base\n            x, y, attitude and joint angles\n\n--level auto (default) runs both levels up to 500 variants and the\nacceleration level alone above (the position level costs ~0.5 ms per run and\nvariant).\n\nScore: per run and channel, the variant's RMS error over the nominal's; per run\nthe mean over channels ((1 - w)·accel + w·position, w = --position-weight);\nthe variant's score is the mean over runs. Nominal = 1, lower is better.\n\nOutputs in OUT (replaced atomically): results.csv (every variant × run ×\nchannel), variants.csv, summary.md, summary.html, summary.json, and figures\n(PNG and SVG): grid-<k>-<name> (score against the grid's parameter), tornado\n(Monte Carlo sensitivities), best-vs-nominal (thesis style)."
+)]
+pub struct SweepArgs {
+    /// Runs to read.
+    #[command(flatten)]
+    pub runs: RunsArgs,
+    /// The variants file (TOML: [[variant]], [[grid]], [monte_carlo]).
+    #[arg(long, value_name = "FILE")]
+    pub variants: PathBuf,
+    /// Output folder (replaced).
+    #[arg(long, default_value = "out/sweep", value_name = "OUT")]
+    pub out: PathBuf,
+    /// Levels to score: auto, accel, position, both.
+    #[arg(long, value_enum, default_value_t = Level::Auto)]
+    pub level: Level,
+    /// Torque law of the position level, fixed per run under the nominal parameters: fitted (PD gains fitted by least squares), pd (the thesis's PD law), measured (recorded currents × k_τ).
+    #[arg(long, value_enum, default_value_t = Choice::Fitted)]
+    pub torque: Choice,
+    /// Weight w of the position level in the score when both levels run (0..1).
+    #[arg(long, default_value_t = 0.5, value_name = "W")]
+    pub position_weight: f64,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Figure formats.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Format::Png, Format::Svg])]
+    pub format: Vec<Format>,
+    /// Skip the figures.
+    #[arg(long)]
+    pub no_figures: bool,
+}
+
+/// Run it.
+pub fn run(a: SweepArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        (0.0..=1.0).contains(&a.position_weight),
+        "--position-weight {}: expected a number from 0 to 1",
+        a.position_weight
+    );
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = a.threads {
+        anyhow::ensure!(n >= 1, "--threads must be at least 1");
+        builder = builder.num_threads(n);
+    }
+    let pool = builder.build().context("cannot start the worker threads")?;
+    pool.install(|| sweep_dirs(&a))
+}
+
+fn sweep_dirs(a: &SweepArgs) -> anyhow::Result<()> {
+    let start = Instant::now();
+    let quiet = a.runs.quiet;
+    // Syntax first, so that a typo in the variants file is reported before any reading.
+    let file = VariantsFile::load(&a.variants)?;
+    let overrides = a.runs.overrides()?;
+    let default_params = resolve_default(Path::new("params/abv.toml"));
+    let total: usize = a
+        .runs
+        .dirs
+        .iter()
+        .map(|d| spacearm::recording::list_runs(d).map(|v| v.len()).unwrap_or(0))
+        .sum();
+    let pb = progress::bar(total as u64, quiet, "reading");
+    let mut data = data::load(
+        &a.runs.dirs,
+        &overrides,
+        &default_params,
+        &AnalysisOptions::default(),
+        a.runs.strict,
+        &|| pb.inc(1),
+    )?;
+    pb.finish_and_clear();
+    for f in &data.folders {
+        for (p, e) in &f.failures {
+            eprintln!("warning: skipped {}: {e}", p.display());
+        }
+    }
+    let reference = &data.params[0];
+    let set = file.expand(&reference.table, &reference.path)?;
+    let (accel, position) = a.level.resolve(set.variants.len());
+    if a.level == Level::Auto && !position && !quiet {
+        eprintln!(
+            "note: {} variants: the position level is left out above {} (give --level both to include it)",
+            set.variants.len(),
+            sweep::AUTO_POSITION_LIMIT
+        );
+    }
+    let pb = progress::bar(set.variants.len() as u64, quiet, "validating");
+    let params = sweep::validate(&set, &data, &|| pb.inc(1))?;
+    pb.finish_and_clear();
+    if position {
+        let pb = progress::bar(data.runs.len() as u64, quiet, "torque law");
+        let failures = data.prepare_position(a.torque, &IntegrateOptions::default(), &|| pb.inc(1));
+        pb.finish_and_clear();
+        for (run, e) in failures {
+            eprintln!("warning: {run}: no position level: {e}");
+        }
+    }
+    let opts = SweepOptions {
+        accel,
+        position,
+        torque: a.torque,
+        position_weight: a.position_weight,
+        integrate: IntegrateOptions::default(),
+    };
+    let pb = progress::bar(set.variants.len() as u64, quiet, "sweeping");
+    let res = sweep::run(&set, &params, &data, &opts, &|| pb.inc(1));
+    pb.finish_and_clear();
+    let scores = score::score(&set, &data, &res);
+    let summary = output::write_all(&a.out, &set, &data, &params, &res, &scores, &a.format, !a.no_figures)?;
+    println!(
+        "{} variants × {} runs ({}) in {:.2} s → {}",
+        summary.n_variants,
+        summary.runs,
+        summary.levels,
+        start.elapsed().as_secs_f64(),
+        a.out.display()
+    );
+    for v in &summary.verdict {
+        println!("  {v}");
+    }
+    Ok(())
+}
