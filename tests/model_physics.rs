@@ -280,3 +280,58 @@ fn inverse_dynamics_inverts_forward() {
         }
     }
 }
+
+/// Lagrange's equations in momentum form: p = H⁺u̇ and ∂T/∂q from the
+/// workspace equal ∂T/∂u̇ and ∂T/∂u of the independent direct-kinematics
+/// Lagrangian, and dp/dt = Q + ∂T/∂q holds along the forward dynamics.
+#[test]
+fn momentum_form_matches_lagrangian() {
+    for &n in &[1usize, 2, 3, 5] {
+        let params = random_chain(n, 900 + n as u64);
+        let model = Model::new(&params, &Assembly::default()).unwrap();
+        let direct = Direct::from_params(&params);
+        let mut r = Rng::new(4);
+        let mut ws = Workspace::new();
+        for _ in 0..5 {
+            let (u, ud) = random_state(&mut r, n);
+            ws.update(&model, &u[3..], &ud[2..]);
+            let p = ws.generalized_momentum();
+            let (h, _) = direct.h_and_hdot(&u, &ud);
+            let g = direct.dt_du(&u, &ud);
+            let kg = ws.kinetic_gradient();
+            for m in 0..=n {
+                let pl: f64 = (0..n + 3).map(|k| h[m + 2][k] * ud[k]).sum();
+                assert!((p[m] - pl).abs() < 1e-9 * (1.0 + pl.abs()), "N={n} p[{m}]");
+                assert!(
+                    (kg[m] - g[m + 2]).abs() < 1e-9 * (1.0 + g[m + 2].abs()),
+                    "N={n} dT/dq[{m}]: {} vs {}",
+                    kg[m],
+                    g[m + 2]
+                );
+            }
+            // dp/dt = τ + ∂T/∂q along the dynamics, by a central difference in time.
+            let tau: Vec<f64> = (0..n).map(|k| 0.3 * (k as f64 + 1.0)).collect();
+            let dt = 1e-6;
+            let step = |sgn: f64, ws: &mut Workspace| -> [f64; spacearm::model::MAX_BODIES] {
+                ws.update(&model, &u[3..], &ud[2..]);
+                let a = ws.forward(&model, &tau, &model.zero_force());
+                let q2: Vec<f64> = (0..n).map(|k| u[3 + k] + sgn * dt * ud[3 + k]).collect();
+                let r2: Vec<f64> = (0..=n).map(|k| ud[2 + k] + sgn * dt * a.rot[k]).collect();
+                ws.update(&model, &q2, &r2);
+                ws.generalized_momentum()
+            };
+            let pp = step(1.0, &mut ws);
+            let pm = step(-1.0, &mut ws);
+            ws.update(&model, &u[3..], &ud[2..]);
+            let kg = ws.kinetic_gradient();
+            for m in 0..=n {
+                let dpdt = (pp[m] - pm[m]) / (2.0 * dt);
+                let rhs = if m == 0 { 0.0 } else { tau[m - 1] } + kg[m];
+                assert!(
+                    (dpdt - rhs).abs() < 1e-5 * (1.0 + rhs.abs()),
+                    "N={n} m={m}: dp/dt {dpdt} vs {rhs}"
+                );
+            }
+        }
+    }
+}

@@ -197,6 +197,24 @@ pub fn analyze_run(
     rec: &Recording,
     opt: &AnalysisOptions,
 ) -> Result<RunAnalysis, AnalysisError> {
+    analyze_run_with(model, locks, thrusters, rec, opt, None)
+}
+
+/// Generalized forces beyond the nominal model, added to the calculated
+/// accelerations at each sample: `(model, workspace at the sample's state,
+/// sample index, force to add to)`. The diagnosis uses it for the effects it
+/// has found (friction, drag).
+pub type ExtraForces<'a> = &'a (dyn Fn(&Model, &Workspace, usize, &mut crate::model::GenForce) + Sync);
+
+/// [`analyze_run`] with extra generalized forces in the calculated accelerations.
+pub fn analyze_run_with(
+    model: &Model,
+    locks: &[(usize, f64)],
+    thrusters: &[u32],
+    rec: &Recording,
+    opt: &AnalysisOptions,
+    extra: Option<ExtraForces>,
+) -> Result<RunAnalysis, AnalysisError> {
     let n_full = rec.n_joints();
     let expected = model.free_joints().len() + locks.len();
     if expected != n_full {
@@ -291,6 +309,9 @@ pub fn analyze_run(
         let mut g = model.zero_force();
         if !thrusters.is_empty() {
             ws.add_thrusters(model, thrusters, rec.thrust[i] * per_thruster, &mut g);
+        }
+        if let Some(f) = extra {
+            f(model, &ws, i, &mut g);
         }
         let a = ws.forward(model, &tau[..n], &g);
         calc[0][i] = a.cm.x;

@@ -313,6 +313,21 @@ pub fn integrate_run(
     law: &TorqueLaw,
     tol: &Tolerances,
 ) -> Result<Trajectory, IntegrationError> {
+    integrate_run_with(model, p, law, tol, None)
+}
+
+/// Generalized forces beyond the nominal model during an integration:
+/// `(model, workspace at the state, state y (CM inertial), force to add to)`.
+pub type ExtraForces<'a> = &'a (dyn Fn(&Model, &Workspace, &[f64], &mut crate::model::GenForce) + Sync);
+
+/// [`integrate_run`] with extra generalized forces (the diagnosis's effects).
+pub fn integrate_run_with(
+    model: &Model,
+    p: &Prepared,
+    law: &TorqueLaw,
+    tol: &Tolerances,
+    extra: Option<ExtraForces>,
+) -> Result<Trajectory, IntegrationError> {
     let n = p.q.len();
     let d = n + 3;
     let first = COMMAND_LINE.min(p.t.len() - 1);
@@ -356,7 +371,7 @@ pub fn integrate_run(
                     }
                     TorqueLaw::Pd(pd) => pd.torque(&y[3..d], &y[d + 3..2 * d], &mut tau[..n]),
                 }
-                rhs(model, &mut ws, y, &tau[..n], &p.thrusters, thrust, dy);
+                rhs(model, &mut ws, y, &tau[..n], &p.thrusters, thrust, extra, dy);
             },
             t0,
             &mut y,
@@ -375,12 +390,25 @@ pub fn integrate_run(
 
 /// The free-floating equations of motion with joint torques and thrusters.
 #[inline]
-fn rhs(model: &Model, ws: &mut Workspace, y: &[f64], tau: &[f64], thrusters: &[u32], thrust_each: f64, dy: &mut [f64]) {
+#[allow(clippy::too_many_arguments)]
+fn rhs(
+    model: &Model,
+    ws: &mut Workspace,
+    y: &[f64],
+    tau: &[f64],
+    thrusters: &[u32],
+    thrust_each: f64,
+    extra: Option<ExtraForces>,
+    dy: &mut [f64],
+) {
     let d = model.n_dof();
     ws.update(model, &y[3..d], &y[d + 2..2 * d]);
     let mut g = model.zero_force();
     if thrust_each != 0.0 {
         ws.add_thrusters(model, thrusters, thrust_each, &mut g);
+    }
+    if let Some(f) = extra {
+        f(model, ws, y, &mut g);
     }
     let a = ws.forward(model, tau, &g);
     dy[..d].copy_from_slice(&y[d..2 * d]);

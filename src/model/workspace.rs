@@ -327,6 +327,64 @@ impl Workspace {
         c
     }
 
+    /// Generalized momentum of the rotational coordinates, p = ∂T/∂u̇ =
+    /// H_rot (θ̇, q̇) (entries 0..=n: the angular momentum about the system CM,
+    /// then one per free joint). Needs the rates set.
+    pub fn generalized_momentum(&self) -> [f64; MAX_BODIES] {
+        let nb = self.nb;
+        let mut u = [0.0; MAX_BODIES];
+        u[0] = self.omega[0];
+        for i in 1..nb {
+            u[i] = self.omega[i] - self.omega[i - 1];
+        }
+        let mut p = [0.0; MAX_BODIES];
+        for m in 0..nb {
+            for n in 0..nb {
+                p[m] += self.h[m][n] * u[n];
+            }
+        }
+        p
+    }
+
+    /// ∂T/∂q_m for m = 1..=n (entry 0, for θ, is zero: T does not depend on
+    /// θ). With D_ij a function of ψ_j − ψ_i only,
+    /// ∂T/∂q_m = Σ_{i<j, i<m≤j} ω_i ω_j d̂_ij. Lagrange's equations in
+    /// momentum form are then dp/dt = Q + ∂T/∂q, with no acceleration in them.
+    pub fn kinetic_gradient(&self) -> [f64; MAX_BODIES] {
+        let nb = self.nb;
+        let mut g = [0.0; MAX_BODIES];
+        for i in 0..nb {
+            for j in i + 1..nb {
+                let w = self.omega[i] * self.omega[j] * self.dh[i][j];
+                for gm in g.iter_mut().take(j + 1).skip(i + 1) {
+                    *gm += w;
+                }
+            }
+        }
+        g
+    }
+
+    /// ∂/∂θ̇ of [`kinetic_gradient`](Self::kinetic_gradient):
+    /// Σ_{i<j, i<m≤j} (ω_i + ω_j) d̂_ij (every ω_i contains θ̇ once).
+    pub fn kinetic_gradient_rate_sensitivity(&self) -> [f64; MAX_BODIES] {
+        let nb = self.nb;
+        let mut g = [0.0; MAX_BODIES];
+        for i in 0..nb {
+            for j in i + 1..nb {
+                let w = (self.omega[i] + self.omega[j]) * self.dh[i][j];
+                for gm in g.iter_mut().take(j + 1).skip(i + 1) {
+                    *gm += w;
+                }
+            }
+        }
+        g
+    }
+
+    /// Entry (m, n) of the rotational block of H⁺ (0 = θ, k = q_k).
+    pub fn h_rot(&self, m: usize, n: usize) -> f64 {
+        self.h[m][n]
+    }
+
     /// D_ij at the current configuration.
     pub fn dyadic(&self, i: usize, j: usize) -> f64 {
         self.d[i][j]
