@@ -791,3 +791,56 @@ fn lock_angles_are_the_median_of_the_encoder_or_the_fixed_value() {
     e.locks[0].angle = LockAngle::Fixed(-0.3);
     assert_eq!(e.lock_angles(&rec)[0].1, -0.3);
 }
+
+/// A folder that does not say what was done gets its experiment from the
+/// runs: thrust recorded → thruster, joint 2 still → 1dof, else 2dof; a
+/// folder or flag that says anything of the experiment is taken at its word.
+#[test]
+fn bare_folder_experiment_is_inferred_from_the_runs() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/clean");
+    for (exp, kind) in [
+        ("1dof", ExperimentKind::OneDof),
+        ("2dof", ExperimentKind::TwoDof),
+        ("thruster", ExperimentKind::Thruster),
+    ] {
+        let dir = exp_dir(None);
+        for name in ["run01.txt", "run02.txt"] {
+            std::fs::copy(data.join(exp).join(name), dir.path().join(name)).unwrap();
+        }
+        let e = resolve_in(dir.path(), &Default::default()).unwrap();
+        assert_eq!(e.kind, kind, "{exp}: {:?}", e.inferred);
+        assert!(e.inferred.is_some());
+        assert_eq!(
+            e,
+            resolve_in(
+                dir.path(),
+                &ExperimentOverrides {
+                    experiment: Some(kind),
+                    ..Default::default()
+                }
+            )
+            .map(|mut x| {
+                x.inferred = e.inferred.clone();
+                x
+            })
+            .unwrap()
+        );
+        // Said explicitly: no inference, even when it contradicts the runs.
+        let said = resolve_in(
+            dir.path(),
+            &ExperimentOverrides {
+                experiment: Some(ExperimentKind::Custom),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert!(said.inferred.is_none() && said.kind == ExperimentKind::Custom);
+        touch(&dir.path().join("experiment.toml"), "thrusters = []\n");
+        let file = resolve_in(dir.path(), &Default::default()).unwrap();
+        assert!(file.inferred.is_none() && file.kind == ExperimentKind::TwoDof);
+    }
+    // Nothing readable: the 2dof default, and the reading reports the problem later.
+    let empty = exp_dir(None);
+    let e = resolve_in(empty.path(), &Default::default()).unwrap();
+    assert!(e.inferred.is_none() && e.kind == ExperimentKind::TwoDof);
+}

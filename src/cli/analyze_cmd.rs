@@ -92,6 +92,9 @@ pub fn analyze_dirs(
     let names = super::runs_args::dest_names(&runs.dirs);
     for (dir, name) in runs.dirs.iter().zip(names) {
         let fa = analyze_folder(dir, &overrides, &default_params, opt, runs.strict, &|| pb.inc(1))?;
+        if let Some(n) = super::runs_args::inferred_note(dir, &fa.experiment) {
+            pb.suspend(|| eprintln!("{n}"));
+        }
         for (p, e) in &fa.failures {
             pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
         }

@@ -88,6 +88,9 @@ pub fn integrate_dirs(
     let names = super::runs_args::dest_names(&runs.dirs);
     for (dir, name) in runs.dirs.iter().zip(names) {
         let fi = integrate_folder(dir, &overrides, &default_params, s, runs.strict, &|| pb.inc(1))?;
+        if let Some(n) = super::runs_args::inferred_note(dir, &fi.experiment) {
+            pb.suspend(|| eprintln!("{n}"));
+        }
         for (p, e) in &fi.failures {
             pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
         }

@@ -143,3 +143,14 @@ mod tests {
         assert!(parse_lock("x").is_err());
     }
 }
+
+/// The note printed when a folder's experiment was inferred from its runs.
+pub fn inferred_note(dir: &std::path::Path, e: &spacearm::recording::Experiment) -> Option<String> {
+    e.inferred.as_ref().map(|why| {
+        format!(
+            "note: {}: no experiment.toml and no --experiment; taken as {} because {why} (say --experiment to be explicit)",
+            dir.display(),
+            e.kind.name()
+        )
+    })
+}

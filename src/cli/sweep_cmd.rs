@@ -88,6 +88,9 @@ fn sweep_dirs(a: &SweepArgs) -> anyhow::Result<()> {
     )?;
     pb.finish_and_clear();
     for f in &data.folders {
+        if let Some(n) = super::runs_args::inferred_note(&f.dir, &f.experiment) {
+            eprintln!("{n}");
+        }
         for (p, e) in &f.failures {
             eprintln!("warning: skipped {}: {e}", p.display());
         }

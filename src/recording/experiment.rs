@@ -16,8 +16,11 @@
 //! Every key is optional. Resolution order, later wins: the preset of the
 //! experiment (conventions.md, "Experiments"), the file's keys, the
 //! command-line flags ([`ExperimentOverrides`]). With neither a file nor
-//! flags, a folder is a `2dof` experiment with the default parameter file;
-//! a file without `experiment` is `2dof` too.
+//! flags saying what was done (the experiment, its thrusters or its locks),
+//! the experiment is inferred from the runs ([`infer_kind`]): thrust in
+//! field 8 makes it `thruster`, a joint 2 that never moves while joint 1
+//! does makes it `1dof`, anything else is `2dof`. The inference is recorded
+//! in [`Experiment::inferred`] so that commands can say so.
 
 use std::path::{Path, PathBuf};
 
@@ -198,6 +201,9 @@ pub struct Experiment {
     pub locks: Vec<LockSpec>,
     /// The layout of the run files.
     pub columns: ColumnMap,
+    /// When nothing said which experiment it is: the kind inferred from the
+    /// runs, and why.
+    pub inferred: Option<String>,
 }
 
 /// The file form of `experiment.toml`.
@@ -229,7 +235,8 @@ struct LockFile {
 
 /// Resolve the experiment of the run folder `dir`: read `dir/experiment.toml`
 /// if there is one, start from the preset of the experiment kind (flag, else
-/// file, else `2dof`), apply the file's keys, then the overrides. Paths in
+/// file, else inferred from the runs by [`infer_kind`] when neither says
+/// anything of the experiment), apply the file's keys, then the overrides. Paths in
 /// the file are relative to the file; paths in the overrides and
 /// `default_params` are used as given. The parameter file is not read.
 pub fn resolve(
@@ -247,7 +254,89 @@ pub fn resolve(
     } else {
         None
     };
-    resolve_parsed(file.as_ref(), dir, &file_path, overrides, default_params)
+    let said = |f: &Described| f.kind.is_some() || f.thrusters.is_some() || f.locks.is_some();
+    let given = overrides.experiment.is_some()
+        || overrides.thrusters.is_some()
+        || overrides.locks.is_some()
+        || file.as_ref().is_some_and(said);
+    let mut e = resolve_parsed(file.as_ref(), dir, &file_path, overrides, default_params)?;
+    if !given {
+        if let Some((kind, why)) = infer_kind(dir, &e.columns) {
+            if kind != e.kind {
+                let o = ExperimentOverrides {
+                    experiment: Some(kind),
+                    ..overrides.clone()
+                };
+                e = resolve_parsed(file.as_ref(), dir, &file_path, &o, default_params)?;
+            }
+            e.inferred = Some(why);
+        }
+    }
+    Ok(e)
+}
+
+/// Largest encoder excursion (rad) of a joint that counts as not moving:
+/// 0.5°, a few hundred counts of a 4096-count encoder geared down, far
+/// below the tens of degrees of a maneuver.
+pub const STILL_JOINT_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
+
+/// Runs read to infer the experiment.
+const INFER_RUNS: usize = 3;
+
+/// Infer which preset experiment the runs of `dir` come from, with the
+/// reason in words: thrust recorded in any run → `thruster`; joint 2 still
+/// (within [`STILL_JOINT_RAD`]) in every run while joint 1 moves → `1dof`;
+/// otherwise `2dof`. `None` when no run can be read (the command's own
+/// reading then reports why).
+pub fn infer_kind(dir: &Path, columns: &ColumnMap) -> Option<(ExperimentKind, String)> {
+    let paths = super::list_runs(dir).ok()?;
+    let runs: Vec<Recording> = paths
+        .iter()
+        .filter_map(|p| super::read_run(p, columns).ok())
+        .take(INFER_RUNS)
+        .collect();
+    let first = runs.first()?;
+    let name = |r: &Recording| {
+        r.source
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    if let Some(r) = runs
+        .iter()
+        .find(|r| r.thrust.iter().any(|f| f.is_finite() && *f != 0.0))
+    {
+        return Some((
+            ExperimentKind::Thruster,
+            format!("the thrust field is non-zero in {}", name(r)),
+        ));
+    }
+    let range = |q: &[f64]| {
+        let (lo, hi) = q
+            .iter()
+            .filter(|x| x.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+        if hi >= lo { hi - lo } else { 0.0 }
+    };
+    if first.q.len() >= 2 {
+        let still = runs.iter().all(|r| range(&r.q[1]) <= STILL_JOINT_RAD);
+        let moves = runs.iter().any(|r| range(&r.q[0]) > 10.0 * STILL_JOINT_RAD);
+        if still && moves {
+            let worst = runs.iter().map(|r| range(&r.q[1])).fold(0.0, f64::max);
+            return Some((
+                ExperimentKind::OneDof,
+                format!(
+                    "joint 2 stays within {:.2}° in {} run(s) while joint 1 moves, and no thrust is recorded",
+                    worst.to_degrees(),
+                    runs.len()
+                ),
+            ));
+        }
+    }
+    Some((
+        ExperimentKind::TwoDof,
+        "the joints move and no thrust is recorded".to_string(),
+    ))
 }
 
 /// The typed content of an `experiment.toml` after checking its values.
@@ -484,6 +573,7 @@ fn resolve_parsed(
         thrusters,
         locks,
         columns,
+        inferred: None,
     })
 }
 
