@@ -16,6 +16,7 @@
 //! * [`integrate`]: the alternate analysis of §4.6;
 //! * [`sim`], [`effects`]: the simulator and the vocabulary of unmodelled effects;
 //! * [`sweep`]: batch comparison of parameter variants;
+//! * [`diagnose`]: finding the missing physics;
 //! * [`plot`], [`report`]: figures and HTML reports.
 #![warn(missing_docs)]
 // Numerical loops index several arrays by the same thesis subscript (D_ij, v_ik);
@@ -24,6 +25,7 @@
 
 pub mod analysis;
 pub mod audit;
+pub mod diagnose;
 pub mod effects;
 pub mod integrate;
 pub mod io;

@@ -1,6 +1,6 @@
 //! `spacearm analyze`.
 
-use super::runs_args::RunsArgs;
+use super::runs_args::{FigureArgs, RunsArgs};
 use super::{progress, resolve_default};
 use anyhow::Context;
 use clap::Args;
@@ -37,12 +37,9 @@ pub struct AnalyzeArgs {
     /// Use the base CM instead of the IMU's mounting point for the accelerometer (as the thesis did).
     #[arg(long)]
     pub no_lever_arm: bool,
-    /// Figure formats.
-    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Format::Png, Format::Svg])]
-    pub format: Vec<Format>,
-    /// Skip the figures.
-    #[arg(long)]
-    pub no_figures: bool,
+    /// Figures.
+    #[command(flatten)]
+    pub figures: FigureArgs,
 }
 
 /// The analysis options the flags select.
@@ -83,10 +80,7 @@ pub fn analyze_dirs(
 ) -> anyhow::Result<Vec<(FolderAnalysis, PathBuf)>> {
     let overrides = runs.overrides()?;
     let default_params = resolve_default(Path::new("params/abv.toml"));
-    let mut total = 0;
-    for d in &runs.dirs {
-        total += spacearm::recording::list_runs(d).map(|v| v.len()).unwrap_or(0);
-    }
+    let total = runs.run_count();
     let pb = progress::bar(total as u64, runs.quiet, "analysing");
     let mut done = Vec::new();
     let names = super::runs_args::dest_names(&runs.dirs);
@@ -162,7 +156,7 @@ pub fn print_summary(fa: &FolderAnalysis, dest: &Path) {
 /// Run it.
 pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
     let opt = options(&a)?;
-    let done = analyze_dirs(&a.runs, &a.out, &opt, &a.format, !a.no_figures)?;
+    let done = analyze_dirs(&a.runs, &a.out, &opt, &a.figures.format, !a.figures.no_figures)?;
     for (fa, dest) in &done {
         print_summary(fa, dest);
     }

@@ -1,6 +1,6 @@
 //! `spacearm integrate`.
 
-use super::runs_args::RunsArgs;
+use super::runs_args::{FigureArgs, RunsArgs};
 use super::{progress, resolve_default};
 use anyhow::Context;
 use clap::Args;
@@ -39,12 +39,9 @@ pub struct IntegrateArgs {
     /// Integrator absolute tolerance.
     #[arg(long, default_value_t = 1e-10)]
     pub atol: f64,
-    /// Figure formats.
-    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Format::Png, Format::Svg])]
-    pub format: Vec<Format>,
-    /// Skip the figures.
-    #[arg(long)]
-    pub no_figures: bool,
+    /// Figures.
+    #[command(flatten)]
+    pub figures: FigureArgs,
 }
 
 /// The settings the flags select.
@@ -78,11 +75,7 @@ pub fn integrate_dirs(
 ) -> anyhow::Result<Vec<(FolderIntegration, PathBuf)>> {
     let overrides = runs.overrides()?;
     let default_params = resolve_default(Path::new("params/abv.toml"));
-    let total: usize = runs
-        .dirs
-        .iter()
-        .map(|d| spacearm::recording::list_runs(d).map(|v| v.len()).unwrap_or(0))
-        .sum();
+    let total = runs.run_count();
     let pb = progress::bar(total as u64, runs.quiet, "integrating");
     let mut done = Vec::new();
     let names = super::runs_args::dest_names(&runs.dirs);
@@ -120,7 +113,7 @@ pub fn write_outputs(fi: &FolderIntegration, dest: &Path, formats: &[Format], fi
 /// Run it.
 pub fn run(a: IntegrateArgs) -> anyhow::Result<()> {
     let s = settings(&a)?;
-    for (fi, dest) in integrate_dirs(&a.runs, &a.out, &s, &a.format, !a.no_figures)? {
+    for (fi, dest) in integrate_dirs(&a.runs, &a.out, &s, &a.figures.format, !a.figures.no_figures)? {
         println!(
             "{} ({}): {} run(s) integrated, {} skipped → {}",
             spacearm::analysis::folder::experiment_label(&fi.experiment),

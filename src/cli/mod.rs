@@ -2,6 +2,7 @@
 //! clap arguments into calls on the library.
 
 mod analyze_cmd;
+mod diagnose_cmd;
 mod integrate_cmd;
 mod params_cmd;
 mod progress;
@@ -40,6 +41,8 @@ pub enum Command {
     Integrate(integrate_cmd::IntegrateArgs),
     /// Batch-compare parameter variants (named, grids, Monte Carlo) on folders of runs.
     Sweep(sweep_cmd::SweepArgs),
+    /// Find the missing physics: locate where model and recordings disagree, name the effect, fit it, show the improvement.
+    Diagnose(diagnose_cmd::DiagnoseArgs),
     /// Simulate runs of an experiment with realistic sensors and optional unmodelled effects, written as Data.txt files.
     Simulate(simulate_cmd::SimulateArgs),
 }
@@ -53,6 +56,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Reproduce(a) => reproduce_cmd::run(a),
         Command::Integrate(a) => integrate_cmd::run(a),
         Command::Sweep(a) => sweep_cmd::run(a),
+        Command::Diagnose(a) => diagnose_cmd::run(a),
     }
 }
 

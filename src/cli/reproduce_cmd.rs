@@ -1,6 +1,6 @@
 //! `spacearm reproduce`: the main job.
 
-use super::{analyze_cmd, integrate_cmd, progress, resolve_default};
+use super::{analyze_cmd, diagnose_cmd, integrate_cmd, progress, resolve_default};
 use anyhow::Context;
 use clap::Args;
 use spacearm::analysis::AnalysisOptions;
@@ -17,7 +17,7 @@ use std::path::PathBuf;
 /// Arguments of `spacearm reproduce`.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  spacearm reproduce                 everything into out/, then open out/index.html\n  spacearm reproduce --out /tmp/r\n\nFrom the bundled recordings (data/1dof, data/2dof, data/thruster) and\nparams/abv.toml it regenerates the thesis's chapter-3 tables (the same\ncode as `spacearm params`) chapter-4 figures 4.3-4.14 (the same code as\n`spacearm analyze`) and the alternate analysis of §4.6 with figures 4.15-4.20\n(the same code as `spacearm integrate`), and writes index.html with every table and figure,\ncaptioned with the thesis number it stands for and the key numbers.\nThe output folder is replaced as a whole, only once everything succeeded."
+    after_help = "Examples:\n  spacearm reproduce                 everything into out/, then open out/index.html\n  spacearm reproduce --out /tmp/r\n\nFrom the bundled recordings (data/1dof, data/2dof, data/thruster) and\nparams/abv.toml it regenerates the thesis's chapter-3 tables (the same\ncode as `spacearm params`) chapter-4 figures 4.3-4.14 (the same code as\n`spacearm analyze`) and the alternate analysis of §4.6 with figures 4.15-4.20\n(the same code as `spacearm integrate`), the diagnosis of the missing\nphysics (the same code as `spacearm diagnose`), and writes index.html with every table and figure,\ncaptioned with the thesis number it stands for and the key numbers.\nThe output folder is replaced as a whole, only once everything succeeded."
 )]
 pub struct ReproduceArgs {
     /// Output folder (replaced).
@@ -53,7 +53,7 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
             .with_context(|| format!("the bundled data {} is missing", data.join(e).display()))?
             .len();
     }
-    let pb = progress::bar(2 * total as u64, a.quiet, "reproducing");
+    let pb = progress::bar(3 * total as u64, a.quiet, "reproducing");
     let mut lines = Vec::new();
     spacearm::io::build_dir_atomically(&a.out, |tmp| {
         let mut page = Page {
@@ -102,6 +102,21 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
             page.sections.push(report::alternate::section(&fi, &figs, &format!("alternate/{e}"), &format!("alternate-{e}"), &heading));
             let v = spacearm::integrate::output::verdict(&fi);
             lines.push(format!("§4.6, {}: {}", fi.dir.display(), v.first().cloned().unwrap_or_default()));
+        }
+        // Beyond the thesis: the missing physics, named and fitted.
+        for e in EXPERIMENTS {
+            let dir = data.join(e);
+            let d = spacearm::diagnose::diagnose_folder(&dir, &overrides, &params_path, &Default::default(), true, &|| pb.inc(1))?;
+            let dest = tmp.join("diagnose").join(e);
+            let (_, figs) = diagnose_cmd::write_outputs(&d, &dest, &formats, true)?;
+            let label = spacearm::analysis::folder::experiment_label(&d.experiment);
+            page.sections.push(report::diagnose::section(&d, &figs, &format!("diagnose/{e}"), &format!("diagnose-{e}"), &format!("Beyond the thesis: the missing physics, {label}")));
+            let named: Vec<String> = d.identification.found.iter().map(|f| f.label.clone()).collect();
+            lines.push(format!(
+                "missing physics, {}: {}",
+                d.dir.display(),
+                if named.is_empty() { "no effect named".to_string() } else { named.join(", ") }
+            ));
         }
         atomic_write(&tmp.join("index.html"), report::render(&page).as_bytes())?;
         Ok(())

@@ -3,6 +3,7 @@
 //! files works.
 
 use clap::Args;
+use spacearm::plot::Format;
 use spacearm::recording::{ExperimentKind, ExperimentOverrides, LockAngle, LockSpec};
 use std::path::PathBuf;
 
@@ -12,7 +13,7 @@ pub struct RunsArgs {
     /// Folders of runs (each: *.txt run files, or subfolders holding a Data.txt).
     #[arg(required = true, value_name = "DIR")]
     pub dirs: Vec<PathBuf>,
-    /// Experiment preset: 1dof (joint 2 braced), 2dof (sidearm), thruster (sidearm with thruster 3), custom. Overrides experiment.toml.
+    /// Experiment preset: 1dof (joint 2 braced), 2dof (sidearm), thruster (sidearm with thruster 3), custom. Overrides experiment.toml; with neither, it is inferred from the runs (and a note says so).
     #[arg(long, value_name = "KIND")]
     pub experiment: Option<String>,
     /// Vehicle parameter file. Overrides experiment.toml; default params/abv.toml.
@@ -59,6 +60,15 @@ fn parse_lock(s: &str) -> anyhow::Result<LockSpec> {
 }
 
 impl RunsArgs {
+    /// How many run files the folders hold (for the progress bar; unreadable folders count 0
+    /// here and are reported when they are read).
+    pub fn run_count(&self) -> usize {
+        self.dirs
+            .iter()
+            .map(|d| spacearm::recording::list_runs(d).map(|v| v.len()).unwrap_or(0))
+            .sum()
+    }
+
     /// The experiment overrides these flags make.
     pub fn overrides(&self) -> anyhow::Result<ExperimentOverrides> {
         let experiment = match &self.experiment {
@@ -117,6 +127,28 @@ pub fn dest_names(dirs: &[PathBuf]) -> Vec<String> {
         .collect()
 }
 
+/// The figure flags of every command that draws figures.
+#[derive(Debug, Args)]
+pub struct FigureArgs {
+    /// Figure formats.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Format::Png, Format::Svg])]
+    pub format: Vec<Format>,
+    /// Skip the figures.
+    #[arg(long)]
+    pub no_figures: bool,
+}
+
+/// The note printed when a folder's experiment was inferred from its runs.
+pub fn inferred_note(dir: &std::path::Path, e: &spacearm::recording::Experiment) -> Option<String> {
+    e.inferred.as_ref().map(|why| {
+        format!(
+            "note: {}: no experiment.toml and no --experiment; taken as {} because {why} (say --experiment to be explicit)",
+            dir.display(),
+            e.kind.name()
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -142,15 +174,4 @@ mod tests {
         assert_eq!((l.joint, l.angle, l.brace), (1, LockAngle::Fixed(0.25), None));
         assert!(parse_lock("x").is_err());
     }
-}
-
-/// The note printed when a folder's experiment was inferred from its runs.
-pub fn inferred_note(dir: &std::path::Path, e: &spacearm::recording::Experiment) -> Option<String> {
-    e.inferred.as_ref().map(|why| {
-        format!(
-            "note: {}: no experiment.toml and no --experiment; taken as {} because {why} (say --experiment to be explicit)",
-            dir.display(),
-            e.kind.name()
-        )
-    })
 }

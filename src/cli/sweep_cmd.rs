@@ -1,13 +1,12 @@
 //! `spacearm sweep`: batch-compare parameter variants on folders of runs.
 
-use super::runs_args::RunsArgs;
+use super::runs_args::{FigureArgs, RunsArgs};
 use super::{progress, resolve_default};
 use anyhow::Context;
 use clap::Args;
 use spacearm::analysis::AnalysisOptions;
 use spacearm::integrate::IntegrateOptions;
 use spacearm::integrate::folder::Choice;
-use spacearm::plot::Format;
 use spacearm::sweep::variants::VariantsFile;
 use spacearm::sweep::{self, Level, SweepOptions, data, output, score};
 use std::path::{Path, PathBuf};
@@ -40,12 +39,9 @@ pub struct SweepArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
-    /// Figure formats.
-    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Format::Png, Format::Svg])]
-    pub format: Vec<Format>,
-    /// Skip the figures.
-    #[arg(long)]
-    pub no_figures: bool,
+    /// Figures.
+    #[command(flatten)]
+    pub figures: FigureArgs,
 }
 
 /// Run it.
@@ -71,12 +67,7 @@ fn sweep_dirs(a: &SweepArgs) -> anyhow::Result<()> {
     let file = VariantsFile::load(&a.variants)?;
     let overrides = a.runs.overrides()?;
     let default_params = resolve_default(Path::new("params/abv.toml"));
-    let total: usize = a
-        .runs
-        .dirs
-        .iter()
-        .map(|d| spacearm::recording::list_runs(d).map(|v| v.len()).unwrap_or(0))
-        .sum();
+    let total = a.runs.run_count();
     let pb = progress::bar(total as u64, quiet, "reading");
     let mut data = data::load(
         &a.runs.dirs,
@@ -127,7 +118,16 @@ fn sweep_dirs(a: &SweepArgs) -> anyhow::Result<()> {
     let res = sweep::run(&set, &params, &data, &opts, &|| pb.inc(1));
     pb.finish_and_clear();
     let scores = score::score(&set, &data, &res);
-    let summary = output::write_all(&a.out, &set, &data, &params, &res, &scores, &a.format, !a.no_figures)?;
+    let summary = output::write_all(
+        &a.out,
+        &set,
+        &data,
+        &params,
+        &res,
+        &scores,
+        &a.figures.format,
+        !a.figures.no_figures,
+    )?;
     println!(
         "{} variants × {} runs ({}) in {:.2} s → {}",
         summary.n_variants,

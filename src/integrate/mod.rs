@@ -34,7 +34,7 @@ pub enum TorqueLaw {
         /// Multiplier on the recorded torques (1 = as recorded).
         scale: f64,
     },
-    /// τ_j = clip(k_p,j (q_ss,j − q_j) − k_d,j q̇_{rate_of[j]}, ±limit_j).
+    /// τ_j = clip(k_p,j (q_ss,j − q_j) − k_d,j q̇_{rate_of\[j\]}, ±limit_j).
     Pd(PdLaw),
 }
 

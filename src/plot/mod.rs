@@ -7,6 +7,7 @@
 
 pub mod alternate;
 pub mod chapter4;
+pub mod diagnose;
 pub mod sweep;
 
 use anyhow::Context;
@@ -209,14 +210,20 @@ where
         // Observed first, then calculated on top, as in the thesis.
         let mut order: Vec<&Series> = panel.series.iter().collect();
         order.sort_by_key(|s| match s.style {
+            // The augmented model under the recording: where they agree the
+            // thinner blue line stays visible on the wider green one.
             Style::Filled => 0,
-            Style::Observed => 1,
-            Style::Augmented => 2,
+            Style::Augmented => 1,
+            Style::Observed => 2,
             Style::Calculated => 3,
         });
         for s in order {
             let (color, dashed) = style_color(s.style);
-            let width = if s.style == Style::Filled { 1 } else { 2 };
+            let width = match s.style {
+                Style::Filled => 1,
+                Style::Augmented => 4,
+                _ => 2,
+            };
             for piece in pieces(&s.points, fig.x_range, y) {
                 if dashed {
                     chart

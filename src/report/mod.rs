@@ -5,6 +5,7 @@
 pub mod alternate;
 pub mod chapter3;
 pub mod chapter4;
+pub mod diagnose;
 pub mod sweep;
 
 use std::fmt::Write as _;

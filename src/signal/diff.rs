@@ -1,4 +1,4 @@
-//! Five-point central differences (thesis §4.2, reference [27]).
+//! Five-point central differences (thesis §4.2, reference \[27\]).
 //!
 //! * [`Differencing::Thesis`]: f′ ≈ (−f₊₂ + 8f₊₁ − 8f₋₁ + f₋₂)/(12h) with h the
 //!   mean step of the stencil, as the thesis did on its irregular time stamps.

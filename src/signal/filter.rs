@@ -1,10 +1,10 @@
 //! Moving-average filters (thesis §4.2: "a moving average filter using
 //! MATLAB's built-in filter function").
 //!
-//! * [`FilterKind::Thesis`]: causal, y[n] = (1/w) Σ_{k<w} x[n−k], like MATLAB's
+//! * [`FilterKind::Thesis`]: causal, y\[n\] = (1/w) Σ_{k<w} x\[n−k\], like MATLAB's
 //!   `filter(ones(1,w)/w, 1, x)` with zero initial conditions. It lags by
 //!   (w−1)/2 samples, which the thesis noted ("a slight lag").
-//! * [`FilterKind::Centered`]: zero-lag, y[n] = (1/w) Σ_{|k|≤h} x[n+k], w = 2h+1.
+//! * [`FilterKind::Centered`]: zero-lag, y\[n\] = (1/w) Σ_{|k|≤h} x\[n+k\], w = 2h+1.
 //! * [`FilterKind::None`]: no filtering.
 
 /// Which filter.

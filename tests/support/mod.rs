@@ -6,6 +6,7 @@
 pub mod dual;
 pub mod lagrange;
 
+use spacearm::effects::Effect;
 use spacearm::params::Params;
 use spacearm::rng::Rng;
 use std::path::{Path, PathBuf};
@@ -55,4 +56,52 @@ pub fn random_chain(n: usize, seed: u64) -> Params {
 /// Maximum absolute entry.
 pub fn max_abs(v: impl IntoIterator<Item = f64>) -> f64 {
     v.into_iter().fold(0.0, |a: f64, b| a.max(b.abs()))
+}
+
+/// Same effect (kind and joint or link), parameters aside.
+pub fn same_effect_kind(a: &Effect, b: &Effect) -> bool {
+    use Effect::*;
+    match (a, b) {
+        (JointViscous { joint: x, .. }, JointViscous { joint: y, .. })
+        | (JointCoulomb { joint: x, .. }, JointCoulomb { joint: y, .. })
+        | (TorqueConstant { joint: x, .. }, TorqueConstant { joint: y, .. }) => x == y,
+        (InertiaError { link: x, .. }, InertiaError { link: y, .. }) => x == y,
+        _ => a.id() == b.id(),
+    }
+}
+
+/// The parameters of an effect, in the order of `diagnose::parameter_names`.
+pub fn effect_values(e: &Effect) -> Vec<f64> {
+    use Effect::*;
+    match *e {
+        JointViscous { b, .. } => vec![b],
+        JointCoulomb { f, .. } => vec![f],
+        PuckDrag { c } => vec![c],
+        TableTilt { gx, gy } => vec![gx, gy],
+        TorqueConstant { k_tau, .. } => vec![k_tau],
+        CurrentClip { i_max } => vec![i_max],
+        ImuOffset { x, y } => vec![x, y],
+        GyroBias { bias } => vec![bias],
+        InertiaError { inertia, .. } => vec![inertia],
+        EncoderDelay { samples } => vec![samples as f64],
+    }
+}
+
+/// The size of each parameter of an effect against which its estimate is
+/// judged: for effects that perturb a nominal value (torque constant,
+/// inertia, IMU position) the perturbation, |true − nominal| (the offset's
+/// length for the IMU); for the others the value itself (the tilt's length
+/// for the tilt).
+pub fn effect_sizes(e: &Effect, p: &Params) -> Vec<f64> {
+    use Effect::*;
+    match *e {
+        TorqueConstant { joint, k_tau } => vec![(k_tau - p.file.joints[joint - 1].torque_constant).abs()],
+        InertiaError { link, inertia } => vec![(inertia - p.file.links[link].inertia).abs()],
+        ImuOffset { x, y } => {
+            let d = (x - p.file.imu.at[0]).hypot(y - p.file.imu.at[1]);
+            vec![d, d]
+        }
+        TableTilt { gx, gy } => vec![gx.hypot(gy); 2],
+        _ => effect_values(e).iter().map(|v| v.abs()).collect(),
+    }
 }

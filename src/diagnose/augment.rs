@@ -1,0 +1,364 @@
+//! The augmented model: the nominal vehicle with the effects found, applied
+//! where their physics acts: in the parameters (inertias, torque constants,
+//! the IMU's position), in the sensor readings (encoder delay undone, gyro
+//! bias removed, clipped currents restored) and as extra generalized forces
+//! (joint friction, puck drag, table tilt). Then the chapter-4 analysis and
+//! the alternate analysis run with it, so the fit can be compared before and
+//! after on runs the parameters were not fitted on.
+
+use super::Clip;
+use crate::analysis::{AnalysisOptions, analyze_run, analyze_run_with, run_model};
+use crate::effects::Effect;
+use crate::integrate::{IntegrateOptions, TorqueLaw, integrate_run_with, prepare};
+use crate::math::{Vec2, rotate};
+use crate::model::{GenForce, Model, Workspace};
+use crate::params::Params;
+use crate::recording::{Experiment, Recording};
+use serde::Serialize;
+
+/// The effects as corrections.
+#[derive(Debug, Clone)]
+pub struct Augmented {
+    /// Parameters with the true inertias, torque constants and IMU position.
+    pub params: Params,
+    /// Encoder delay to undo (lines).
+    pub delay: usize,
+    /// Gyro bias to remove (rad/s; the readings are θ̇ − β).
+    pub gyro_bias: f64,
+    /// Clipped current readings to restore.
+    pub clip: Option<Clip>,
+    /// Viscous friction per original joint (1-based), N m s/rad.
+    pub viscous: Vec<(usize, f64)>,
+    /// Coulomb friction per original joint, N m.
+    pub coulomb: Vec<(usize, f64)>,
+    /// Puck drag (N s/m).
+    pub drag: f64,
+    /// Table tilt (m/s², Table frame).
+    pub tilt: Vec2,
+}
+
+impl Augmented {
+    /// Turn effects into corrections of `params`.
+    pub fn new(params: &Params, effects: &[Effect]) -> Augmented {
+        let mut p = params.clone();
+        let mut a = Augmented {
+            params: p.clone(),
+            delay: 0,
+            gyro_bias: 0.0,
+            clip: None,
+            viscous: vec![],
+            coulomb: vec![],
+            drag: 0.0,
+            tilt: Vec2::zeros(),
+        };
+        for e in effects {
+            match *e {
+                Effect::JointViscous { joint, b } => a.viscous.push((joint, b)),
+                Effect::JointCoulomb { joint, f } => a.coulomb.push((joint, f)),
+                Effect::PuckDrag { c } => a.drag += c,
+                Effect::TableTilt { gx, gy } => a.tilt += Vec2::new(gx, gy),
+                Effect::TorqueConstant { joint, k_tau } => p.file.joints[joint - 1].torque_constant = k_tau,
+                Effect::CurrentClip { i_max } => a.clip = Some(Clip { i_max }),
+                Effect::ImuOffset { x, y } => p.file.imu.at = [x, y],
+                Effect::GyroBias { bias } => a.gyro_bias += bias.to_radians(),
+                Effect::InertiaError { link, inertia } => p.file.links[link].inertia = inertia,
+                Effect::EncoderDelay { samples } => a.delay = samples as usize,
+            }
+        }
+        a.params = p;
+        a
+    }
+
+    /// The recording with the sensor effects undone.
+    pub fn recording(&self, model: &Model, rec: &Recording) -> Recording {
+        let len = rec.len().saturating_sub(self.delay);
+        let mut r = rec.clone();
+        let cut = |v: &mut Vec<f64>| v.truncate(len);
+        for v in [
+            &mut r.t,
+            &mut r.base_x,
+            &mut r.base_y,
+            &mut r.theta,
+            &mut r.gyro_rate,
+            &mut r.accel_x,
+            &mut r.accel_y,
+            &mut r.thrust,
+        ] {
+            cut(v);
+        }
+        for j in 0..r.q.len() {
+            r.q[j] = rec.q[j][self.delay..self.delay + len].to_vec();
+            cut(&mut r.q_rate_reported[j]);
+            cut(&mut r.current[j]);
+        }
+        for g in r.gyro_rate.iter_mut() {
+            *g += self.gyro_bias;
+        }
+        if let Some(c) = self.clip {
+            let sig = super::signals(model, &r, 0, Some(c));
+            for (k, &j) in model.free_joints().iter().enumerate() {
+                r.current[j - 1] = sig.current[k].clone();
+            }
+        }
+        r
+    }
+
+    fn friction(&self, model: &Model, qd: &[f64], g: &mut GenForce) {
+        for (k, &j) in model.free_joints().iter().enumerate() {
+            let mut tau = 0.0;
+            for &(jj, b) in &self.viscous {
+                if jj == j {
+                    tau -= b * qd[k];
+                }
+            }
+            for &(jj, f) in &self.coulomb {
+                if jj == j {
+                    tau -= f * (qd[k] / crate::sim::plant::COULOMB_SMOOTHING).tanh();
+                }
+            }
+            g.v[k + 3] += tau;
+        }
+    }
+
+    /// Whether any force-like effect is present.
+    pub fn has_forces(&self) -> bool {
+        !self.viscous.is_empty() || !self.coulomb.is_empty() || self.drag > 0.0 || self.tilt != Vec2::zeros()
+    }
+}
+
+/// Residual RMS of one channel before and after.
+#[derive(Debug, Clone, Serialize)]
+pub struct BeforeAfter {
+    /// Channel id.
+    pub channel: String,
+    /// Unit.
+    pub unit: String,
+    /// RMS of observed − calculated with the nominal model, over the held-out runs.
+    pub before: f64,
+    /// The same with the augmented model.
+    pub after: f64,
+}
+
+/// Per-run analyses before and after, for figures.
+#[derive(Debug, Clone)]
+pub struct RunComparison {
+    /// Nominal chapter-4 analysis.
+    pub nominal: crate::analysis::RunAnalysis,
+    /// Augmented chapter-4 analysis.
+    pub augmented: crate::analysis::RunAnalysis,
+    /// Recorded, nominal-integrated and augmented-integrated joint angles and base pose (from line 101).
+    pub positions: Option<PositionComparison>,
+}
+
+/// Integrated positions before and after.
+#[derive(Debug, Clone)]
+pub struct PositionComparison {
+    /// Time from line 101 (s), per line from 101.
+    pub t: Vec<f64>,
+    /// Channel names.
+    pub names: Vec<String>,
+    /// Recorded (dropouts filled).
+    pub recorded: Vec<Vec<f64>>,
+    /// Integrated, nominal model.
+    pub nominal: Vec<Vec<f64>>,
+    /// Integrated, augmented model.
+    pub augmented: Vec<Vec<f64>>,
+}
+
+fn rms_pair(a: &[f64], b: &[f64]) -> (f64, usize) {
+    let mut s = 0.0;
+    let mut n = 0;
+    for (x, y) in a.iter().zip(b) {
+        if x.is_finite() && y.is_finite() {
+            s += (x - y).powi(2);
+            n += 1;
+        }
+    }
+    (s, n)
+}
+
+/// The CM drift velocity (Table frame) of a run from ARToolkit: a line through
+/// the vision CM positions, used for the drag's puck velocities.
+fn cm_drift(model: &Model, rec: &Recording) -> Vec2 {
+    let mut ws = Workspace::new();
+    let origin = model.base_origin();
+    let theta = crate::math::unwrap_angles(&rec.theta);
+    let t = rec.realigned_time();
+    let free = model.free_joints();
+    let mut pts = Vec::new();
+    let mut q = [0.0; crate::model::MAX_JOINTS];
+    for i in 0..rec.len() {
+        if !rec.vision_ok(i) {
+            continue;
+        }
+        for (k, &j) in free.iter().enumerate() {
+            q[k] = rec.q[j - 1][i];
+        }
+        ws.set_configuration(model, &q[..free.len()]);
+        let r = rotate(theta[i], ws.position(model, &origin));
+        pts.push((t[i], Vec2::new(rec.base_x[i] - r.x, rec.base_y[i] - r.y)));
+    }
+    if pts.len() < 3 {
+        return Vec2::zeros();
+    }
+    let n = pts.len() as f64;
+    let mt = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let mv: Vec2 = pts.iter().map(|p| p.1).sum::<Vec2>() / n;
+    let stt: f64 = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
+    pts.iter().map(|p| (p.1 - mv) * (p.0 - mt)).sum::<Vec2>() / stt.max(1e-12)
+}
+
+/// Compare one run before and after: chapter-4 channels and integrated positions.
+pub fn compare_run(
+    params: &Params,
+    aug: &Augmented,
+    experiment: &Experiment,
+    rec: &Recording,
+) -> anyhow::Result<RunComparison> {
+    let opt = AnalysisOptions::default();
+    let (model0, locks0) = run_model(params, experiment, rec)?;
+    let nominal = analyze_run(&model0, &locks0, &experiment.thrusters, rec, &opt)?;
+    let (model1, locks1) = run_model(&aug.params, experiment, rec)?;
+    let rec1 = aug.recording(&model1, rec);
+    let theta = crate::integrate::fill_gaps(&crate::math::unwrap_angles(&rec1.theta)).0;
+    let v_cm = cm_drift(&model1, &rec1);
+    let pucks: Vec<_> = model1.pucks().to_vec();
+    let extra = |m: &Model, ws: &Workspace, i: usize, g: &mut GenForce| {
+        let om = ws.omega();
+        let qd: Vec<f64> = (1..om.len()).map(|k| om[k] - om[k - 1]).collect();
+        aug.friction(m, &qd, g);
+        if aug.drag > 0.0 {
+            let v0 = rotate(-theta[i], v_cm);
+            for p in &pucks {
+                let v = v0 + ws.velocity(m, p);
+                ws.add_point_force(m, p, -aug.drag * v, g);
+            }
+        }
+    };
+    let augmented = analyze_run_with(
+        &model1,
+        &locks1,
+        &experiment.thrusters,
+        &rec1,
+        &opt,
+        if aug.has_forces() { Some(&extra) } else { None },
+    )?;
+    // Integrated positions with the recorded torques, before and after.
+    let iopt = IntegrateOptions::default();
+    let tol = iopt.tolerances();
+    let positions = (|| -> Option<PositionComparison> {
+        let p0 = prepare(&model0, &experiment.thrusters, rec, &iopt).ok()?;
+        let p1 = prepare(&model1, &experiment.thrusters, &rec1, &iopt).ok()?;
+        let tr0 = crate::integrate::integrate_run(&model0, &p0, &TorqueLaw::Measured { scale: 1.0 }, &tol).ok()?;
+        let pucks1 = pucks.clone();
+        let extra_i = |m: &Model, ws: &Workspace, y: &[f64], g: &mut GenForce| {
+            let d = m.n_dof();
+            let qd: Vec<f64> = y[d + 3..2 * d].to_vec();
+            aug.friction(m, &qd, g);
+            let th = y[2];
+            let v0 = rotate(-th, Vec2::new(y[d], y[d + 1]));
+            if aug.drag > 0.0 {
+                for p in &pucks1 {
+                    let v = v0 + ws.velocity(m, p);
+                    ws.add_point_force(m, p, -aug.drag * v, g);
+                }
+            }
+            if aug.tilt != Vec2::zeros() {
+                let f = rotate(-th, aug.tilt) * m.total_mass();
+                g.v[0] += f.x;
+                g.v[1] += f.y;
+            }
+        };
+        let tr1 = integrate_run_with(&model1, &p1, &TorqueLaw::Measured { scale: 1.0 }, &tol, Some(&extra_i)).ok()?;
+        let first = tr0.first;
+        let n = tr1.q.len().min(tr0.q[0].len());
+        let (bx, _) = crate::integrate::fill_gaps(&p0.base[0]);
+        let (by, _) = crate::integrate::fill_gaps(&p0.base[1]);
+        let (bt, _) = crate::integrate::fill_gaps(&p0.base[2]);
+        let _ = n;
+        let m = tr1.base[0].len().min(tr0.base[0].len());
+        let mut names = vec!["base_x".to_string(), "base_y".to_string(), "theta".to_string()];
+        let mut recorded = vec![
+            bx[first..first + m].to_vec(),
+            by[first..first + m].to_vec(),
+            bt[first..first + m].to_vec(),
+        ];
+        let mut nominal = vec![
+            tr0.base[0][..m].to_vec(),
+            tr0.base[1][..m].to_vec(),
+            tr0.base[2][..m].to_vec(),
+        ];
+        let mut augmented = vec![
+            tr1.base[0][..m].to_vec(),
+            tr1.base[1][..m].to_vec(),
+            tr1.base[2][..m].to_vec(),
+        ];
+        for (k, &j) in model0.free_joints().iter().enumerate() {
+            names.push(format!("q{j}"));
+            recorded.push(p0.q[k][first..first + m].to_vec());
+            nominal.push(tr0.q[k][..m].to_vec());
+            augmented.push(tr1.q[k][..m].to_vec());
+        }
+        Some(PositionComparison {
+            t: p0.t[first..first + m].to_vec(),
+            names,
+            recorded,
+            nominal,
+            augmented,
+        })
+    })();
+    Ok(RunComparison {
+        nominal,
+        augmented,
+        positions,
+    })
+}
+
+/// Aggregate RMS before/after over runs, for the chapter-4 channels and the positions.
+pub fn summarize(runs: &[RunComparison]) -> (Vec<BeforeAfter>, Vec<BeforeAfter>) {
+    let mut acc: Vec<BeforeAfter> = Vec::new();
+    if let Some(first) = runs.first() {
+        for (ci, ch) in first.nominal.channels.iter().enumerate() {
+            let (mut s0, mut n0, mut s1, mut n1) = (0.0, 0, 0.0, 0);
+            for r in runs {
+                let a = &r.nominal.channels[ci];
+                let (s, n) = rms_pair(&a.observed, &a.calculated);
+                s0 += s;
+                n0 += n;
+                if let Some(b) = r.augmented.channels.iter().find(|c| c.id == a.id) {
+                    let (s, n) = rms_pair(&b.observed, &b.calculated);
+                    s1 += s;
+                    n1 += n;
+                }
+            }
+            acc.push(BeforeAfter {
+                channel: ch.id.clone(),
+                unit: ch.unit.clone(),
+                before: (s0 / n0.max(1) as f64).sqrt(),
+                after: (s1 / n1.max(1) as f64).sqrt(),
+            });
+        }
+    }
+    let mut pos: Vec<BeforeAfter> = Vec::new();
+    if let Some(p) = runs.iter().find_map(|r| r.positions.as_ref()) {
+        for (k, name) in p.names.iter().enumerate() {
+            let (mut s0, mut n0, mut s1, mut n1) = (0.0, 0, 0.0, 0);
+            for r in runs.iter().filter_map(|r| r.positions.as_ref()) {
+                let (s, n) = rms_pair(&r.recorded[k], &r.nominal[k]);
+                s0 += s;
+                n0 += n;
+                let (s, n) = rms_pair(&r.recorded[k], &r.augmented[k]);
+                s1 += s;
+                n1 += n;
+            }
+            let unit = if name.starts_with("base_") { "m" } else { "rad" };
+            pos.push(BeforeAfter {
+                channel: name.clone(),
+                unit: unit.into(),
+                before: (s0 / n0.max(1) as f64).sqrt(),
+                after: (s1 / n1.max(1) as f64).sqrt(),
+            });
+        }
+    }
+    (acc, pos)
+}

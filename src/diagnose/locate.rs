@@ -1,0 +1,237 @@
+//! Locating a mismatch: where observed and calculated disagree beyond the
+//! noise, in which channel, when, by how much, and with what it correlates.
+//!
+//! The noise level of each chapter-4 channel is measured over the quiet span
+//! before the maneuver (t < −0.05 s), plus what the encoders' quantisation
+//! adds once the joints move ([`quantization_noise`]). The maneuver is cut
+//! into 0.2-s windows; a window whose residual RMS, pooled over the runs,
+//! exceeds [`LOCATE_RATIO`] times the noise level is a mismatch. On clean
+//! runs no window reaches it (tests/diagnose.rs checks this).
+
+use crate::analysis::RunAnalysis;
+use serde::Serialize;
+
+/// Window length (s).
+pub const WINDOW_S: f64 = 0.2;
+/// Residual RMS over the noise level that marks a mismatch.
+pub const LOCATE_RATIO: f64 = 4.0;
+
+/// A located mismatch.
+#[derive(Debug, Clone, Serialize)]
+pub struct Span {
+    /// Channel id.
+    pub channel: String,
+    /// Channel description.
+    pub label: String,
+    /// Unit.
+    pub unit: String,
+    /// Start (s from line 101).
+    pub t0: f64,
+    /// End (s).
+    pub t1: f64,
+    /// Residual RMS in the span, pooled over runs.
+    pub rms: f64,
+    /// Noise level (quiet RMS).
+    pub noise: f64,
+    /// rms / noise.
+    pub ratio: f64,
+    /// Signals the residual correlates with most, with the Pearson correlation.
+    pub correlates: Vec<(String, f64)>,
+}
+
+fn corr(a: &[f64], b: &[f64]) -> f64 {
+    let pts: Vec<(f64, f64)> = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .map(|(x, y)| (*x, *y))
+        .collect();
+    if pts.len() < 5 {
+        return f64::NAN;
+    }
+    let n = pts.len() as f64;
+    let (ma, mb) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / n,
+        pts.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let (mut c, mut va, mut vb) = (0.0, 0.0, 0.0);
+    for (x, y) in &pts {
+        c += (x - ma) * (y - mb);
+        va += (x - ma).powi(2);
+        vb += (y - mb).powi(2);
+    }
+    if va <= 0.0 || vb <= 0.0 {
+        f64::NAN
+    } else {
+        c / (va * vb).sqrt()
+    }
+}
+
+/// Noise that the quiet span cannot show, per channel: what re-quantising
+/// the encoders (a fresh ±½-count error, the size of their quantisation)
+/// changes in the analysed channel during the maneuver. At rest the encoders
+/// sit on one count and their quantisation is invisible; in motion it is
+/// most of the noise of q̈ and, through the IMU's lever arm, of the CM
+/// acceleration.
+pub fn quantization_noise(
+    model: &crate::model::Model,
+    locks: &[(usize, f64)],
+    thrusters: &[u32],
+    rec: &crate::recording::Recording,
+) -> Vec<f64> {
+    let opt = crate::analysis::AnalysisOptions::default();
+    let Ok(base) = crate::analysis::analyze_run(model, locks, thrusters, rec, &opt) else {
+        return vec![];
+    };
+    let mut r2 = rec.clone();
+    let mut rng = crate::rng::Rng::new(0x5eed);
+    for q in r2.q.iter_mut() {
+        let mut step = f64::INFINITY;
+        for w in q.windows(2) {
+            let d = (w[1] - w[0]).abs();
+            if d > 1e-9 && d < step {
+                step = d;
+            }
+        }
+        if !step.is_finite() || step > 0.05 {
+            continue; // noise-free or not quantised
+        }
+        for v in q.iter_mut() {
+            *v += step * (rng.uniform() - 0.5);
+        }
+    }
+    let Ok(pert) = crate::analysis::analyze_run(model, locks, thrusters, &r2, &opt) else {
+        return vec![];
+    };
+    base.channels
+        .iter()
+        .zip(&pert.channels)
+        .map(|(a, b)| {
+            let (mut s, mut n) = (0.0, 0usize);
+            for i in 0..a.observed.len() {
+                let d = (a.observed[i] - a.calculated[i]) - (b.observed[i] - b.calculated[i]);
+                if base.t[i] >= 0.0 && d.is_finite() {
+                    s += d * d;
+                    n += 1;
+                }
+            }
+            (s / n.max(1) as f64).sqrt()
+        })
+        .collect()
+}
+
+/// Find the spans of every channel; `quant[channel]` is the extra noise in
+/// motion ([`quantization_noise`], pooled over runs) and `floor[channel]` a
+/// least noise level (for noise-free recordings).
+pub fn locate(runs: &[RunAnalysis], quant: &[f64], floor: &[f64]) -> Vec<Span> {
+    let Some(first) = runs.first() else { return vec![] };
+    let mut out = Vec::new();
+    for (ci, ch) in first.channels.iter().enumerate() {
+        // Quiet noise level.
+        let (mut sq, mut nq) = (0.0, 0usize);
+        for r in runs {
+            let c = &r.channels[ci];
+            for i in 0..r.t.len() {
+                let e = c.observed[i] - c.calculated[i];
+                if r.t[i] < -0.05 && e.is_finite() {
+                    sq += e * e;
+                    nq += 1;
+                }
+            }
+        }
+        if nq < 10 {
+            continue;
+        }
+        let quiet = (sq / nq as f64).sqrt();
+        let noise = (quiet * quiet + quant.get(ci).copied().unwrap_or(0.0).powi(2))
+            .sqrt()
+            .max(floor.get(ci).copied().unwrap_or(0.0))
+            .max(1e-300);
+        let t_end = runs.iter().filter_map(|r| r.t.last()).fold(0.0f64, |a, b| a.max(*b));
+        let mut flagged: Vec<(f64, f64, f64)> = Vec::new(); // (t0, t1, rms)
+        let mut w0 = 0.0;
+        while w0 < t_end {
+            let w1 = w0 + WINDOW_S;
+            let (mut s, mut n) = (0.0, 0usize);
+            for r in runs {
+                let c = &r.channels[ci];
+                for i in 0..r.t.len() {
+                    let e = c.observed[i] - c.calculated[i];
+                    if r.t[i] >= w0 && r.t[i] < w1 && e.is_finite() {
+                        s += e * e;
+                        n += 1;
+                    }
+                }
+            }
+            if n > 5 {
+                let rms = (s / n as f64).sqrt();
+                if rms > LOCATE_RATIO * noise {
+                    flagged.push((w0, w1, rms));
+                }
+            }
+            w0 = w1;
+        }
+        // Merge adjacent windows.
+        let mut spans: Vec<(f64, f64, f64, f64)> = Vec::new(); // t0, t1, sum sq-ish, count
+        for (a, b, rms) in flagged {
+            match spans.last_mut() {
+                Some(last) if (last.1 - a).abs() < 1e-9 => {
+                    last.1 = b;
+                    last.2 += rms * rms;
+                    last.3 += 1.0;
+                }
+                _ => spans.push((a, b, rms * rms, 1.0)),
+            }
+        }
+        for (t0, t1, ss, cnt) in spans {
+            let rms = (ss / cnt).sqrt();
+            // What the residual correlates with, pooled over runs in the span.
+            let mut res = Vec::new();
+            let mut sigs: Vec<(String, Vec<f64>)> = Vec::new();
+            let mut names: Vec<String> = Vec::new();
+            for (k, j) in first.free_joints.iter().enumerate() {
+                names.push(format!("joint {j} rate"));
+                names.push(format!("joint {j} torque"));
+                let _ = k;
+            }
+            names.push("base rate".into());
+            for n in &names {
+                sigs.push((n.clone(), Vec::new()));
+            }
+            for r in runs {
+                let c = &r.channels[ci];
+                for i in 0..r.t.len() {
+                    if r.t[i] >= t0 && r.t[i] < t1 {
+                        res.push(c.observed[i] - c.calculated[i]);
+                        let mut s = 0;
+                        for k in 0..r.free_joints.len() {
+                            sigs[s].1.push(r.q_dot[k][i]);
+                            sigs[s + 1].1.push(r.torque[k][i]);
+                            s += 2;
+                        }
+                        sigs[s].1.push(r.theta_dot[i]);
+                    }
+                }
+            }
+            let mut correlates: Vec<(String, f64)> = sigs
+                .iter()
+                .map(|(n, v)| (n.clone(), corr(&res, v)))
+                .filter(|(_, c)| c.is_finite())
+                .collect();
+            correlates.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+            correlates.truncate(2);
+            out.push(Span {
+                channel: ch.id.clone(),
+                label: ch.label.clone(),
+                unit: ch.unit.clone(),
+                t0,
+                t1,
+                rms,
+                noise,
+                ratio: rms / noise,
+                correlates,
+            });
+        }
+    }
+    out
+}

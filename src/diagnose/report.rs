@@ -1,0 +1,495 @@
+//! What a diagnosis says: sentences that name the physics, the
+//! machine-readable JSON in the conventions' vocabulary, and Markdown.
+
+use super::{Diagnosis, Found, parameter_names};
+use crate::effects::Effect;
+use serde_json::{Value, json};
+use std::fmt::Write as _;
+
+/// The chapter-4 channels (and positions) an effect acts on, by its physics.
+pub fn channels_of(e: &Effect, free: &[usize]) -> Vec<String> {
+    let joints: Vec<String> = free.iter().map(|j| format!("q{j}_dd")).collect();
+    let mut v: Vec<String> = match e {
+        Effect::JointViscous { joint, .. }
+        | Effect::JointCoulomb { joint, .. }
+        | Effect::TorqueConstant { joint, .. } => {
+            vec![format!("q{joint}_dd"), "theta_dd".into()]
+        }
+        Effect::CurrentClip { .. } => {
+            let mut j = joints.clone();
+            j.push("theta_dd".into());
+            j
+        }
+        Effect::PuckDrag { .. } => {
+            let mut j = vec!["cm_x".to_string(), "cm_y".into(), "theta_dd".into()];
+            j.extend(joints.clone());
+            j
+        }
+        Effect::TableTilt { .. } => vec!["base_x".into(), "base_y".into()],
+        Effect::ImuOffset { .. } => vec!["cm_x".into(), "cm_y".into()],
+        Effect::GyroBias { .. } => vec!["theta".into()],
+        Effect::InertiaError { .. } => {
+            let mut j = vec!["theta_dd".to_string()];
+            j.extend(joints.clone());
+            j
+        }
+        Effect::EncoderDelay { .. } => {
+            let mut j = joints.clone();
+            j.extend(["cm_x".to_string(), "cm_y".into()]);
+            j
+        }
+    };
+    v.dedup();
+    v
+}
+
+fn pm(f: &Found, name: &str, value: f64, prec: usize) -> String {
+    match f.uncertainty.get(name) {
+        Some(s) if s.is_finite() && *s > 0.0 => format!("{value:.prec$} ± {s:.prec$}"),
+        _ => format!("{value:.prec$}"),
+    }
+}
+
+/// One sentence naming the physics, with the parameters ± uncertainties.
+pub fn sentence(f: &Found, d: &Diagnosis) -> String {
+    let p = &d.params.file;
+    let sig = if f.z.is_finite() {
+        format!(" ({:.0}σ)", f.z)
+    } else {
+        String::new()
+    };
+    match f.effect {
+        Effect::JointViscous { joint, b } => format!(
+            "Viscous friction in joint {joint}: a torque −b q̇{joint} opposes the joint's motion, b = {} N m s/rad{sig}.",
+            pm(f, "b", b, 4)
+        ),
+        Effect::JointCoulomb { joint, f: ff } => format!(
+            "Dry (Coulomb) friction in joint {joint}: a torque of f = {} N m opposes the joint's motion at any speed{sig}.",
+            pm(f, "f", ff, 3)
+        ),
+        Effect::PuckDrag { c } => format!(
+            "Air-bearing drag: every puck is retarded by −c v with c = {} N s/m{sig}; an external force, so the CM accelerates and both momenta change.",
+            pm(f, "c", c, 3)
+        ),
+        Effect::TableTilt { gx, gy } => format!(
+            "The table is tilted: an in-plane gravity (gx, gy) = ({}, {}) m/s² ({:.1} mrad) pulls the CM downhill{sig}; the accelerometer cannot sense it, ARToolkit's positions show it.",
+            pm(f, "gx", gx, 5),
+            pm(f, "gy", gy, 5),
+            1e3 * (gx.hypot(gy) / crate::recording::units::STANDARD_GRAVITY)
+        ),
+        Effect::TorqueConstant { joint, k_tau } => {
+            let nominal = p.joints[joint - 1].torque_constant;
+            format!(
+                "The torque constant of joint {joint} is k_τ = {} N m/A, not the nominal {nominal} N m/A{sig}: current × nominal k_τ reads the joint torque {} by {:.1} %.",
+                pm(f, "k_tau", k_tau, 3),
+                if k_tau > nominal { "low" } else { "high" },
+                100.0 * (k_tau - nominal).abs() / k_tau
+            )
+        }
+        Effect::CurrentClip { i_max } => format!(
+            "The current readings clip at ±{} A while the drives deliver up to their {} A limit: whenever a drive saturates the recorded torque reads low.",
+            pm(f, "i_max", i_max, 3),
+            p.joints[0].current_limit
+        ),
+        Effect::ImuOffset { x, y } => {
+            let n = p.imu.at;
+            format!(
+                "The IMU sits at (x, y) = ({}, {}) m in link 0, {:.1} mm from the nominal ({}, {}){sig}: its lever arm adds an acceleration that the nominal model calls CM acceleration.",
+                pm(f, "x", x, 4),
+                pm(f, "y", y, 4),
+                1e3 * (x - n[0]).hypot(y - n[1]),
+                n[0],
+                n[1]
+            )
+        }
+        Effect::GyroBias { bias } => format!(
+            "The gyro reads with a bias of {} deg/s (field 5 = −θ̇ + bias){sig}: the base rate is off by that much throughout.",
+            pm(f, "bias", bias, 3)
+        ),
+        Effect::InertiaError { link, inertia } => {
+            let nominal = p.links[link].inertia;
+            format!(
+                "The inertia of link {link} is {} kg m², not the nominal {nominal} kg m² ({:+.1} %){sig}.",
+                pm(f, "inertia", inertia, 5),
+                100.0 * (inertia - nominal) / nominal
+            )
+        }
+        Effect::EncoderDelay { samples } => format!(
+            "The encoder fields (9–10) lag the other fields by {samples} line(s), about {:.0} ms.",
+            samples as f64 * 10.4
+        ),
+    }
+}
+
+/// The headline of a diagnosis, one line each: the effects named, or why
+/// none is, and what remains unexplained.
+pub fn findings(d: &Diagnosis) -> Vec<String> {
+    let id = &d.identification;
+    let mut v: Vec<String> = id.found.iter().map(|f| sentence(f, d)).collect();
+    let failing = id.failing();
+    if id.found.is_empty() {
+        if failing.is_empty() {
+            v.push("No effect found: none of the vocabulary's effects improves the fit beyond the noise and on held-out runs, and the physics checks hold.".into());
+        } else {
+            let partial = if id.unconfirmed.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " (the best fit with them, {}, is not confirmed)",
+                    id.unconfirmed
+                        .iter()
+                        .map(|f| f.label.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            };
+            v.push(format!(
+                "No effect of the vocabulary explains the mismatch{partial}: physics checks still fail with it."
+            ));
+        }
+    }
+    for c in failing {
+        v.push(format!(
+            "Unexplained: {}: residual {:.3e} {} in motion, {:.1}× its level at rest (limit {:.0}×): {}.",
+            c.what, c.moving, c.unit, c.ratio, c.limit, c.verdict
+        ));
+    }
+    for u in &d.unexplained {
+        v.push(format!(
+            "Unexplained: {} from t = {:.1} to {:.1} s, {:.1}× the noise.",
+            u.label, u.t0, u.t1, u.ratio
+        ));
+    }
+    v
+}
+
+/// A note on the joints the experiment locks: effects on them cannot show.
+pub fn locked_note(d: &Diagnosis) -> Option<String> {
+    let locked: Vec<String> = d.experiment.locks.iter().map(|l| l.joint.to_string()).collect();
+    if locked.is_empty() {
+        return None;
+    }
+    Some(format!(
+        "Joint {} is locked in this experiment: friction, a torque-constant error or clipped readings of its drive cannot show in these runs, and none is looked for.",
+        locked.join(" and ")
+    ))
+}
+
+/// The JSON report: `{"effects": [...], "unexplained": [...], "fit": {...}}`.
+pub fn json(d: &Diagnosis) -> Value {
+    let free = d
+        .identification
+        .hypothesis
+        .rows
+        .first()
+        .map(|_| {
+            d.comparisons
+                .first()
+                .map(|c| c.nominal.free_joints.clone())
+                .unwrap_or_default()
+        })
+        .unwrap_or_default();
+    let effects: Vec<Value> = d
+        .identification
+        .found
+        .iter()
+        .map(|f| {
+            let mut e = serde_json::to_value(f.effect).expect("effect serialises");
+            let channels = channels_of(&f.effect, &free);
+            let improved: Vec<Value> = d
+                .accelerations
+                .iter()
+                .chain(d.positions.iter())
+                .filter(|b| channels.contains(&b.channel))
+                .map(|b| json!({"channel": b.channel, "unit": b.unit, "rms_before": b.before, "rms_after": b.after}))
+                .collect();
+            let obj = e.as_object_mut().expect("object");
+            obj.insert("uncertainty".into(), json!(f.uncertainty));
+            obj.insert(
+                "evidence".into(),
+                json!({
+                    "significance_sigma": if f.z.is_finite() { json!(f.z) } else { Value::Null },
+                    "delta_chi2": if f.delta_chi2.is_finite() { json!(f.delta_chi2) } else { Value::Null },
+                    "held_out_chi2_before": if f.cv.0.is_finite() { json!(f.cv.0) } else { Value::Null },
+                    "held_out_chi2_after": if f.cv.1.is_finite() { json!(f.cv.1) } else { Value::Null },
+                    "description": f.label,
+                    "sentence": sentence(f, d),
+                    "channels": improved,
+                }),
+            );
+            e
+        })
+        .collect();
+    // What no named effect explains: the physics checks that still fail,
+    // then the chapter-4 spans whose residual stays above the noise.
+    let mut unexplained: Vec<Value> = d
+        .identification
+        .failing()
+        .into_iter()
+        .map(|c| json!({"kind": "check", "check": c.what, "moving": c.moving, "rest": c.rest, "ratio": c.ratio, "limit": c.limit, "unit": c.unit, "verdict": c.verdict}))
+        .collect();
+    unexplained.extend(
+        d.unexplained
+            .iter()
+            .map(|s| json!({"kind": "span", "channel": s.channel, "label": s.label, "t0_s": s.t0, "t1_s": s.t1, "rms": s.rms, "noise": s.noise, "ratio": s.ratio, "unit": s.unit, "correlates": s.correlates})),
+    );
+    let unconfirmed: Vec<Value> = d
+        .identification
+        .unconfirmed
+        .iter()
+        .map(|f| {
+            let mut e = serde_json::to_value(f.effect).expect("effect serialises");
+            e.as_object_mut()
+                .expect("object")
+                .insert("uncertainty".into(), json!(f.uncertainty));
+            e
+        })
+        .collect();
+    let id = &d.identification;
+    json!({
+        "effects": effects,
+        "unexplained": unexplained,
+        "fit": {
+            "folder": d.dir.display().to_string(),
+            "experiment": d.experiment.kind.name(),
+            "experiment_inferred": d.experiment.inferred,
+            "warnings": d.warnings,
+            "unconfirmed_effects": unconfirmed,
+            "checks_with_effects": id.adequacy,
+            "runs": d.runs,
+            "skipped": d.failures.iter().map(|(p, e)| json!({"file": p.display().to_string(), "error": e})).collect::<Vec<_>>(),
+            "accelerations_held_out": d.accelerations,
+            "positions_held_out": d.positions,
+            "checks": d.checks,
+            "located": d.located,
+            "correlation": {"parameters": id.parameter_names, "matrix": id.correlation},
+            "encoder_delay_lines": id.hypothesis.delay,
+            "selection": id.hypothesis.log.iter().map(|s| json!({
+                "candidate": id.candidates[s.candidate].label,
+                "id": id.candidates[s.candidate].id,
+                "delta_chi2": s.delta_chi2, "significance_sigma": s.z,
+                "held_out_chi2": [s.cv.0, s.cv.1], "accepted": s.accepted, "reason": s.reason,
+            })).collect::<Vec<_>>(),
+        },
+    })
+}
+
+fn cell(v: f64) -> String {
+    if !v.is_finite() {
+        "—".into()
+    } else if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e4) {
+        format!("{v:.3e}")
+    } else {
+        format!("{v:.4}")
+    }
+}
+
+/// One markdown bullet for a span of mismatch.
+fn span_line(u: &super::locate::Span) -> String {
+    format!(
+        "- {}: t = {:.1}–{:.1} s, residual {} {} = {:.1}× the noise level {}; correlates with {}.",
+        u.label,
+        u.t0,
+        u.t1,
+        cell(u.rms),
+        u.unit,
+        u.ratio,
+        cell(u.noise),
+        correlates(u)
+    )
+}
+
+fn correlates(u: &super::locate::Span) -> String {
+    u.correlates
+        .iter()
+        .map(|(n, c)| format!("{n} ({c:+.2})"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn checks_table(s: &mut String, checks: &[super::Check]) {
+    let _ = writeln!(
+        s,
+        "| check | residual moving | at rest | ratio | limit | verdict |\n|---|---:|---:|---:|---:|---|"
+    );
+    for c in checks {
+        let _ = writeln!(
+            s,
+            "| {} | {} {} | {} | {:.1} | {:.0} | {} |",
+            c.what,
+            cell(c.moving),
+            c.unit,
+            cell(c.rest.max(c.floor)),
+            c.ratio,
+            c.limit,
+            c.verdict
+        );
+    }
+}
+
+/// The human-readable report.
+pub fn markdown(d: &Diagnosis) -> String {
+    let mut s = String::new();
+    let label = crate::analysis::folder::experiment_label(&d.experiment);
+    let _ = writeln!(
+        s,
+        "# Missing physics in {} ({label}, {} runs)\n",
+        d.dir.display(),
+        d.runs.len()
+    );
+    let id = &d.identification;
+    if let Some(why) = &d.experiment.inferred {
+        let _ = writeln!(
+            s,
+            "The folder does not say which experiment it is; it is taken as {} because {why}.\n",
+            d.experiment.kind.name()
+        );
+    }
+    let failing = id.failing();
+    if id.found.is_empty() && failing.is_empty() {
+        let _ = writeln!(
+            s,
+            "**No effect found.** None of the dictionary's effects (the vocabulary of conventions.md) improves the fit beyond the noise and on held-out runs, and the physics checks hold.\n"
+        );
+    } else if id.found.is_empty() {
+        let _ = writeln!(
+            s,
+            "**No effect of the vocabulary explains the mismatch.** The model with the best choice of the dictionary's effects still fails these physics checks, so the mismatch is (at least partly) physics the vocabulary does not have: a sensor's scale, a disturbance, a model parameter outside the list.\n"
+        );
+        for c in &failing {
+            let _ = writeln!(
+                s,
+                "- {}: residual {} {} in motion, {:.1}× its level at rest (limit {:.0}×): {}.",
+                c.what,
+                cell(c.moving),
+                c.unit,
+                c.ratio,
+                c.limit,
+                c.verdict
+            );
+        }
+        if !id.unconfirmed.is_empty() {
+            let _ = writeln!(
+                s,
+                "\nThe selection's partial explanation, not confirmed and not named as found:\n"
+            );
+            for f in &id.unconfirmed {
+                let _ = writeln!(s, "- (unconfirmed) {}", sentence(f, d));
+            }
+        }
+        let _ = writeln!(s);
+    } else {
+        let _ = writeln!(s, "## Effects found\n");
+        for f in &id.found {
+            let _ = writeln!(s, "- {}", sentence(f, d));
+        }
+        let _ = writeln!(s);
+    }
+    if d.unexplained.is_empty() {
+        if !id.found.is_empty() {
+            let _ = writeln!(s, "With these effects no mismatch remains beyond the noise.\n");
+        }
+    } else {
+        let _ = writeln!(s, "## Unexplained\n");
+        let _ = writeln!(
+            s,
+            "Mismatches that no effect of the dictionary explains (residual RMS over the quiet noise level, 0.2-s windows, all runs pooled):\n"
+        );
+        for u in &d.unexplained {
+            let _ = writeln!(s, "{}", span_line(u));
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(s, "## Where the nominal model fails\n");
+    if d.located.is_empty() {
+        let _ = writeln!(s, "No channel disagrees beyond the noise.\n");
+    } else {
+        for u in &d.located {
+            let _ = writeln!(s, "{}", span_line(u));
+        }
+        let _ = writeln!(s);
+    }
+    let _ = writeln!(s, "## Physics checks of the nominal model\n");
+    checks_table(&mut s, &d.checks);
+    if id.fitted().count() > 0 && !id.adequacy.is_empty() {
+        let _ = writeln!(s, "\n## The same checks with the effects fitted\n");
+        checks_table(&mut s, &id.adequacy);
+    }
+    let _ = writeln!(s, "\n## The fit, before and after, on held-out runs\n");
+    let _ = writeln!(
+        s,
+        "Each run's residual with the effects' parameters fitted on the other runs only.\n"
+    );
+    let _ = writeln!(s, "| channel | RMS before | RMS after | change |\n|---|---:|---:|---:|");
+    for b in d.accelerations.iter().chain(d.positions.iter()) {
+        let _ = writeln!(
+            s,
+            "| {} [{}] | {} | {} | {:+.0} % |",
+            b.channel,
+            b.unit,
+            cell(b.before),
+            cell(b.after),
+            100.0 * (b.after - b.before) / b.before.max(1e-300)
+        );
+    }
+    if !id.parameter_names.is_empty() && id.parameter_names.len() > 1 {
+        let _ = writeln!(s, "\n## How the effects' parameters are correlated\n");
+        let _ = writeln!(
+            s,
+            "| | {} |\n|---|{}",
+            id.parameter_names.join(" | "),
+            "---:|".repeat(id.parameter_names.len())
+        );
+        for (i, row) in id.correlation.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                "| {} | {} |",
+                id.parameter_names[i],
+                row.iter().map(|v| format!("{v:+.2}")).collect::<Vec<_>>().join(" | ")
+            );
+        }
+    }
+    let _ = writeln!(s, "\n## How the effects were chosen\n");
+    let th = &d.options.thresholds;
+    let _ = writeln!(
+        s,
+        "Forward selection on Lagrange's equations in momentum form, the integrated accelerometer, ARToolkit's CM and attitude. An effect enters only if its χ² drop exceeds the Bayesian information criterion's penalty (k ln n) plus {:.0}, its significance is at least {:.0}σ, its parameters are physical (friction and drag positive, inertias and torque constants positive), and the χ² of runs held out of the fit (leave one run out) falls by at least {:.1} %. The encoder delay (0–{} lines) and clipped current readings are tried as whole alternative fits.\n",
+        th.min_delta_chi2,
+        th.min_z,
+        100.0 * th.min_cv_gain,
+        super::MAX_DELAY
+    );
+    for st in &id.hypothesis.log {
+        let c = &id.candidates[st.candidate];
+        let _ = writeln!(
+            s,
+            "- {}: χ² drop {:.1}, {:.1}σ, held-out χ² {:.1} → {:.1}: {}",
+            c.label,
+            st.delta_chi2,
+            st.z,
+            st.cv.0,
+            st.cv.1,
+            if st.accepted {
+                "accepted".to_string()
+            } else {
+                format!("rejected ({})", st.reason)
+            }
+        );
+    }
+    if id.hypothesis.delay > 0 {
+        let _ = writeln!(
+            s,
+            "- encoder delay: advancing the encoder fields by {} line(s) lowers χ² decisively.",
+            id.hypothesis.delay
+        );
+    }
+    if let Some(c) = id.hypothesis.clip {
+        let _ = writeln!(
+            s,
+            "- clipped current readings: a plateau at ±{:.3} A below the drives' limit, and restoring the saturated current lowers χ² decisively.",
+            c.i_max
+        );
+    }
+    let _ = parameter_names;
+    s
+}

@@ -1,0 +1,381 @@
+//! The missing-physics diagnosis: each effect of the conventions' vocabulary
+//! is found alone and in company, with its parameters; clean runs (ours, the
+//! bundled ones, the independent simulator's, with and without sensor noise)
+//! name nothing; a mismatch outside the vocabulary is reported as
+//! unexplained, not forced onto an effect; the report speaks the vocabulary.
+
+mod support;
+
+use spacearm::diagnose::{Diagnosis, Options, diagnose_folder, report};
+use spacearm::effects::Effect;
+use spacearm::recording::{ColumnMap, ExperimentOverrides, read_runs, write_run};
+use spacearm::sim::scenario::Scenario;
+use spacearm::sim::{SimConfig, output::write_folder, simulate};
+use std::path::{Path, PathBuf};
+use support::{abv, effect_sizes, effect_values as values, repo, same_effect_kind as same_kind};
+
+/// Simulate `runs` runs of `experiment` with `effects` into a fresh folder.
+fn sim_folder(name: &str, experiment: &str, effects: &[Effect], seed: u64, runs: usize) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("spacearm-diagnose-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let cfg = SimConfig {
+        experiment: experiment.into(),
+        params: abv(),
+        scenario: Scenario::load(&repo("params/scenario.toml")).expect("scenario"),
+        effects: effects.to_vec(),
+        seed,
+        noise_free: false,
+        tol: Default::default(),
+    };
+    let sims = simulate(&cfg, runs).expect("simulate");
+    write_folder(
+        &dir,
+        &cfg,
+        &sims,
+        &repo("params/abv.toml"),
+        &repo("params/scenario.toml"),
+        true,
+    )
+    .expect("write folder");
+    dir
+}
+
+fn diagnose(dir: &Path) -> Diagnosis {
+    diagnose_folder(
+        dir,
+        &ExperimentOverrides::default(),
+        &repo("params/abv.toml"),
+        &Options::default(),
+        true,
+        &|| {},
+    )
+    .unwrap_or_else(|e| panic!("{}: {e:#}", dir.display()))
+}
+
+/// Every true effect found with each parameter within `tol` of its size
+/// (support::effect_sizes: the perturbation of a nominal value) or,
+/// when `sigmas` is given, within that many of its own standard errors
+/// (effects with overlapping signatures share their uncertainty); and
+/// nothing else named.
+fn assert_found_within(d: &Diagnosis, truth: &[Effect], tol: f64, sigmas: Option<f64>) {
+    let found: Vec<Effect> = d.identification.found.iter().map(|f| f.effect).collect();
+    for t in truth {
+        let k = found
+            .iter()
+            .position(|f| same_kind(f, t))
+            .unwrap_or_else(|| panic!("{}: {t:?} not found; found {found:?}", d.dir.display()));
+        let (f, unc) = (&found[k], &d.identification.found[k].uncertainty);
+        let names = spacearm::diagnose::parameter_names(f);
+        let sizes = effect_sizes(t, &d.params);
+        for (((a, b), name), size) in values(f).iter().zip(values(t)).zip(&names).zip(sizes) {
+            let sigma = unc.get(name).copied().unwrap_or(0.0);
+            let allowed = (tol * size).max(sigmas.map_or(0.0, |n| n * sigma));
+            assert!(
+                (a - b).abs() <= allowed,
+                "{}: {f:?} against the truth {t:?} (σ {sigma:.3e}, tolerance {tol})",
+                d.dir.display()
+            );
+        }
+    }
+    for f in &found {
+        assert!(
+            truth.iter().any(|t| same_kind(f, t)),
+            "{}: {f:?} named but not in the truth {truth:?}",
+            d.dir.display()
+        );
+    }
+}
+
+fn assert_found(d: &Diagnosis, truth: &[Effect], tol: f64) {
+    assert_found_within(d, truth, tol, None)
+}
+
+fn assert_nothing(d: &Diagnosis) {
+    let named: Vec<Effect> = d.identification.found.iter().map(|f| f.effect).collect();
+    assert!(
+        named.is_empty(),
+        "{}: no effect was switched on, yet {named:?} named",
+        d.dir.display()
+    );
+    let failing: Vec<String> = d
+        .identification
+        .failing()
+        .iter()
+        .map(|c| format!("{} {:.1}", c.what, c.ratio))
+        .collect();
+    assert!(
+        failing.is_empty(),
+        "{}: physics checks fail on clean runs: {failing:?}",
+        d.dir.display()
+    );
+}
+
+/// Each effect of the vocabulary that the 2-DOF runs can show, alone: named,
+/// with its parameters within 15 % of the effect's size, and nothing else
+/// named.
+#[test]
+fn each_effect_alone_is_found_with_its_parameters() {
+    let cases: Vec<(&str, Effect)> = vec![
+        ("viscous1", Effect::JointViscous { joint: 1, b: 0.08 }),
+        ("viscous2", Effect::JointViscous { joint: 2, b: 0.04 }),
+        ("coulomb1", Effect::JointCoulomb { joint: 1, f: 0.15 }),
+        ("coulomb2", Effect::JointCoulomb { joint: 2, f: 0.1 }),
+        ("drag", Effect::PuckDrag { c: 0.3 }),
+        ("tilt", Effect::TableTilt { gx: 0.01, gy: -0.005 }),
+        ("kt1", Effect::TorqueConstant { joint: 1, k_tau: 7.2 }),
+        ("kt2", Effect::TorqueConstant { joint: 2, k_tau: 5.0 }),
+        ("clip", Effect::CurrentClip { i_max: 0.6 }),
+        ("imu", Effect::ImuOffset { x: -0.09, y: 0.03 }),
+        ("bias", Effect::GyroBias { bias: 0.5 }),
+        ("inertia0", Effect::InertiaError { link: 0, inertia: 0.30 }),
+        (
+            "inertia1",
+            Effect::InertiaError {
+                link: 1,
+                inertia: 0.018,
+            },
+        ),
+        (
+            "inertia2",
+            Effect::InertiaError {
+                link: 2,
+                inertia: 0.0075,
+            },
+        ),
+        ("delay", Effect::EncoderDelay { samples: 2 }),
+    ];
+    for (name, e) in cases {
+        let dir = sim_folder(name, "2dof", &[e], 42, 10);
+        let d = diagnose(&dir);
+        assert_found(&d, &[e], 0.15);
+        assert!(
+            d.identification.failing().is_empty(),
+            "{name}: checks still fail with the effect fitted"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+/// Effects in company, including ones whose signatures overlap (viscous and
+/// Coulomb friction on one joint; a torque constant and a link inertia):
+/// each within 15 % or 3 of its standard errors.
+#[test]
+fn effects_in_pairs_are_told_apart() {
+    let cases: Vec<(&str, Vec<Effect>)> = vec![
+        (
+            "visc-drag",
+            vec![Effect::JointViscous { joint: 1, b: 0.08 }, Effect::PuckDrag { c: 0.3 }],
+        ),
+        (
+            "kt-coulomb",
+            vec![
+                Effect::TorqueConstant { joint: 1, k_tau: 7.2 },
+                Effect::JointCoulomb { joint: 2, f: 0.1 },
+            ],
+        ),
+        (
+            "tilt-bias",
+            vec![
+                Effect::TableTilt { gx: 0.01, gy: -0.005 },
+                Effect::GyroBias { bias: 0.5 },
+            ],
+        ),
+        (
+            "imu-inertia0",
+            vec![
+                Effect::ImuOffset { x: -0.09, y: 0.03 },
+                Effect::InertiaError { link: 0, inertia: 0.3 },
+            ],
+        ),
+        (
+            "delay-visc",
+            vec![
+                Effect::EncoderDelay { samples: 2 },
+                Effect::JointViscous { joint: 1, b: 0.08 },
+            ],
+        ),
+        (
+            "clip-drag",
+            vec![Effect::CurrentClip { i_max: 0.6 }, Effect::PuckDrag { c: 0.3 }],
+        ),
+        (
+            "visc-coulomb1",
+            vec![
+                Effect::JointViscous { joint: 1, b: 0.08 },
+                Effect::JointCoulomb { joint: 1, f: 0.15 },
+            ],
+        ),
+        (
+            "kt2-inertia1",
+            vec![
+                Effect::TorqueConstant { joint: 2, k_tau: 5.0 },
+                Effect::InertiaError {
+                    link: 1,
+                    inertia: 0.018,
+                },
+            ],
+        ),
+    ];
+    for (name, e) in cases {
+        let dir = sim_folder(name, "2dof", &e, 42, 10);
+        assert_found_within(&diagnose(&dir), &e, 0.15, Some(3.0));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+/// The 1-DOF and thruster experiments: a braced joint 2 and a firing
+/// thruster are part of the model, not effects.
+#[test]
+fn other_experiments() {
+    let cases: Vec<(&str, &str, Vec<Effect>)> = vec![
+        ("1dof-clean", "1dof", vec![]),
+        ("1dof-viscous", "1dof", vec![Effect::JointViscous { joint: 1, b: 0.08 }]),
+        ("1dof-drag", "1dof", vec![Effect::PuckDrag { c: 0.3 }]),
+        ("thr-clean", "thruster", vec![]),
+        ("thr-drag", "thruster", vec![Effect::PuckDrag { c: 0.3 }]),
+        ("thr-tilt", "thruster", vec![Effect::TableTilt { gx: 0.01, gy: -0.005 }]),
+    ];
+    for (name, exp, e) in cases {
+        let dir = sim_folder(name, exp, &e, 7, 10);
+        let d = diagnose(&dir);
+        assert_found(&d, &e, 0.15);
+        if e.is_empty() {
+            assert_nothing(&d);
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+/// Clean runs name nothing and pass every physics check: ours (bundled),
+/// and the independent simulator's, with sensor noise and without.
+#[test]
+fn clean_runs_name_nothing() {
+    for exp in ["1dof", "2dof", "thruster"] {
+        assert_nothing(&diagnose(&repo(&format!("data/clean/{exp}"))));
+    }
+    let samples = repo("../shared/samples");
+    if !samples.exists() {
+        eprintln!("skipped the independent samples: no ../shared/samples");
+        return;
+    }
+    // No experiment.toml there: the experiment is inferred from the runs.
+    for (dir, exp) in [
+        ("clean-1dof", "1dof"),
+        ("clean-2dof", "2dof"),
+        ("clean-thruster", "thruster"),
+        ("noisefree-2dof", "2dof"),
+    ] {
+        let d = diagnose(&samples.join(dir));
+        assert_eq!(d.experiment.kind.name(), exp, "{dir}: experiment inferred wrongly");
+        assert!(d.experiment.inferred.is_some());
+        assert_nothing(&d);
+    }
+}
+
+/// The independent simulator's viscous-friction sample, read blind: both
+/// joints' b within 15 % of its truth.json, nothing else named.
+#[test]
+fn independent_viscous_sample_is_recovered() {
+    let dir = repo("../shared/samples/viscous-2dof");
+    if !dir.exists() {
+        eprintln!("skipped: no ../shared/samples");
+        return;
+    }
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).unwrap()).unwrap();
+    let effects: Vec<Effect> = serde_json::from_value(truth["effects"].clone()).expect("truth effects");
+    assert_eq!(effects.len(), 2);
+    assert_found(&diagnose(&dir), &effects, 0.15);
+}
+
+/// The bundled thesis-like data: all seven effects the thesis suspected.
+#[test]
+fn bundled_data_names_the_thesis_suspects() {
+    let dir = repo("data/2dof");
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).unwrap()).unwrap();
+    let effects: Vec<Effect> = serde_json::from_value(truth["effects"].clone()).expect("truth effects");
+    assert_eq!(effects.len(), 7);
+    let d = diagnose(&dir);
+    assert_found(&d, &effects, 0.15);
+    // The fit improves on held-out runs where the effects act: the
+    // accelerations of the joints and the base (friction, torque constants)
+    // and the integrated base position (drag: its force, ~1e-3 m/s² on the
+    // CM, is below the accelerometer's noise but moves the base by cm).
+    for ch in ["theta_dd", "q1_dd", "q2_dd", "base_x", "base_y", "theta"] {
+        let b = d
+            .accelerations
+            .iter()
+            .chain(&d.positions)
+            .find(|b| b.channel == ch)
+            .unwrap_or_else(|| panic!("no {ch}"));
+        assert!(
+            b.after < 0.5 * b.before,
+            "{ch}: held-out RMS {} → {}",
+            b.before,
+            b.after
+        );
+    }
+}
+
+/// The machine-readable report: every effect is a valid entry of the
+/// vocabulary once the report's own additions are removed.
+#[test]
+fn json_effects_are_in_the_vocabulary() {
+    let truth = [Effect::JointViscous { joint: 2, b: 0.04 }, Effect::PuckDrag { c: 0.3 }];
+    let dir = sim_folder("json", "2dof", &truth, 3, 6);
+    let d = diagnose(&dir);
+    let j = report::json(&d);
+    let effects = j["effects"].as_array().expect("effects array");
+    assert_eq!(effects.len(), 2, "{j:#}");
+    for e in effects {
+        let mut e = e.clone();
+        let obj = e.as_object_mut().unwrap();
+        assert!(obj.remove("uncertainty").is_some() && obj.remove("evidence").is_some());
+        let parsed: Effect = serde_json::from_value(e.clone()).unwrap_or_else(|err| panic!("{e}: {err}"));
+        parsed.check(2).expect("valid effect");
+    }
+    assert!(
+        j["unexplained"].as_array().expect("unexplained array").is_empty(),
+        "{:#}",
+        j["unexplained"]
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A mismatch outside the vocabulary (the gyro's scale 5 % high, the
+/// accelerometer's x scale 10 % high) is not forced onto an effect: nothing
+/// is named and the report says what stays unexplained.
+#[test]
+fn non_vocabulary_mismatch_is_reported_unexplained() {
+    let src = sim_folder("scale-src", "2dof", &[], 42, 10);
+    for (what, gyro, accel) in [("gyro-scale", 1.05, 1.0), ("accel-scale", 1.0, 1.1)] {
+        let dst = std::env::temp_dir().join(format!("spacearm-diagnose-{}-{what}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dst);
+        std::fs::create_dir_all(&dst).unwrap();
+        std::fs::copy(src.join("experiment.toml"), dst.join("experiment.toml")).unwrap();
+        // Paths in experiment.toml are relative to it, and dst sits beside src.
+        for mut r in read_runs(&src, &ColumnMap::data_txt()).unwrap().runs {
+            r.gyro_rate.iter_mut().for_each(|g| *g *= gyro);
+            r.accel_x.iter_mut().for_each(|a| *a *= accel);
+            write_run(&dst.join(r.source.file_name().unwrap()), &r).unwrap();
+        }
+        let d = diagnose(&dst);
+        let named: Vec<Effect> = d.identification.found.iter().map(|f| f.effect).collect();
+        assert!(
+            named.is_empty(),
+            "{what}: {named:?} named for a mismatch outside the vocabulary"
+        );
+        let j = report::json(&d);
+        assert!(
+            !j["unexplained"].as_array().unwrap().is_empty(),
+            "{what}: nothing reported unexplained"
+        );
+        assert!(
+            report::markdown(&d).contains("No effect of the vocabulary explains"),
+            "{what}"
+        );
+        let _ = std::fs::remove_dir_all(&dst);
+    }
+    let _ = std::fs::remove_dir_all(&src);
+}
