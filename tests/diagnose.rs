@@ -16,6 +16,18 @@ use support::{abv, effect_sizes, effect_values as values, repo, same_effect_kind
 
 /// Simulate `runs` runs of `experiment` with `effects` into a fresh folder.
 fn sim_folder(name: &str, experiment: &str, effects: &[Effect], seed: u64, runs: usize) -> PathBuf {
+    sim_folder_with(name, experiment, effects, seed, runs, false)
+}
+
+/// [`sim_folder`], optionally without sensor noise.
+fn sim_folder_with(
+    name: &str,
+    experiment: &str,
+    effects: &[Effect],
+    seed: u64,
+    runs: usize,
+    noise_free: bool,
+) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("spacearm-diagnose-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let cfg = SimConfig {
@@ -24,7 +36,7 @@ fn sim_folder(name: &str, experiment: &str, effects: &[Effect], seed: u64, runs:
         scenario: Scenario::load(&repo("params/scenario.toml")).expect("scenario"),
         effects: effects.to_vec(),
         seed,
-        noise_free: false,
+        noise_free,
         tol: Default::default(),
     };
     let sims = simulate(&cfg, runs).expect("simulate");
@@ -378,4 +390,101 @@ fn non_vocabulary_mismatch_is_reported_unexplained() {
         let _ = std::fs::remove_dir_all(&dst);
     }
     let _ = std::fs::remove_dir_all(&src);
+}
+
+/// Output error with the exact physics: on noise-free runs with viscous
+/// friction in joint 1 and a wrong torque constant in joint 2, the
+/// refinement started 20 % off the truth returns to it and predicts the
+/// held-out fold several times better. This checks that the augmented
+/// integration (friction as an extra generalized force, the torque constant
+/// in the drive) and the simulator's plant are the same physics.
+#[test]
+fn output_error_refinement_returns_to_the_truth_on_noise_free_runs() {
+    use spacearm::diagnose::{Found, refine};
+    let truth = [
+        Effect::JointViscous { joint: 1, b: 0.1 },
+        Effect::TorqueConstant { joint: 2, k_tau: 6.5 },
+    ];
+    let dir = sim_folder_with("oe", "2dof", &truth, 41, 4, true);
+    let experiment = spacearm::recording::resolve(&dir, &ExperimentOverrides::default(), &repo("params/abv.toml"))
+        .expect("experiment");
+    let params = abv();
+    let runs: Vec<_> = read_runs(&dir, &experiment.columns)
+        .expect("runs")
+        .runs
+        .into_iter()
+        .map(|r| {
+            let (m, _) = spacearm::analysis::run_model(&params, &experiment, &r).expect("model");
+            (r, m)
+        })
+        .collect();
+    let start = [
+        Effect::JointViscous { joint: 1, b: 0.08 },
+        Effect::TorqueConstant { joint: 2, k_tau: 7.8 },
+    ];
+    let found: Vec<Found> = start
+        .iter()
+        .map(|e| Found {
+            effect: *e,
+            uncertainty: Default::default(),
+            z: f64::NAN,
+            delta_chi2: f64::NAN,
+            cv: (f64::NAN, f64::NAN),
+            label: String::new(),
+        })
+        .collect();
+    let r = refine::refine(&runs, &params, &experiment, &found).expect("refinement");
+    assert!(r.adopted, "{r:#?}");
+    assert!(r.held_out_output < 0.2 * r.held_out_equation, "{r:#?}");
+    for (p, t) in r.parameters.iter().zip([0.1, 6.5]) {
+        assert!(
+            (p.output - t).abs() < 0.02 * t,
+            "{} = {} against the truth {t}",
+            p.name,
+            p.output
+        );
+    }
+    let mut found = found;
+    r.apply(&mut found);
+    assert!(matches!(found[0].effect, Effect::JointViscous { joint: 1, b } if (b - 0.1).abs() < 0.002));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--output-error` on noisy runs: the refinement is reported beside the
+/// equation-error estimate (Markdown table, JSON `fit.output_error`), and
+/// the reported effect is whichever estimate the held-out rule kept.
+#[test]
+fn the_output_error_refinement_is_reported() {
+    let truth = [Effect::JointViscous { joint: 1, b: 0.1 }];
+    let dir = sim_folder("oe-report", "2dof", &truth, 43, 4);
+    let d = diagnose_folder(
+        &dir,
+        &ExperimentOverrides::default(),
+        &repo("params/abv.toml"),
+        &Options {
+            output_error: true,
+            ..Options::default()
+        },
+        true,
+        &|| {},
+    )
+    .expect("diagnosis");
+    let r = d
+        .refinement
+        .as_ref()
+        .expect("a motion effect was found, so it is refined");
+    let p = &r.parameters[0];
+    assert_eq!(
+        (p.effect.as_str(), p.index, p.name.as_str()),
+        ("joint_viscous", Some(1), "b")
+    );
+    let reported = match d.identification.found[0].effect {
+        Effect::JointViscous { b, .. } => b,
+        ref e => panic!("found {e:?}"),
+    };
+    assert_eq!(reported, if r.adopted { p.output } else { p.equation });
+    assert!(report::markdown(&d).contains("## Output-error refinement"));
+    let json = report::json(&d);
+    assert_eq!(json["fit"]["output_error"]["parameters"][0]["name"], "b");
+    let _ = std::fs::remove_dir_all(&dir);
 }

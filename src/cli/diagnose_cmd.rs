@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 /// Arguments of `spacearm diagnose`.
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  spacearm diagnose data/2dof\n  spacearm diagnose runs/ --experiment 2dof --json runs-diagnosis.json\n  spacearm diagnose data/1dof data/2dof --out out/diag\n\nFinds where the nominal model and the recordings disagree, names the\nmissing physics from the vocabulary of conventions.md (joint viscous and\nCoulomb friction, puck drag, table tilt, torque-constant error, clipped\ncurrent readings, IMU offset, gyro bias, inertia error, encoder delay), fits\nits parameters with uncertainties, and shows the fit improve on runs held\nout of the fit. It fits Lagrange's equations in momentum form, the\nintegrated accelerometer and ARToolkit's CM and attitude (no twice-\ndifferenced angles), and keeps an effect only when it is significant,\nphysical, beats an information criterion and helps on held-out runs. When\nno effect explains a mismatch it says so, as an unexplained finding.\n\nOutputs, per folder in OUT/<folder name>/: report.md, report.html,\ndiagnosis.json and before/after figures (PNG, SVG). --json FILE writes the\nmachine-readable report too: {\"effects\": [...], \"unexplained\": [...],\n\"fit\": {...}} (an array of those for several folders)."
+    after_help = "Examples:\n  spacearm diagnose data/2dof\n  spacearm diagnose runs/ --experiment 2dof --json runs-diagnosis.json\n  spacearm diagnose data/1dof data/2dof --out out/diag\n  spacearm diagnose data/2dof --output-error   # also refit by integration\n\nFinds where the nominal model and the recordings disagree, names the\nmissing physics from the vocabulary of conventions.md (joint viscous and\nCoulomb friction, puck drag, table tilt, torque-constant error, clipped\ncurrent readings, IMU offset, gyro bias, inertia error, encoder delay), fits\nits parameters with uncertainties, and shows the fit improve on runs held\nout of the fit. It fits Lagrange's equations in momentum form, the\nintegrated accelerometer and ARToolkit's CM and attitude (no twice-\ndifferenced angles), and keeps an effect only when it is significant,\nphysical, beats an information criterion and helps on held-out runs. When\nno effect explains a mismatch it says so, as an unexplained finding.\n\nOutputs, per folder in OUT/<folder name>/: report.md, report.html,\ndiagnosis.json and before/after figures (PNG, SVG). --json FILE writes the\nmachine-readable report too: {\"effects\": [...], \"unexplained\": [...],\n\"fit\": {...}} (an array of those for several folders)."
 )]
 pub struct DiagnoseArgs {
     /// Runs to read.
@@ -25,6 +25,13 @@ pub struct DiagnoseArgs {
     /// Also write the machine-readable report here.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// Also refit the motion effects (friction, drag, tilt, torque constants,
+    /// inertias) by output error: integrate the augmented model against the
+    /// recorded angles and pose (thesis §4.6). The result replaces the
+    /// equation-error estimates only if it predicts held-out runs at least
+    /// 10 % better. Slower: seconds per folder.
+    #[arg(long)]
+    pub output_error: bool,
     /// Figures.
     #[command(flatten)]
     pub figures: FigureArgs,
@@ -83,7 +90,10 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
             dir,
             &overrides,
             &default_params,
-            &Options::default(),
+            &Options {
+                output_error: a.output_error,
+                ..Options::default()
+            },
             a.runs.strict,
             &|| pb.inc(1),
         )?;

@@ -9,11 +9,12 @@
 use super::Clip;
 use crate::analysis::{AnalysisOptions, analyze_run, analyze_run_with, run_model};
 use crate::effects::Effect;
-use crate::integrate::{IntegrateOptions, TorqueLaw, integrate_run_with, prepare};
+use crate::integrate::{IntegrateOptions, Prepared, TorqueLaw, Trajectory, integrate_run_with, prepare};
 use crate::math::{Vec2, rotate};
 use crate::model::{GenForce, Model, Workspace};
 use crate::params::Params;
 use crate::recording::{Experiment, Recording};
+use crate::sim::integrator::{IntegrationError, Tolerances};
 use serde::Serialize;
 
 /// The effects as corrections.
@@ -118,6 +119,32 @@ impl Augmented {
             }
             g.v[k + 3] += tau;
         }
+    }
+
+    /// The alternate analysis with the augmented model: `model` built from
+    /// [`Augmented::params`], `p` prepared from [`Augmented::recording`]; the
+    /// friction, drag and tilt act as extra generalized forces.
+    pub fn integrate(&self, model: &Model, p: &Prepared, tol: &Tolerances) -> Result<Trajectory, IntegrationError> {
+        let pucks = model.pucks();
+        let extra = |m: &Model, ws: &Workspace, y: &[f64], g: &mut GenForce| {
+            let d = m.n_dof();
+            self.friction(m, &y[d + 3..2 * d], g);
+            let th = y[2];
+            if self.drag > 0.0 {
+                let v0 = rotate(-th, Vec2::new(y[d], y[d + 1]));
+                for p in pucks {
+                    let v = v0 + ws.velocity(m, p);
+                    ws.add_point_force(m, p, -self.drag * v, g);
+                }
+            }
+            if self.tilt != Vec2::zeros() {
+                let f = rotate(-th, self.tilt) * m.total_mass();
+                g.v[0] += f.x;
+                g.v[1] += f.y;
+            }
+        };
+        let law = TorqueLaw::Measured { scale: 1.0 };
+        integrate_run_with(model, p, &law, tol, if self.has_forces() { Some(&extra) } else { None })
     }
 
     /// Whether any force-like effect is present.
@@ -250,26 +277,7 @@ pub fn compare_run(
         let p0 = prepare(&model0, &experiment.thrusters, rec, &iopt).ok()?;
         let p1 = prepare(&model1, &experiment.thrusters, &rec1, &iopt).ok()?;
         let tr0 = crate::integrate::integrate_run(&model0, &p0, &TorqueLaw::Measured { scale: 1.0 }, &tol).ok()?;
-        let pucks1 = pucks.clone();
-        let extra_i = |m: &Model, ws: &Workspace, y: &[f64], g: &mut GenForce| {
-            let d = m.n_dof();
-            let qd: Vec<f64> = y[d + 3..2 * d].to_vec();
-            aug.friction(m, &qd, g);
-            let th = y[2];
-            let v0 = rotate(-th, Vec2::new(y[d], y[d + 1]));
-            if aug.drag > 0.0 {
-                for p in &pucks1 {
-                    let v = v0 + ws.velocity(m, p);
-                    ws.add_point_force(m, p, -aug.drag * v, g);
-                }
-            }
-            if aug.tilt != Vec2::zeros() {
-                let f = rotate(-th, aug.tilt) * m.total_mass();
-                g.v[0] += f.x;
-                g.v[1] += f.y;
-            }
-        };
-        let tr1 = integrate_run_with(&model1, &p1, &TorqueLaw::Measured { scale: 1.0 }, &tol, Some(&extra_i)).ok()?;
+        let tr1 = aug.integrate(&model1, &p1, &tol).ok()?;
         let first = tr0.first;
         let n = tr1.q.len().min(tr0.q[0].len());
         let (bx, _) = crate::integrate::fill_gaps(&p0.base[0]);

@@ -18,10 +18,14 @@
 //! 3. **Noise**: each row group's noise level is re-estimated from the
 //!    residuals of the chosen model, so that significance is measured
 //!    against the noise the data shows.
+//! 4. **Output error** ([`refine`], opt-in): the motion effects refitted by
+//!    integrating the augmented model against the recorded positions,
+//!    adopted only if it predicts held-out runs clearly better.
 
 pub mod augment;
 pub mod candidates;
 pub mod locate;
+pub mod refine;
 pub mod report;
 pub mod rows;
 pub mod select;
@@ -609,6 +613,11 @@ pub fn checks(nominal: &Hypothesis, free: &[usize], any_thrust: bool) -> Vec<Che
 pub struct Options {
     /// Selection thresholds.
     pub thresholds: Thresholds,
+    /// Refine the motion effects by output error ([`refine`]); off by
+    /// default: with measured torques the open-loop integration drifts with
+    /// the current noise, and on the bundled data the refinement did not
+    /// predict held-out runs better.
+    pub output_error: bool,
 }
 
 /// A whole diagnosis of a folder.
@@ -632,6 +641,8 @@ pub struct Diagnosis {
     pub unexplained: Vec<locate::Span>,
     /// Conservation and consistency checks of the nominal model.
     pub checks: Vec<Check>,
+    /// The output-error refinement of the motion effects, when any was found.
+    pub refinement: Option<refine::Refinement>,
     /// Held-out chapter-4 residuals before and after.
     pub accelerations: Vec<augment::BeforeAfter>,
     /// Held-out integrated-position residuals before and after.
@@ -699,7 +710,15 @@ pub fn diagnose_folder(
             .map(|f| format!("\n  skipped {}", f.1))
             .collect::<String>()
     );
-    let id = identify(&runs, &params, &experiment.thrusters, &opt.thresholds);
+    let mut id = identify(&runs, &params, &experiment.thrusters, &opt.thresholds);
+    let refinement = if opt.output_error {
+        refine::refine(&runs, &params, &experiment, &id.found)
+    } else {
+        None
+    };
+    if let Some(r) = &refinement {
+        r.apply(&mut id.found);
+    }
     let free = runs[0].1.free_joints().to_vec();
     let any_thrust = runs.iter().any(|(r, _)| r.thrust.iter().any(|f| *f != 0.0)) && !experiment.thrusters.is_empty();
     let checks = checks(&id.nominal, &free, any_thrust);
@@ -728,6 +747,9 @@ pub fn diagnose_folder(
                     .filter(|f| matches!(f.effect, Effect::EncoderDelay { .. } | Effect::CurrentClip { .. }))
                     .map(|f| f.effect),
             );
+            if let Some(rf) = &refinement {
+                effects = rf.held_out_effects(r, &effects);
+            }
             let aug = augment::Augmented::new(&params, &effects);
             let c = augment::compare_run(&params, &aug, &experiment, &runs[r].0);
             progress();
@@ -801,6 +823,7 @@ pub fn diagnose_folder(
         located,
         unexplained,
         checks,
+        refinement,
         accelerations,
         positions,
         comparisons,

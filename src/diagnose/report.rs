@@ -263,6 +263,7 @@ pub fn json(d: &Diagnosis) -> Value {
             "checks": d.checks,
             "located": d.located,
             "correlation": {"parameters": id.parameter_names, "matrix": id.correlation},
+            "output_error": d.refinement,
             "encoder_delay_lines": id.hypothesis.delay,
             "selection": id.hypothesis.log.iter().map(|s| json!({
                 "candidate": id.candidates[s.candidate].label,
@@ -282,6 +283,48 @@ fn cell(v: f64) -> String {
     } else {
         format!("{v:.4}")
     }
+}
+
+/// The output-error refinement: both estimates and the held-out verdict.
+fn refinement_section(s: &mut String, r: &super::refine::Refinement) {
+    let _ = writeln!(
+        s,
+        "## Output-error refinement
+"
+    );
+    let _ = writeln!(
+        s,
+        "The motion effects refitted so that the augmented model, integrated from line 101 with the recorded torques, matches the recorded angles and pose (lag-1 autocorrelation of the residuals {:.2}; uncertainties inflated for it).\n",
+        r.autocorrelation
+    );
+    let _ = writeln!(s, "| effect | parameter | equation error | output error |");
+    let _ = writeln!(s, "|---|---|---|---|");
+    for p in &r.parameters {
+        let which = p.index.map(|i| format!(" {i}")).unwrap_or_default();
+        let _ = writeln!(
+            s,
+            "| {}{} | {} | {} ± {} | {} ± {} |",
+            p.effect,
+            which,
+            p.name,
+            cell(p.equation),
+            cell(p.equation_sigma),
+            cell(p.output),
+            cell(p.output_sigma)
+        );
+    }
+    let verdict = if r.adopted {
+        "adopted: the output-error estimates are the ones reported above"
+    } else {
+        "not adopted: the equation-error estimates stand"
+    };
+    let _ = writeln!(
+        s,
+        "\nHeld-out output error (two folds, each channel in units of its RMS at the equation-error estimate): {:.3} with the equation-error estimates, {:.3} with the output-error fits; {verdict} (adoption needs below {:.0} % of the former).\n",
+        r.held_out_equation,
+        r.held_out_output,
+        100.0 * super::refine::ADOPT
+    );
 }
 
 /// One markdown bullet for a span of mismatch.
@@ -384,6 +427,9 @@ pub fn markdown(d: &Diagnosis) -> String {
             let _ = writeln!(s, "- {}", sentence(f, d));
         }
         let _ = writeln!(s);
+    }
+    if let Some(r) = &d.refinement {
+        refinement_section(&mut s, r);
     }
     if d.unexplained.is_empty() {
         if !id.found.is_empty() {

@@ -64,13 +64,25 @@ pub fn residuals(model: &Model, p: &Prepared, law: &TorqueLaw, tol: &Tolerances)
     if r.iter().all(|x| x.is_finite()) { Some(r) } else { None }
 }
 
-/// Generic Levenberg–Marquardt in log space over `u`, with `res(params)`.
-fn levenberg_marquardt(
+/// Levenberg–Marquardt over `u` with forward-difference Jacobians (step
+/// 1e-4 in `u`, so `u` should be scaled to order one) and steps clamped to
+/// ±2 per coordinate. Returns (u, residuals, Jacobian, iterations, calls).
+pub(crate) fn levenberg_marquardt(
     u0: Vec<f64>,
-    res: &dyn Fn(&[f64]) -> Option<Vec<f64>>,
+    eval: &dyn Fn(&[f64]) -> Option<Vec<f64>>,
+) -> (Vec<f64>, Vec<f64>, DMatrix<f64>, usize, usize) {
+    levenberg_marquardt_until(u0, eval, 40, 1e-10)
+}
+
+/// [`levenberg_marquardt`] with at most `max_iterations`, stopping when a
+/// step lowers the cost by less than `rel` of it.
+pub(crate) fn levenberg_marquardt_until(
+    u0: Vec<f64>,
+    eval: &dyn Fn(&[f64]) -> Option<Vec<f64>>,
+    max_iterations: usize,
+    rel_tol: f64,
 ) -> (Vec<f64>, Vec<f64>, DMatrix<f64>, usize, usize) {
     let k = u0.len();
-    let eval = |u: &[f64]| -> Option<Vec<f64>> { res(&u.iter().map(|x| x.exp()).collect::<Vec<_>>()) };
     let mut calls = 0;
     let mut u = u0;
     let mut r = eval(&u).unwrap_or_default();
@@ -80,7 +92,7 @@ fn levenberg_marquardt(
     let mut lambda = 1e-2;
     let mut jac = DMatrix::zeros(r.len().max(1), k);
     let mut iters = 0;
-    for _ in 0..40 {
+    for _ in 0..max_iterations {
         iters += 1;
         if !c.is_finite() {
             break;
@@ -132,7 +144,7 @@ fn levenberg_marquardt(
                     c = cn;
                     lambda = (lambda / 3.0).max(1e-9);
                     improved = true;
-                    if rel < 1e-10 || delta.norm() < 1e-9 {
+                    if rel < rel_tol || delta.norm() < 1e-9 {
                         return (u, r, jac, iters, calls);
                     }
                     break;
@@ -147,6 +159,45 @@ fn levenberg_marquardt(
     (u, r, jac, iters, calls)
 }
 
+/// `res` of positive parameters as a function of their logarithms.
+fn in_log_space<'a>(res: &'a dyn Fn(&[f64]) -> Option<Vec<f64>>) -> impl Fn(&[f64]) -> Option<Vec<f64>> + 'a {
+    move |u: &[f64]| res(&u.iter().map(|x| x.exp()).collect::<Vec<_>>())
+}
+
+/// Lag-1 autocorrelation of residuals, clamped to ±0.99.
+pub(crate) fn lag1_autocorrelation(r: &[f64]) -> f64 {
+    let rss: f64 = r.iter().map(|x| x * x).sum();
+    if r.len() > 2 {
+        let num: f64 = r.windows(2).map(|w| w[0] * w[1]).sum();
+        (num / rss.max(1e-300)).clamp(-0.99, 0.99)
+    } else {
+        0.0
+    }
+}
+
+/// The parameter covariance of a least-squares fit, s²(JᵀJ)⁻¹ inflated by
+/// (1+ρ)/(1−ρ) for the lag-1 autocorrelation ρ of the residuals `r`, its
+/// correlation matrix, and ρ.
+pub(crate) fn covariance(r: &[f64], jac: &DMatrix<f64>) -> (DMatrix<f64>, Vec<Vec<f64>>, f64) {
+    let (n, k) = (r.len(), jac.ncols());
+    let rss: f64 = r.iter().map(|x| x * x).sum();
+    let rho = lag1_autocorrelation(r);
+    let inflate = ((1.0 + rho) / (1.0 - rho)).max(1.0);
+    let s2 = rss / (n.saturating_sub(k)).max(1) as f64;
+    let cov = (jac.transpose() * jac)
+        .try_inverse()
+        .unwrap_or_else(|| DMatrix::from_element(k, k, f64::NAN))
+        * (s2 * inflate);
+    let correlation = (0..k)
+        .map(|i| {
+            (0..k)
+                .map(|j| cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt())
+                .collect()
+        })
+        .collect();
+    (cov, correlation, rho)
+}
+
 fn summarize(
     names: &[(String, String)],
     u: &[f64],
@@ -158,18 +209,7 @@ fn summarize(
     let n = r.len();
     let k = u.len();
     let rss: f64 = r.iter().map(|x| x * x).sum();
-    let rho = if n > 2 {
-        let num: f64 = r.windows(2).map(|w| w[0] * w[1]).sum();
-        (num / rss.max(1e-300)).clamp(-0.99, 0.99)
-    } else {
-        0.0
-    };
-    let inflate = ((1.0 + rho) / (1.0 - rho)).max(1.0);
-    let s2 = rss / (n.saturating_sub(k)).max(1) as f64;
-    let cov = (jac.transpose() * jac)
-        .try_inverse()
-        .unwrap_or_else(|| DMatrix::from_element(k, k, f64::NAN))
-        * (s2 * inflate);
+    let (cov, correlation, rho) = covariance(r, jac);
     let params = (0..k)
         .map(|j| {
             let v = u[j].exp();
@@ -179,13 +219,6 @@ fn summarize(
                 sigma: v * cov[(j, j)].max(0.0).sqrt(),
                 unit: names[j].1.clone(),
             }
-        })
-        .collect();
-    let correlation = (0..k)
-        .map(|i| {
-            (0..k)
-                .map(|j| cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt())
-                .collect()
         })
         .collect();
     FitResult {
@@ -247,7 +280,7 @@ pub fn fit_pd(model: &Model, p: &Prepared, tol: &Tolerances, with_limit: bool) -
         }
     }
     let res = |x: &[f64]| residuals(model, p, &TorqueLaw::Pd(build(x)), tol);
-    let (u, r, jac, it, calls) = levenberg_marquardt(u0, &res);
+    let (u, r, jac, it, calls) = levenberg_marquardt(u0, &in_log_space(&res));
     let x: Vec<f64> = u.iter().map(|v| v.exp()).collect();
     (build(&x), summarize(&names, &u, &r, &jac, it, calls))
 }
@@ -268,7 +301,7 @@ pub fn fit_pd_auto(model: &Model, p: &Prepared, tol: &Tolerances) -> (PdLaw, Fit
 /// recorded torques read low.
 pub fn fit_torque_scale(model: &Model, p: &Prepared, tol: &Tolerances) -> FitResult {
     let res = |x: &[f64]| residuals(model, p, &TorqueLaw::Measured { scale: x[0] }, tol);
-    let (u, r, jac, it, calls) = levenberg_marquardt(vec![0.0], &res);
+    let (u, r, jac, it, calls) = levenberg_marquardt(vec![0.0], &in_log_space(&res));
     summarize(&[("torque_scale".into(), "-".into())], &u, &r, &jac, it, calls)
 }
 
