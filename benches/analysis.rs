@@ -54,7 +54,7 @@ fn bench(c: &mut Criterion) {
                 )
                 .unwrap();
                 let dest = tmp.path().join(e);
-                output::write_tables(&dest, &fa.title(), &fa.runs, &fa.stats).unwrap();
+                output::write_tables(&dest, &fa.title(), &fa.runs, &fa.stats, &fa.failures).unwrap();
                 plot::chapter4::figures(&fa).par_iter().for_each(|f| {
                     plot::render(&f.figure, &dest, &[Format::Png, Format::Svg]).unwrap();
                 });

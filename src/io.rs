@@ -36,12 +36,45 @@ pub fn create_dir_all(path: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(path).with_context(|| format!("cannot create directory {}", path.display()))
 }
 
+/// The file that marks a folder as spacearm's output, which spacearm may
+/// therefore replace as a whole.
+pub const OUTPUT_MARKER: &str = ".spacearm-output";
+
+const MARKER_TEXT: &str =
+    "This folder was written by spacearm, which replaces it as a whole when it writes here again.\n";
+
+/// Whether `dest` may be replaced as a whole: it does not exist, is an
+/// empty folder, or holds spacearm's marker. Anything else (a folder of
+/// the user's, a file) is refused, so `--out .` cannot delete a repository.
+pub fn check_replaceable(dest: &Path) -> anyhow::Result<()> {
+    if !dest.exists() {
+        return Ok(());
+    }
+    anyhow::ensure!(
+        dest.is_dir(),
+        "{}: exists and is not a folder; give another output path",
+        dest.display()
+    );
+    if dest.join(OUTPUT_MARKER).is_file() {
+        return Ok(());
+    }
+    let empty = std::fs::read_dir(dest).map(|mut d| d.next().is_none()).unwrap_or(false);
+    anyhow::ensure!(
+        empty,
+        "{}: the folder exists and spacearm did not write it (no {OUTPUT_MARKER} file in it), so it will not replace it; give another output folder, or remove this one first",
+        dest.display()
+    );
+    Ok(())
+}
+
 /// Build a directory atomically: `fill` writes into a fresh temporary
 /// sibling of `dest`, which then replaces `dest` (an existing `dest` is moved
 /// aside and deleted only after the rename succeeded). If `fill` fails,
-/// nothing at `dest` changes.
+/// nothing at `dest` changes. `dest` must be replaceable
+/// ([`check_replaceable`]); the new folder gets the marker.
 pub fn build_dir_atomically(dest: &Path, fill: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyhow::Result<()> {
     use anyhow::Context;
+    check_replaceable(dest)?;
     let parent = match dest.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => std::path::PathBuf::from("."),
@@ -57,7 +90,7 @@ pub fn build_dir_atomically(dest: &Path, fill: impl FnOnce(&Path) -> anyhow::Res
         std::fs::remove_dir_all(&tmp).ok();
     }
     create_dir_all(&tmp)?;
-    if let Err(e) = fill(&tmp) {
+    if let Err(e) = fill(&tmp).and_then(|_| Ok(atomic_write(&tmp.join(OUTPUT_MARKER), MARKER_TEXT.as_bytes())?)) {
         std::fs::remove_dir_all(&tmp).ok();
         return Err(e);
     }
@@ -92,6 +125,33 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names.len(), 1, "{names:?}");
+    }
+
+    #[test]
+    fn a_folder_spacearm_did_not_write_is_never_replaced() {
+        let dir = tempfile::tempdir().unwrap();
+        let dest = dir.path().join("mine");
+        std::fs::create_dir_all(dest.join("sub")).unwrap();
+        std::fs::write(dest.join("sub/notes.txt"), b"keep").unwrap();
+        let err = build_dir_atomically(&dest, |d| Ok(atomic_write(&d.join("a.txt"), b"x")?)).unwrap_err();
+        assert!(err.to_string().contains(OUTPUT_MARKER), "{err}");
+        assert_eq!(std::fs::read(dest.join("sub/notes.txt")).unwrap(), b"keep");
+        // Its own output, and an empty folder, are replaced.
+        let out = dir.path().join("out");
+        build_dir_atomically(&out, |d| Ok(atomic_write(&d.join("a.txt"), b"1")?)).unwrap();
+        build_dir_atomically(&out, |d| Ok(atomic_write(&d.join("b.txt"), b"2")?)).unwrap();
+        assert!(!out.join("a.txt").exists() && out.join("b.txt").exists() && out.join(OUTPUT_MARKER).exists());
+        let empty = dir.path().join("empty");
+        std::fs::create_dir(&empty).unwrap();
+        build_dir_atomically(&empty, |d| Ok(atomic_write(&d.join("c.txt"), b"3")?)).unwrap();
+        let file = dir.path().join("file");
+        std::fs::write(&file, b"f").unwrap();
+        assert!(build_dir_atomically(&file, |_| Ok(())).is_err());
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 4, "no temporary folder left behind: {names:?}");
     }
 
     #[test]

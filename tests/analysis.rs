@@ -116,11 +116,7 @@ fn noise_free_runs_agree_and_thesis_mode_is_reported() {
 /// above shows the model error is two orders smaller).
 #[test]
 fn independent_clean_runs_agree_at_the_noise_level() {
-    let samples = repo("../shared/samples");
-    if !samples.exists() {
-        eprintln!("skipped: no ../shared/samples");
-        return;
-    }
+    let samples = support::samples();
     let tmp = tempfile::tempdir().unwrap();
     for (exp, kind) in [
         ("1dof", ExperimentKind::OneDof),
@@ -286,7 +282,7 @@ fn bad_folders() {
 #[ignore]
 fn window_study() {
     use spacearm::signal::{Filter, FilterKind};
-    let dir = repo("../shared/samples/clean-2dof");
+    let dir = support::samples().join("clean-2dof");
     for w in [1usize, 3, 5, 7, 9, 11, 15] {
         let kind = if w == 1 { FilterKind::None } else { FilterKind::Centered };
         let opt = AnalysisOptions {

@@ -95,6 +95,12 @@ fn broken_run_is_reported_and_skipped() {
         .success();
     let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
     assert!(err.contains("run02.txt") && err.contains("line 1"), "{err}");
+    // The summary says so too, not only the terminal.
+    let md = std::fs::read_to_string(tmp.path().join("out/runs/summary.md")).unwrap();
+    assert!(
+        md.contains("## Skipped runs") && md.contains("run02.txt") && md.contains("line 1"),
+        "{md}"
+    );
     let out = spacearm()
         .args(["analyze", "--strict", "--no-figures", "--quiet", "--out"])
         .arg(tmp.path().join("out2"))
@@ -103,6 +109,69 @@ fn broken_run_is_reported_and_skipped() {
         .failure();
     let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
     assert!(err.contains("--strict"), "{err}");
+}
+
+/// A folder that cannot be read does not stop the others: they are
+/// analysed and written, and the command then exits non-zero naming it.
+#[test]
+fn one_bad_folder_does_not_block_the_others() {
+    let tmp = tempfile::tempdir().unwrap();
+    let empty = tmp.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    for cmd in ["analyze", "integrate", "diagnose"] {
+        let out = spacearm()
+            .args([cmd, "--no-figures", "--quiet", "--out"])
+            .arg(tmp.path().join(cmd))
+            .arg(&empty)
+            .arg("data/1dof")
+            .assert()
+            .failure();
+        let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+        assert!(
+            err.contains("1 of 2 folder(s)") && err.contains("empty"),
+            "{cmd}: {err}"
+        );
+        assert!(
+            tmp.path().join(cmd).join("1dof/.spacearm-output").exists(),
+            "{cmd} wrote 1dof"
+        );
+        // --strict stops at the first bad folder.
+        spacearm()
+            .args([cmd, "--strict", "--no-figures", "--quiet", "--out"])
+            .arg(tmp.path().join(format!("{cmd}-strict")))
+            .arg(&empty)
+            .arg("data/1dof")
+            .assert()
+            .failure();
+        assert!(
+            !tmp.path().join(format!("{cmd}-strict/1dof")).exists(),
+            "{cmd} --strict"
+        );
+    }
+}
+
+/// `--out` never deletes a folder spacearm did not write.
+#[test]
+fn output_never_replaces_a_foreign_folder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mine = tmp.path().join("mine");
+    std::fs::create_dir_all(mine.join("2dof")).unwrap();
+    std::fs::write(mine.join("notes.txt"), "keep").unwrap();
+    std::fs::write(mine.join("2dof/notes.txt"), "keep").unwrap();
+    let out = spacearm()
+        .args(["reproduce", "--quiet", "--out"])
+        .arg(&mine)
+        .assert()
+        .failure();
+    let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert!(err.contains(".spacearm-output"), "{err}");
+    spacearm()
+        .args(["analyze", "data/2dof", "--no-figures", "--quiet", "--out"])
+        .arg(&mine)
+        .assert()
+        .failure();
+    assert_eq!(std::fs::read_to_string(mine.join("notes.txt")).unwrap(), "keep");
+    assert_eq!(std::fs::read_to_string(mine.join("2dof/notes.txt")).unwrap(), "keep");
 }
 
 #[test]
@@ -142,6 +211,12 @@ fn reproduce_writes_index_with_every_figure() {
         "Figure 4.12(b)",
         "Figure 4.13",
         "Figure 4.14",
+        "Figure 4.15",
+        "Figure 4.16",
+        "Figure 4.17",
+        "Figure 4.18",
+        "Figure 4.19",
+        "Figure 4.20",
         "Table 3.3",
         "Table 3.4",
         "Table 3.5",

@@ -101,6 +101,19 @@ fn internal_torques_conserve_momentum() {
             rel(ws.angular_momentum(&model), l1) < 1e-12,
             "{name}: model L vs direct L"
         );
+        // The model's own linear momentum, body by body, agrees with the
+        // direct one (in the Table frame), and its part relative to the CM
+        // vanishes: Σ m_k ρ̇_k = 0 is what makes the CM the barycenter.
+        let p_model = rotate(
+            y1[2],
+            ws.linear_momentum(&model, rotate(-y1[2], Vec2::new(y1[d], y1[d + 1]))),
+        );
+        assert!(
+            (p_model - Vec2::new(p1[0], p1[1])).norm() < 1e-12 * pn.max(1.0),
+            "{name}: model p vs direct p"
+        );
+        let relative = ws.linear_momentum(&model, Vec2::zeros()).norm();
+        assert!(relative < 1e-12, "{name}: Σ m_k ρ̇_k = {relative:e}");
         // The motion was not trivial: the joints moved.
         assert!((y1[3] - y0[3]).abs() > 0.1, "{name}: joints barely moved");
     }

@@ -109,6 +109,14 @@ fn assert_nothing(d: &Diagnosis) {
         "{}: no effect was switched on, yet {named:?} named",
         d.dir.display()
     );
+    // Nor is any mismatch located: no 0.2-s window beyond the noise.
+    let spans: Vec<String> = d
+        .located
+        .iter()
+        .map(|u| format!("{} {:.1}×", u.label, u.ratio))
+        .collect();
+    assert!(spans.is_empty(), "{}: clean runs, yet {spans:?}", d.dir.display());
+    assert!(d.unexplained.is_empty(), "{}", d.dir.display());
     let failing: Vec<String> = d
         .identification
         .failing()
@@ -164,6 +172,13 @@ fn each_effect_alone_is_found_with_its_parameters() {
             d.identification.failing().is_empty(),
             "{name}: checks still fail with the effect fitted"
         );
+        // Nothing else is reported: no mismatch is left unexplained.
+        let left: Vec<String> = d
+            .unexplained
+            .iter()
+            .map(|u| format!("{} {:.1}×", u.label, u.ratio))
+            .collect();
+        assert!(left.is_empty(), "{name}: unexplained with the effect fitted: {left:?}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
@@ -265,11 +280,7 @@ fn clean_runs_name_nothing() {
     for exp in ["1dof", "2dof", "thruster"] {
         assert_nothing(&diagnose(&repo(&format!("data/clean/{exp}"))));
     }
-    let samples = repo("../shared/samples");
-    if !samples.exists() {
-        eprintln!("skipped the independent samples: no ../shared/samples");
-        return;
-    }
+    let samples = support::samples();
     // No experiment.toml there: the experiment is inferred from the runs.
     for (dir, exp) in [
         ("clean-1dof", "1dof"),
@@ -288,11 +299,7 @@ fn clean_runs_name_nothing() {
 /// joints' b within 15 % of its truth.json, nothing else named.
 #[test]
 fn independent_viscous_sample_is_recovered() {
-    let dir = repo("../shared/samples/viscous-2dof");
-    if !dir.exists() {
-        eprintln!("skipped: no ../shared/samples");
-        return;
-    }
+    let dir = support::samples().join("viscous-2dof");
     let truth: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("truth.json")).unwrap()).unwrap();
     let effects: Vec<Effect> = serde_json::from_value(truth["effects"].clone()).expect("truth effects");

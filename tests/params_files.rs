@@ -108,6 +108,18 @@ fn unknown_key_is_refused() {
 }
 
 #[test]
+fn a_plane_vector_has_exactly_two_numbers() {
+    // A fixed-size array alone would silently drop the third number.
+    let text = nominal_text().replacen("at = [-0.121, 0.0] ", "at = [-0.121, 0.0, 0.3] ", 1);
+    assert_ne!(text, nominal_text());
+    let msg = load_err(&text);
+    assert!(msg.contains("[x, y]") && msg.contains("found 3"), "{msg}");
+    assert!(msg.contains("line 56"), "the message gives the line: {msg}");
+    let text = nominal_text().replacen("at = [-0.121, 0.0] ", "at = [-0.121] ", 1);
+    assert!(load_err(&text).contains("found 1"));
+}
+
+#[test]
 fn fewer_than_two_bodies_is_refused() {
     let text = "[[link]]\nmass = 1.0\ninertia = 0.1\ncm = [0.0, 0.0]\nnext = [0.1, 0.0]\n[imu]\nat = [0.0, 0.0]\n";
     let msg = load_err(text);

@@ -1,4 +1,5 @@
-//! The sample recordings of the independent simulator (`../shared/samples`)
+//! The sample recordings of the independent simulator (`../shared/samples`,
+//! copied to tests/fixtures/independent-samples)
 //! read with the built-in `Data.txt` map, checked against the raw text.
 
 use std::f64::consts::PI;
@@ -11,15 +12,11 @@ use spacearm::recording::{
 const G: f64 = 9.80665;
 const LBF: f64 = 4.4482216;
 
-/// The samples folder, or `None` (with a note) when it is not there.
+/// The samples folder (always there: a copy is kept in tests/fixtures).
 fn samples() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/samples");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!("note: {} does not exist; sample tests skipped", dir.display());
-        None
-    }
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/independent-samples");
+    assert!(dir.is_dir(), "{} is missing", dir.display());
+    Some(dir)
 }
 
 /// Every `*/run*.txt` of the samples folder, sorted.

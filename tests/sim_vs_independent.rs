@@ -85,11 +85,7 @@ fn assert_consistent(label: &str, rec: &Recording) {
 
 #[test]
 fn independent_noise_free_runs_match_the_model() {
-    let dir = repo("../shared/samples/noisefree-2dof");
-    if !dir.exists() {
-        eprintln!("skipped: {} not found", dir.display());
-        return;
-    }
+    let dir = support::samples().join("noisefree-2dof");
     for f in ["run01.txt", "run02.txt"] {
         let rec = read_run(&dir.join(f), &ColumnMap::data_txt()).unwrap();
         assert_consistent(f, &rec);
@@ -117,10 +113,7 @@ fn own_noise_free_runs_match_the_model() {
 /// as link-0 y) breaks the agreement.
 #[test]
 fn a_sign_error_in_the_imu_frame_is_caught() {
-    let dir = repo("../shared/samples/noisefree-2dof");
-    if !dir.exists() {
-        return;
-    }
+    let dir = support::samples().join("noisefree-2dof");
     let mut rec = read_run(&dir.join("run01.txt"), &ColumnMap::data_txt()).unwrap();
     for a in rec.accel_y.iter_mut() {
         *a = -*a;

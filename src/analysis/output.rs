@@ -117,6 +117,19 @@ fn g4(v: f64) -> String {
     }
 }
 
+/// A Markdown section listing the runs that could not be used and why
+/// (empty when there are none).
+pub fn skipped_section(skipped: &[(std::path::PathBuf, String)]) -> String {
+    if skipped.is_empty() {
+        return String::new();
+    }
+    let mut s = format!("\n## Skipped runs\n\n{} run(s) could not be used:\n\n", skipped.len());
+    for (p, e) in skipped {
+        let _ = writeln!(s, "- `{}`: {e}", p.display());
+    }
+    s
+}
+
 /// The summary table as Markdown.
 pub fn summary_markdown(title: &str, rows: &[ChannelStats]) -> String {
     let mut s = String::new();
@@ -212,7 +225,13 @@ vision dropout, and spacearm writes nothing rather than a wrong number.
 ";
 
 /// Write the per-run CSVs, the summary and COLUMNS.md into `dir`.
-pub fn write_tables(dir: &Path, title: &str, runs: &[RunAnalysis], stats: &[ChannelStats]) -> anyhow::Result<()> {
+pub fn write_tables(
+    dir: &Path,
+    title: &str,
+    runs: &[RunAnalysis],
+    stats: &[ChannelStats],
+    skipped: &[(std::path::PathBuf, String)],
+) -> anyhow::Result<()> {
     crate::io::create_dir_all(dir)?;
     for a in runs {
         let p = dir.join(format!("{}.csv", a.name));
@@ -221,8 +240,11 @@ pub fn write_tables(dir: &Path, title: &str, runs: &[RunAnalysis], stats: &[Chan
     let p = dir.join("summary.csv");
     atomic_write(&p, &summary_csv(stats)?).with_context(|| format!("cannot write {}", p.display()))?;
     let p = dir.join("summary.md");
-    atomic_write(&p, summary_markdown(title, stats).as_bytes())
-        .with_context(|| format!("cannot write {}", p.display()))?;
+    atomic_write(
+        &p,
+        (summary_markdown(title, stats) + &skipped_section(skipped)).as_bytes(),
+    )
+    .with_context(|| format!("cannot write {}", p.display()))?;
     atomic_write(&dir.join("COLUMNS.md"), COLUMNS_MD.as_bytes())?;
     Ok(())
 }

@@ -1,6 +1,6 @@
 //! `spacearm analyze`.
 
-use super::runs_args::{FigureArgs, RunsArgs};
+use super::runs_args::{FigureArgs, FolderFailures, RunsArgs};
 use super::{progress, resolve_default};
 use anyhow::Context;
 use clap::Args;
@@ -77,15 +77,22 @@ pub fn analyze_dirs(
     opt: &AnalysisOptions,
     formats: &[Format],
     figures: bool,
-) -> anyhow::Result<Vec<(FolderAnalysis, PathBuf)>> {
+) -> anyhow::Result<(Vec<(FolderAnalysis, PathBuf)>, FolderFailures)> {
     let overrides = runs.overrides()?;
     let default_params = resolve_default(Path::new("params/abv.toml"));
     let total = runs.run_count();
     let pb = progress::bar(total as u64, runs.quiet, "analysing");
     let mut done = Vec::new();
+    let mut failed = FolderFailures::default();
     let names = super::runs_args::dest_names(&runs.dirs);
     for (dir, name) in runs.dirs.iter().zip(names) {
-        let fa = analyze_folder(dir, &overrides, &default_params, opt, runs.strict, &|| pb.inc(1))?;
+        let fa = match analyze_folder(dir, &overrides, &default_params, opt, runs.strict, &|| pb.inc(1)) {
+            Ok(fa) => fa,
+            Err(e) => {
+                failed.record(dir, e, runs.strict, &pb)?;
+                continue;
+            }
+        };
         if let Some(n) = super::runs_args::inferred_note(dir, &fa.experiment) {
             pb.suspend(|| eprintln!("{n}"));
         }
@@ -93,16 +100,16 @@ pub fn analyze_dirs(
             pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
         }
         let dest = out.join(name);
-        write_outputs(&fa, &dest, formats, figures)?;
+        spacearm::io::build_dir_atomically(&dest, |tmp| write_outputs(&fa, tmp, formats, figures))?;
         done.push((fa, dest));
     }
     pb.finish_and_clear();
-    Ok(done)
+    Ok((done, failed))
 }
 
 /// Tables and figures of one folder.
 pub fn write_outputs(fa: &FolderAnalysis, dest: &Path, formats: &[Format], figures: bool) -> anyhow::Result<()> {
-    output::write_tables(dest, &fa.title(), &fa.runs, &fa.stats)
+    output::write_tables(dest, &fa.title(), &fa.runs, &fa.stats, &fa.failures)
         .with_context(|| format!("cannot write the tables to {}", dest.display()))?;
     if figures {
         use rayon::prelude::*;
@@ -156,9 +163,9 @@ pub fn print_summary(fa: &FolderAnalysis, dest: &Path) {
 /// Run it.
 pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
     let opt = options(&a)?;
-    let done = analyze_dirs(&a.runs, &a.out, &opt, &a.figures.format, !a.figures.no_figures)?;
+    let (done, failed) = analyze_dirs(&a.runs, &a.out, &opt, &a.figures.format, !a.figures.no_figures)?;
     for (fa, dest) in &done {
         print_summary(fa, dest);
     }
-    Ok(())
+    failed.finish(a.runs.dirs.len(), "analysed")
 }

@@ -1,6 +1,6 @@
 //! `spacearm diagnose`.
 
-use super::runs_args::{FigureArgs, RunsArgs, dest_names};
+use super::runs_args::{FigureArgs, FolderFailures, RunsArgs, dest_names};
 use super::{progress, resolve_default};
 use anyhow::Context;
 use clap::Args;
@@ -85,8 +85,9 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
     let total = a.runs.run_count();
     let pb = progress::bar(total as u64, a.runs.quiet, "diagnosing");
     let mut jsons = Vec::new();
+    let mut failed = FolderFailures::default();
     for (dir, name) in a.runs.dirs.iter().zip(dest_names(&a.runs.dirs)) {
-        let d = diagnose_folder(
+        let d = match diagnose_folder(
             dir,
             &overrides,
             &default_params,
@@ -96,7 +97,13 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
             },
             a.runs.strict,
             &|| pb.inc(1),
-        )?;
+        ) {
+            Ok(d) => d,
+            Err(e) => {
+                failed.record(dir, e, a.runs.strict, &pb)?;
+                continue;
+            }
+        };
         if let Some(n) = super::runs_args::inferred_note(dir, &d.experiment) {
             pb.suspend(|| eprintln!("{n}"));
         }
@@ -107,8 +114,12 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
             pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
         }
         let dest = a.out.join(name);
-        let (json, _) = write_outputs(&d, &dest, &a.figures.format, !a.figures.no_figures)
-            .with_context(|| format!("cannot write the diagnosis to {}", dest.display()))?;
+        let mut json = serde_json::Value::Null;
+        spacearm::io::build_dir_atomically(&dest, |tmp| {
+            json = write_outputs(&d, tmp, &a.figures.format, !a.figures.no_figures)?.0;
+            Ok(())
+        })
+        .with_context(|| format!("cannot write the diagnosis to {}", dest.display()))?;
         pb.suspend(|| {
             println!("{} ({} runs) → {}", d.dir.display(), d.runs.len(), dest.display());
             for line in report::findings(&d) {
@@ -127,5 +138,5 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
         atomic_write(path, (serde_json::to_string_pretty(&v)? + "\n").as_bytes())
             .with_context(|| format!("cannot write {}", path.display()))?;
     }
-    Ok(())
+    failed.finish(a.runs.dirs.len(), "diagnosed")
 }

@@ -1,6 +1,6 @@
 //! `spacearm integrate`.
 
-use super::runs_args::{FigureArgs, RunsArgs};
+use super::runs_args::{FigureArgs, FolderFailures, RunsArgs};
 use super::{progress, resolve_default};
 use anyhow::Context;
 use clap::Args;
@@ -72,15 +72,22 @@ pub fn integrate_dirs(
     s: &Settings,
     formats: &[Format],
     figures: bool,
-) -> anyhow::Result<Vec<(FolderIntegration, PathBuf)>> {
+) -> anyhow::Result<(Vec<(FolderIntegration, PathBuf)>, FolderFailures)> {
     let overrides = runs.overrides()?;
     let default_params = resolve_default(Path::new("params/abv.toml"));
     let total = runs.run_count();
     let pb = progress::bar(total as u64, runs.quiet, "integrating");
     let mut done = Vec::new();
+    let mut failed = FolderFailures::default();
     let names = super::runs_args::dest_names(&runs.dirs);
     for (dir, name) in runs.dirs.iter().zip(names) {
-        let fi = integrate_folder(dir, &overrides, &default_params, s, runs.strict, &|| pb.inc(1))?;
+        let fi = match integrate_folder(dir, &overrides, &default_params, s, runs.strict, &|| pb.inc(1)) {
+            Ok(fi) => fi,
+            Err(e) => {
+                failed.record(dir, e, runs.strict, &pb)?;
+                continue;
+            }
+        };
         if let Some(n) = super::runs_args::inferred_note(dir, &fi.experiment) {
             pb.suspend(|| eprintln!("{n}"));
         }
@@ -88,11 +95,11 @@ pub fn integrate_dirs(
             pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
         }
         let dest = out.join(name);
-        write_outputs(&fi, &dest, formats, figures)?;
+        spacearm::io::build_dir_atomically(&dest, |tmp| write_outputs(&fi, tmp, formats, figures))?;
         done.push((fi, dest));
     }
     pb.finish_and_clear();
-    Ok(done)
+    Ok((done, failed))
 }
 
 /// Tables and figures of one folder.
@@ -113,7 +120,8 @@ pub fn write_outputs(fi: &FolderIntegration, dest: &Path, formats: &[Format], fi
 /// Run it.
 pub fn run(a: IntegrateArgs) -> anyhow::Result<()> {
     let s = settings(&a)?;
-    for (fi, dest) in integrate_dirs(&a.runs, &a.out, &s, &a.figures.format, !a.figures.no_figures)? {
+    let (done, failed) = integrate_dirs(&a.runs, &a.out, &s, &a.figures.format, !a.figures.no_figures)?;
+    for (fi, dest) in &done {
         println!(
             "{} ({}): {} run(s) integrated, {} skipped → {}",
             spacearm::analysis::folder::experiment_label(&fi.experiment),
@@ -122,9 +130,9 @@ pub fn run(a: IntegrateArgs) -> anyhow::Result<()> {
             fi.failures.len(),
             dest.display()
         );
-        for v in output::verdict(&fi) {
+        for v in output::verdict(fi) {
             println!("  {v}");
         }
     }
-    Ok(())
+    failed.finish(a.runs.dirs.len(), "integrated")
 }

@@ -47,6 +47,21 @@ pub enum Command {
     Simulate(simulate_cmd::SimulateArgs),
 }
 
+/// An error and its causes on one line, each cause once: the library's
+/// messages already quote their source (`file: cannot read: No such file`),
+/// so a cause whose text is already shown is left out.
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut msg = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !msg.contains(&c) {
+            msg.push_str(": ");
+            msg.push_str(&c);
+        }
+    }
+    msg
+}
+
 /// Run a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {

@@ -175,3 +175,49 @@ mod tests {
         assert!(parse_lock("x").is_err());
     }
 }
+
+/// Folders that failed as a whole (missing, unreadable, no good run). One
+/// bad folder does not stop the others: it is reported and the command goes
+/// on, then exits non-zero; with `--strict` the first one ends the command.
+#[derive(Debug, Default)]
+pub struct FolderFailures(Vec<PathBuf>);
+
+impl FolderFailures {
+    /// Record that `dir` failed with `e` (or return `e` under `--strict`).
+    pub fn record(
+        &mut self,
+        dir: &std::path::Path,
+        e: anyhow::Error,
+        strict: bool,
+        pb: &indicatif::ProgressBar,
+    ) -> anyhow::Result<()> {
+        if strict {
+            return Err(e);
+        }
+        pb.suspend(|| {
+            eprintln!(
+                "error: {}\n  (this folder is skipped; the others go on)",
+                super::error_text(&e)
+            )
+        });
+        self.0.push(dir.to_path_buf());
+        Ok(())
+    }
+
+    /// An error naming the failed folders, if any: call it after the good
+    /// folders' outputs are written and summarised.
+    pub fn finish(self, total: usize, done: &str) -> anyhow::Result<()> {
+        if self.0.is_empty() {
+            return Ok(());
+        }
+        anyhow::bail!(
+            "{} of {total} folder(s) could not be {done} (errors above): {}",
+            self.0.len(),
+            self.0
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    }
+}

@@ -30,7 +30,7 @@ pub struct SweepArgs {
     /// Levels to score: auto, accel, position, both.
     #[arg(long, value_enum, default_value_t = Level::Auto)]
     pub level: Level,
-    /// Torque law of the position level, fixed per run under the nominal parameters: fitted (PD gains fitted by least squares), pd (the thesis's PD law), measured (recorded currents × k_τ).
+    /// Torque law of the position level, fixed per run under the nominal parameters: fitted (PD gains fitted by least squares; robust to unmodelled friction, but it pulls the optimum toward the nominal), pd (the thesis's PD law), measured (recorded currents × k_τ; unbiased when the torques are right).
     #[arg(long, value_enum, default_value_t = Choice::Fitted)]
     pub torque: Choice,
     /// Weight w of the position level in the score when both levels run (0..1).

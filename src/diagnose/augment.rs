@@ -173,6 +173,9 @@ pub struct RunComparison {
     pub nominal: crate::analysis::RunAnalysis,
     /// Augmented chapter-4 analysis.
     pub augmented: crate::analysis::RunAnalysis,
+    /// Lines of the augmented analysis left out because a current reading
+    /// was clipped (the torque there is unknown).
+    pub unknown_torque: usize,
     /// Recorded, nominal-integrated and augmented-integrated joint angles and base pose (from line 101).
     pub positions: Option<PositionComparison>,
 }
@@ -235,6 +238,35 @@ fn cm_drift(model: &Model, rec: &Recording) -> Vec2 {
     pts.iter().map(|p| (p.1 - mv) * (p.0 - mt)).sum::<Vec2>() / stt.max(1e-12)
 }
 
+/// Lines either side of a clipped current reading whose calculated
+/// accelerations depend on it: the five-point stencil (±2) and the centred
+/// moving average (±2 at w = 5), with one line to spare.
+const UNKNOWN_TORQUE_MARGIN: usize = 5;
+
+/// Set the calculated channels to NaN at the lines where any free joint's
+/// `imputed[k][i]`, widened by `margin`; returns the lines masked.
+fn mask_lines(a: &mut crate::analysis::RunAnalysis, imputed: &[Vec<bool>], margin: usize) -> usize {
+    let n = a.t.len();
+    let mut mask = vec![false; n];
+    for imp in imputed {
+        for (i, _) in imp.iter().enumerate().filter(|(_, b)| **b) {
+            for m in mask
+                .iter_mut()
+                .take((i + margin + 1).min(n))
+                .skip(i.saturating_sub(margin))
+            {
+                *m = true;
+            }
+        }
+    }
+    for ch in &mut a.channels {
+        for (c, _) in ch.calculated.iter_mut().zip(&mask).filter(|(_, m)| **m) {
+            *c = f64::NAN;
+        }
+    }
+    mask.iter().filter(|m| **m).count()
+}
+
 /// Compare one run before and after: chapter-4 channels and integrated positions.
 pub fn compare_run(
     params: &Params,
@@ -262,7 +294,7 @@ pub fn compare_run(
             }
         }
     };
-    let augmented = analyze_run_with(
+    let mut augmented = analyze_run_with(
         &model1,
         &locks1,
         &experiment.thrusters,
@@ -270,6 +302,17 @@ pub fn compare_run(
         &opt,
         if aug.has_forces() { Some(&extra) } else { None },
     )?;
+    // Where the current readings were clipped the joint torque is not
+    // known (the drive's saturated current is only a guess: the controller
+    // may have asked for less), so the comparison with the effects leaves
+    // those lines out, with the differencing stencil and filter around them.
+    let unknown_torque = match aug.clip {
+        Some(c) => {
+            let imputed = super::signals(&model1, rec, aug.delay, Some(c)).imputed;
+            mask_lines(&mut augmented, &imputed, UNKNOWN_TORQUE_MARGIN)
+        }
+        None => 0,
+    };
     // Integrated positions with the recorded torques, before and after.
     let iopt = IntegrateOptions::default();
     let tol = iopt.tolerances();
@@ -319,6 +362,7 @@ pub fn compare_run(
         nominal,
         augmented,
         positions,
+        unknown_torque,
     })
 }
 

@@ -26,8 +26,10 @@ pub struct Span {
     /// Unit.
     pub unit: String,
     /// Start (s from line 101).
+    #[serde(rename = "t0_s")]
     pub t0: f64,
     /// End (s).
+    #[serde(rename = "t1_s")]
     pub t1: f64,
     /// Residual RMS in the span, pooled over runs.
     pub rms: f64,

@@ -373,7 +373,7 @@ pub fn identify(
         for (name, s) in parameter_names(&effect).into_iter().zip(&sig) {
             let s = if name == "bias" { s.to_degrees() } else { *s };
             unc.insert(name.clone(), s);
-            names.push(format!("{}.{name}", effect.id()));
+            names.push(format!("{}.{name}", term_name(&effect)));
         }
         let step = h.log.iter().find(|s| s.candidate == ci);
         found.push(Found {
@@ -391,7 +391,8 @@ pub fn identify(
             effect: Effect::EncoderDelay {
                 samples: h.delay as u32,
             },
-            uncertainty: BTreeMap::from([("samples".into(), 0.0)]),
+            // A whole number of lines chosen by likelihood: no standard error.
+            uncertainty: BTreeMap::new(),
             z: f64::NAN,
             delta_chi2: ((base.log_var_per_row - h.log_var_per_row) * n_rows as f64).max(0.0),
             cv: (f64::NAN, f64::NAN),
@@ -455,6 +456,27 @@ impl Identification {
     /// The physics checks that still fail with the effects fitted.
     pub fn failing(&self) -> Vec<&Check> {
         self.adequacy.iter().filter(|c| !c.pass).collect()
+    }
+}
+
+/// The joint (viscous, Coulomb friction, torque constant) or link (inertia)
+/// an effect belongs to; `None` for the effects of the whole vehicle.
+pub fn term_index(e: &Effect) -> Option<usize> {
+    match *e {
+        Effect::JointViscous { joint, .. }
+        | Effect::JointCoulomb { joint, .. }
+        | Effect::TorqueConstant { joint, .. } => Some(joint),
+        Effect::InertiaError { link, .. } => Some(link),
+        _ => None,
+    }
+}
+
+/// An effect's term: its identifier, with its joint or link in brackets
+/// when it has one (`joint_viscous[1]`, `inertia_error[0]`, `puck_drag`).
+pub fn term_name(e: &Effect) -> String {
+    match term_index(e) {
+        Some(i) => format!("{}[{i}]", e.id()),
+        None => e.id().to_string(),
     }
 }
 

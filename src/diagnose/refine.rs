@@ -22,7 +22,7 @@
 //! (1+ρ)/(1−ρ) for the lag-1 autocorrelation ρ of the residuals.
 
 use super::augment::Augmented;
-use super::{Found, parameter_names};
+use super::{Found, parameter_names, term_index};
 use crate::analysis::run_model;
 use crate::effects::Effect;
 use crate::integrate::fit::{covariance, levenberg_marquardt_until};
@@ -73,7 +73,7 @@ fn with_parameters(e: &Effect, v: &[f64]) -> Effect {
 
 /// Whether two effects are the same term (the same id on the same joint or link).
 pub fn same_term(a: &Effect, b: &Effect) -> bool {
-    a.id() == b.id() && index_of(a) == index_of(b)
+    a.id() == b.id() && term_index(a) == term_index(b)
 }
 
 /// One refined parameter.
@@ -135,7 +135,7 @@ impl Refinement {
             let mine: Vec<&Parameter> = self
                 .parameters
                 .iter()
-                .filter(|p| p.effect == f.effect.id() && p.index == index_of(&f.effect))
+                .filter(|p| p.effect == f.effect.id() && p.index == term_index(&f.effect))
                 .collect();
             if mine.is_empty() {
                 continue;
@@ -159,16 +159,6 @@ impl Refinement {
             .iter()
             .map(|e| other.iter().find(|o| same_term(o, e)).copied().unwrap_or(*e))
             .collect()
-    }
-}
-
-fn index_of(e: &Effect) -> Option<usize> {
-    match *e {
-        Effect::JointViscous { joint, .. }
-        | Effect::JointCoulomb { joint, .. }
-        | Effect::TorqueConstant { joint, .. } => Some(joint),
-        Effect::InertiaError { link, .. } => Some(link),
-        _ => None,
     }
 }
 
@@ -279,7 +269,7 @@ pub fn refine(
             slots.push((i, start.len(), v.len()));
             for (name, x) in parameter_names(&f.effect).into_iter().zip(&v) {
                 sigma0.push(f.uncertainty.get(&name).copied().unwrap_or(f64::NAN));
-                names.push((f.effect.id().to_string(), index_of(&f.effect), name));
+                names.push((f.effect.id().to_string(), term_index(&f.effect), name));
                 start.push(*x);
             }
         }

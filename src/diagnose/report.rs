@@ -264,6 +264,7 @@ pub fn json(d: &Diagnosis) -> Value {
             "located": d.located,
             "correlation": {"parameters": id.parameter_names, "matrix": id.correlation},
             "output_error": d.refinement,
+            "unknown_torque_lines": d.comparisons.iter().map(|c| c.unknown_torque).sum::<usize>(),
             "encoder_delay_lines": id.hypothesis.delay,
             "selection": id.hypothesis.log.iter().map(|s| json!({
                 "candidate": id.candidates[s.candidate].label,
@@ -282,6 +283,32 @@ fn cell(v: f64) -> String {
         format!("{v:.3e}")
     } else {
         format!("{v:.4}")
+    }
+}
+
+/// The channels an effect acts on and their held-out residual RMS before
+/// and after (with all the effects found: the improvement is shared).
+fn explains(f: &Found, d: &Diagnosis) -> String {
+    let free = d
+        .comparisons
+        .first()
+        .map(|c| c.nominal.free_joints.clone())
+        .unwrap_or_default();
+    let channels = channels_of(&f.effect, &free);
+    let parts: Vec<String> = d
+        .accelerations
+        .iter()
+        .chain(d.positions.iter())
+        .filter(|b| channels.contains(&b.channel))
+        .map(|b| format!("{} {} → {} {}", b.channel, cell(b.before), cell(b.after), b.unit))
+        .collect();
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " Channels it acts on, held-out RMS before → after (all effects): {}.",
+            parts.join(", ")
+        )
     }
 }
 
@@ -424,9 +451,18 @@ pub fn markdown(d: &Diagnosis) -> String {
     } else {
         let _ = writeln!(s, "## Effects found\n");
         for f in &id.found {
-            let _ = writeln!(s, "- {}", sentence(f, d));
+            let _ = writeln!(s, "- {}{}", sentence(f, d), explains(f, d));
         }
         let _ = writeln!(s);
+    }
+    let unknown: usize = d.comparisons.iter().map(|c| c.unknown_torque).sum();
+    if unknown > 0 {
+        let lines: usize = d.comparisons.iter().map(|c| c.augmented.t.len()).sum();
+        let _ = writeln!(
+            s,
+            "Clipped current readings leave the joint torque unknown on {unknown} of {lines} lines ({:.1} %, with the differencing and filter stencils around them); the comparison with the effects leaves those lines out.\n",
+            100.0 * unknown as f64 / lines.max(1) as f64
+        );
     }
     if let Some(r) = &d.refinement {
         refinement_section(&mut s, r);

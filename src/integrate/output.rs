@@ -280,7 +280,8 @@ pub fn write_tables(dir: &Path, title: &str, f: &FolderIntegration) -> anyhow::R
         atomic_write(&p, &run_csv(r)?).with_context(|| format!("cannot write {}", p.display()))?;
     }
     atomic_write(&dir.join("summary.csv"), &summary_csv(f)?)?;
-    atomic_write(&dir.join("summary.md"), summary_markdown(title, f).as_bytes())?;
+    let md = summary_markdown(title, f) + &crate::analysis::output::skipped_section(&f.failures);
+    atomic_write(&dir.join("summary.md"), md.as_bytes())?;
     let json = serde_json::json!({
         "verdict": verdict(f),
         "runs": f.runs.iter().map(|r| serde_json::json!({

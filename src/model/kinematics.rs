@@ -93,6 +93,19 @@ impl Workspace {
         l
     }
 
+    /// Linear momentum (kg m/s) computed directly as Σ_k m_k (v_cm + ρ̇_k),
+    /// with the system CM velocity `v_cm` and the result in the base frame
+    /// (the frame of [`Workspace::velocity`]). The barycentric identity
+    /// Σ_k m_k ρ̇_k = 0 makes it M v_cm; computing it body by body checks that.
+    pub fn linear_momentum(&self, model: &Model, v_cm: Vec2) -> Vec2 {
+        let mut p = Vec2::zeros();
+        for k in 0..self.nb {
+            let c = model.body_cm(k);
+            p += model.mass[k] * (v_cm + self.velocity(model, &c));
+        }
+        p
+    }
+
     /// Kinetic energy (J) with system CM velocity `v_cm` (any frame):
     /// ½ M |v_cm|² + ½ Σ_k [I_k ω_k² + m_k |ρ̇_k|²] (thesis §1.3).
     pub fn kinetic_energy(&self, model: &Model, v_cm: Vec2) -> f64 {

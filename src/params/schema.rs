@@ -1,7 +1,20 @@
 //! The typed schema of a parameter file. Unknown keys are errors, so a typo
 //! (`inertai = ...`) never silently falls back to a default.
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
+
+/// A plane vector `[x, y]`: exactly two numbers (a fixed-size array alone
+/// would take the first two of `[x, y, z]` and ignore the rest).
+fn point<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+    let v = Vec::<f64>::deserialize(d)?;
+    match v[..] {
+        [x, y] => Ok([x, y]),
+        _ => Err(serde::de::Error::custom(format!(
+            "expected a plane vector [x, y] of 2 numbers, found {} number(s)",
+            v.len()
+        ))),
+    }
+}
 
 /// One parameter file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -49,9 +62,11 @@ pub struct LinkSpec {
     /// Moment of inertia I_zz about the link's own CM (kg m²).
     pub inertia: f64,
     /// CM in the link's own frame (m).
+    #[serde(deserialize_with = "point")]
     pub cm: [f64; 2],
     /// The next joint (for the last link: its end point) in the link's own
     /// frame (m).
+    #[serde(deserialize_with = "point")]
     pub next: [f64; 2],
 }
 
@@ -88,6 +103,7 @@ pub struct BodySpec {
     /// I_zz about its own CM (kg m²).
     pub inertia: f64,
     /// Its CM in the frame of `link` (m).
+    #[serde(deserialize_with = "point")]
     pub cm: [f64; 2],
 }
 
@@ -96,6 +112,7 @@ pub struct BodySpec {
 #[serde(deny_unknown_fields)]
 pub struct ImuSpec {
     /// Position of the IMU's sensing point in link 0 (m).
+    #[serde(deserialize_with = "point")]
     pub at: [f64; 2],
 }
 
@@ -109,6 +126,7 @@ pub struct PointSpec {
     /// The link that carries it.
     pub link: usize,
     /// Position in that link's frame (m).
+    #[serde(deserialize_with = "point")]
     pub at: [f64; 2],
 }
 
@@ -119,8 +137,10 @@ pub struct ThrusterSpec {
     /// Thruster number as in thesis table 3.6 (1..8).
     pub id: u32,
     /// Nozzle position in link 0 (m).
+    #[serde(deserialize_with = "point")]
     pub at: [f64; 2],
     /// Direction of the force on the vehicle, in link 0 (normalised on use).
+    #[serde(deserialize_with = "point")]
     pub direction: [f64; 2],
     /// Force when on (N).
     pub force: f64,

@@ -61,8 +61,8 @@ pub enum RecordingError {
     /// required: anywhere but the three vision fields (and an infinity
     /// there too).
     #[error(
-        "{path}, line {line}, field {field}: expected a finite number, found NaN, a missing value or infinity \
-         (only the vision fields base x, base y and θ may be NaN)"
+        "{path}, line {line}, field {field}: expected a finite number, found {value} (NaN, a missing value or an \
+         infinity; only the vision fields base x, base y and θ may be NaN)"
     )]
     UnexpectedNan {
         /// The file.
@@ -71,6 +71,8 @@ pub enum RecordingError {
         line: usize,
         /// 1-based field number.
         field: usize,
+        /// The field's text.
+        value: String,
     },
     /// Only some of the three vision fields are missing.
     #[error(
@@ -387,6 +389,7 @@ pub fn parse_run(bytes: &[u8], path: &Path, map: &ColumnMap) -> Result<Recording
                     path: path.to_path_buf(),
                     line: line_no,
                     field: k + 1,
+                    value: quote(field),
                 },
             });
         }

@@ -125,7 +125,7 @@ pub enum SweepError {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Level {
-    /// Both when there are at most [`AUTO_POSITION_LIMIT`] variants, else the acceleration level only.
+    /// Both when there are at most 500 variants (`AUTO_POSITION_LIMIT`), else the acceleration level only.
     Auto,
     /// The chapter-4 acceleration fit only.
     Accel,

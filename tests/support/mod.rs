@@ -17,6 +17,13 @@ pub fn repo(p: &str) -> PathBuf {
 }
 
 /// The nominal vehicle.
+/// The independent simulator's sample recordings (a copy of
+/// `../shared/samples`, kept in the repository so that the tests that
+/// compare against them always run).
+pub fn samples() -> PathBuf {
+    repo("tests/fixtures/independent-samples")
+}
+
 pub fn abv() -> Params {
     Params::load(&repo("params/abv.toml")).expect("params/abv.toml loads")
 }
