@@ -172,6 +172,13 @@ fn each_effect_alone_is_found_with_its_parameters() {
             d.identification.failing().is_empty(),
             "{name}: checks still fail with the effect fitted"
         );
+        // A delay or a clip is a whole alternative fit: it must have
+        // predicted the runs held out of its fit better.
+        for f in &d.identification.found {
+            if matches!(f.effect, Effect::EncoderDelay { .. } | Effect::CurrentClip { .. }) {
+                assert!(f.cv.1 < f.cv.0, "{name}: held-out score {:?}", f.cv);
+            }
+        }
         // Nothing else is reported: no mismatch is left unexplained.
         let left: Vec<String> = d
             .unexplained

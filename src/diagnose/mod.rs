@@ -326,16 +326,22 @@ pub fn identify(
     if clip.is_some() {
         alternatives.push((0, clip));
     }
+    let mut best_cv = held_out_score(&best, &cands);
+    let mut alternative_cv = (f64::NAN, f64::NAN);
     for (d, c) in alternatives {
         let mut h = select_linear(&cands, build(d, c), th);
         h.delay = d;
         h.clip = c;
         // Compare per row (a delay drops a few lines), each hypothesis with
         // its own noise levels: with the reference of another, effects that
-        // hypothesis chose to absorb a misfit would set the scale.
+        // hypothesis chose to absorb a misfit would set the scale. It must
+        // also predict runs held out of its fit better.
         let gain = (best.log_var_per_row - h.log_var_per_row) * n_rows as f64;
-        if gain > th.min_delta_chi2 * 2.0 {
+        let cv = held_out_score(&h, &cands);
+        if gain > th.min_delta_chi2 * 2.0 && cv < best_cv {
+            alternative_cv = (best_cv * n_rows as f64, cv * n_rows as f64);
             best = h;
+            best_cv = cv;
         }
     }
     base.delay = 0;
@@ -395,7 +401,7 @@ pub fn identify(
             uncertainty: BTreeMap::new(),
             z: f64::NAN,
             delta_chi2: ((base.log_var_per_row - h.log_var_per_row) * n_rows as f64).max(0.0),
-            cv: (f64::NAN, f64::NAN),
+            cv: alternative_cv,
             label: "encoder delay".into(),
         });
     }
@@ -408,7 +414,7 @@ pub fn identify(
             )]),
             z: f64::NAN,
             delta_chi2: f64::NAN,
-            cv: (f64::NAN, f64::NAN),
+            cv: alternative_cv,
             label: "clipped current readings".into(),
         });
     }
@@ -628,6 +634,48 @@ pub fn checks(nominal: &Hypothesis, free: &[usize], any_thrust: bool) -> Vec<Che
         .map(|r| r.x.len())
         .unwrap_or(0);
     group_checks(&nominal.rows, &vec![0.0; ncol], free, any_thrust, false)
+}
+
+/// Leave-one-run-out predictive score of a hypothesis, per row: for each
+/// run, the chosen effects fitted on the others, then the held-out run's
+/// Σ [(r/σ)² + ln σ²] (−2 ln L of a Gaussian up to a constant, each
+/// hypothesis with its own noise levels, so that hypotheses whose rows
+/// differ, as an encoder delay's or a clip's do, can be compared).
+fn held_out_score(h: &Hypothesis, cands: &[Candidate]) -> f64 {
+    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
+    let normals = select::normals(&h.rows, &h.sigma, ncol);
+    let cols = select::columns(cands, &h.chosen);
+    let runs = h.rows.len();
+    let (mut total, mut n) = (0.0, 0usize);
+    for r in 0..runs {
+        let others: Vec<usize> = (0..runs).filter(|&x| x != r).collect();
+        let Some(fit) = select::fit(&normals, &cols, &others) else {
+            return f64::INFINITY;
+        };
+        let nr = &normals[r];
+        let mut chi2 = nr.c;
+        for (i, &ci) in cols.iter().enumerate() {
+            chi2 -= 2.0 * fit.beta[i] * nr.h[ci];
+            for (j, &cj) in cols.iter().enumerate() {
+                chi2 += fit.beta[i] * nr.g[(ci, cj)] * fit.beta[j];
+            }
+        }
+        let log_var: f64 = h.rows[r]
+            .rows
+            .iter()
+            .map(|row| {
+                h.sigma
+                    .get(&(row.group, row.t.1 < 0.0))
+                    .copied()
+                    .unwrap_or(1.0)
+                    .powi(2)
+                    .ln()
+            })
+            .sum();
+        total += chi2 + log_var;
+        n += h.rows[r].rows.len();
+    }
+    total / n.max(1) as f64
 }
 
 /// Options of a diagnosis.

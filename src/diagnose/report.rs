@@ -205,18 +205,28 @@ pub fn json(d: &Diagnosis) -> Value {
                 .collect();
             let obj = e.as_object_mut().expect("object");
             obj.insert("uncertainty".into(), json!(f.uncertainty));
-            obj.insert(
-                "evidence".into(),
-                json!({
-                    "significance_sigma": if f.z.is_finite() { json!(f.z) } else { Value::Null },
-                    "delta_chi2": if f.delta_chi2.is_finite() { json!(f.delta_chi2) } else { Value::Null },
-                    "held_out_chi2_before": if f.cv.0.is_finite() { json!(f.cv.0) } else { Value::Null },
-                    "held_out_chi2_after": if f.cv.1.is_finite() { json!(f.cv.1) } else { Value::Null },
-                    "description": f.label,
-                    "sentence": sentence(f, d),
-                    "channels": improved,
-                }),
-            );
+            // The delay and the clip are whole alternative fits, compared by
+            // −2 ln L (with each one's own noise levels), not by χ².
+            let whole = matches!(f.effect, Effect::EncoderDelay { .. } | Effect::CurrentClip { .. });
+            let (before, after) = if whole {
+                (
+                    "held_out_neg2_log_likelihood_before",
+                    "held_out_neg2_log_likelihood_after",
+                )
+            } else {
+                ("held_out_chi2_before", "held_out_chi2_after")
+            };
+            let finite = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
+            let mut evidence = json!({
+                "significance_sigma": finite(f.z),
+                "delta_chi2": finite(f.delta_chi2),
+                "description": f.label,
+                "sentence": sentence(f, d),
+                "channels": improved,
+            });
+            evidence[before] = finite(f.cv.0);
+            evidence[after] = finite(f.cv.1);
+            obj.insert("evidence".into(), evidence);
             e
         })
         .collect();
@@ -535,7 +545,7 @@ pub fn markdown(d: &Diagnosis) -> String {
     let th = &d.options.thresholds;
     let _ = writeln!(
         s,
-        "Forward selection on Lagrange's equations in momentum form, the integrated accelerometer, ARToolkit's CM and attitude. An effect enters only if its χ² drop exceeds the Bayesian information criterion's penalty (k ln n) plus {:.0}, its significance is at least {:.0}σ, its parameters are physical (friction and drag positive, inertias and torque constants positive), and the χ² of runs held out of the fit (leave one run out) falls by at least {:.1} %. The encoder delay (0–{} lines) and clipped current readings are tried as whole alternative fits.\n",
+        "Forward selection on Lagrange's equations in momentum form, the integrated accelerometer, ARToolkit's CM and attitude. An effect enters only if its χ² drop exceeds the Bayesian information criterion's penalty (k ln n) plus {:.0}, its significance is at least {:.0}σ, its parameters are physical (friction and drag positive, inertias and torque constants positive), and the χ² of runs held out of the fit (leave one run out) falls by at least {:.1} %. The encoder delay (0–{} lines) and clipped current readings are tried as whole alternative fits, each with its own noise levels: one is kept only if its likelihood gain exceeds twice that margin and it predicts runs held out of its fit better (leave one run out, −2 ln L per row).\n",
         th.min_delta_chi2,
         th.min_z,
         100.0 * th.min_cv_gain,
