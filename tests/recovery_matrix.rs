@@ -8,9 +8,10 @@
 //! copies the table into BENCHMARKS.md.
 //!
 //! A case is *right* when the effects named are exactly the ones switched
-//! on (kinds, joints and links) and every parameter is within 20 % of the
-//! effect's size or 3 of its standard errors. A *false positive* is a case
-//! that names an effect that was not switched on.
+//! on (kinds, joints and links) and every parameter is within 15 % of the
+//! effect's size (the tolerance; no allowance for the estimate's
+//! own uncertainty). A *false positive* is a case that names an effect
+//! that was not switched on.
 
 mod support;
 
@@ -36,6 +37,8 @@ struct Outcome {
     extra: bool,
     missed: bool,
     worst_error: f64,
+    /// Each parameter's error over the effect's size.
+    errors: Vec<f64>,
 }
 
 fn scaled(s: &Scenario, k: f64) -> Scenario {
@@ -91,22 +94,21 @@ fn judge(c: &Case, id: &Identification) -> Outcome {
     let mut missed = false;
     let mut within = true;
     let mut worst: f64 = 0.0;
+    let mut errors = Vec::new();
     for t in &c.effects {
         let Some(f) = found.iter().find(|f| same_effect_kind(&f.effect, t)) else {
             missed = true;
             continue;
         };
-        let names = spacearm::diagnose::parameter_names(&f.effect);
-        for (((a, b), size), name) in effect_values(&f.effect)
+        for ((a, b), size) in effect_values(&f.effect)
             .into_iter()
             .zip(effect_values(t))
             .zip(effect_sizes(t, &params))
-            .zip(&names)
         {
             let err = (a - b).abs() / size.max(1e-300);
             worst = worst.max(err);
-            let sigma = f.uncertainty.get(name).copied().unwrap_or(0.0);
-            if (a - b).abs() > (0.2 * size).max(3.0 * sigma) {
+            errors.push(err);
+            if err > TOLERANCE {
                 within = false;
             }
         }
@@ -116,7 +118,19 @@ fn judge(c: &Case, id: &Identification) -> Outcome {
         extra,
         missed,
         worst_error: worst,
+        errors,
     }
+}
+
+/// A parameter is right within this fraction of the effect's size.
+const TOLERANCE: f64 = 0.15;
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
 }
 
 fn cases() -> Vec<Case> {
@@ -350,9 +364,9 @@ fn recovery_matrix() {
     let mut table = String::new();
     let _ = writeln!(
         table,
-        "| case | folders | right | missed | extra named | worst error / effect size |"
+        "| case | folders | right | missed | extra named | median error / effect size | worst |"
     );
-    let _ = writeln!(table, "|---|---:|---:|---:|---:|---:|");
+    let _ = writeln!(table, "|---|---:|---:|---:|---:|---:|---:|");
     let mut groups: Vec<String> = Vec::new();
     for c in &cases {
         if !groups.contains(&c.group) {
@@ -367,12 +381,13 @@ fn recovery_matrix() {
         let missed = idx.iter().filter(|&&i| outcomes[i].missed).count();
         let extra = idx.iter().filter(|&&i| outcomes[i].extra).count();
         let worst = idx.iter().map(|&i| outcomes[i].worst_error).fold(0.0, f64::max);
-        let w = if cases[idx[0]].effects.is_empty() {
-            "—".to_string()
+        let med = median(idx.iter().flat_map(|&i| outcomes[i].errors.iter().copied()).collect());
+        let (m, w) = if cases[idx[0]].effects.is_empty() {
+            ("—".to_string(), "—".to_string())
         } else {
-            format!("{:.0} %", 100.0 * worst)
+            (format!("{:.1} %", 100.0 * med), format!("{:.0} %", 100.0 * worst))
         };
-        let _ = writeln!(table, "| {g} | {n} | {right} | {missed} | {extra} | {w} |");
+        let _ = writeln!(table, "| {g} | {n} | {right} | {missed} | {extra} | {m} | {w} |");
         for &i in &idx {
             let o = &outcomes[i];
             if !o.right {
@@ -396,10 +411,16 @@ fn recovery_matrix() {
     let n = cases.len();
     let right = outcomes.iter().filter(|o| o.right).count();
     let extra = outcomes.iter().filter(|o| o.extra).count();
+    let all_errors: Vec<f64> = outcomes.iter().flat_map(|o| o.errors.iter().copied()).collect();
+    let within = all_errors.iter().filter(|e| **e <= TOLERANCE).count();
     let _ = writeln!(
         table,
-        "\n{right} of {n} folders right ({:.1} %), {extra} with an effect named that was not there; {:.0} s on this machine.",
+        "\n{right} of {n} folders right ({:.1} %: exactly the effects switched on, every parameter within {:.0} % of the effect's size), {extra} with an effect named that was not there; of the {} parameters estimated, {within} within {:.0} %, median error {:.1} %; {:.0} s on this machine.",
         100.0 * right as f64 / n as f64,
+        100.0 * TOLERANCE,
+        all_errors.len(),
+        100.0 * TOLERANCE,
+        100.0 * median(all_errors.clone()),
         elapsed
     );
     if !failures.is_empty() {
