@@ -91,21 +91,39 @@ fn noise_free_runs_agree_and_thesis_mode_is_reported() {
                 );
             }
         }
-        let thesis = analyze(&dir, Some(kind), &AnalysisOptions::thesis(5));
-        let cm = rows(&thesis, "cm_x")
-            .iter()
-            .map(|s| s.rms_difference)
-            .fold(0.0, f64::max);
-        let q1 = rows(&thesis, "q1_dd")
-            .iter()
-            .map(|s| s.rms_difference / s.rms_observed)
-            .fold(0.0, f64::max);
-        eprintln!(
-            "thesis method on noise-free {exp}: CM x residual up to {cm:.3} m/s², q̈1 residual up to {:.0} % RMS",
-            100.0 * q1
-        );
-        assert!(cm.is_finite() && q1.is_finite());
+        // The thesis's differencing (the stencil's mean step) alone, then the
+        // whole thesis mode (also its causal filter and no lever arm): how far
+        // each is off on the same noise-free runs (BENCHMARKS.md records it).
+        let exact_q1 = worst(&fa, "q1_dd", true);
+        let mean_step = AnalysisOptions {
+            differencing: spacearm::signal::Differencing::Thesis,
+            ..AnalysisOptions::default()
+        };
+        for (mode, opt) in [
+            ("--differencing thesis", mean_step),
+            ("--thesis", AnalysisOptions::thesis(5)),
+        ] {
+            let a = analyze(&dir, Some(kind), &opt);
+            let (cm, q1) = (worst(&a, "cm_x", false), worst(&a, "q1_dd", true));
+            eprintln!(
+                "{mode} on noise-free {exp}: CM x residual up to {cm:.3} m/s², q̈1 residual up to {:.1} % of its RMS (exact: {:.1} %)",
+                100.0 * q1,
+                100.0 * exact_q1
+            );
+            // It runs, and it is off: the jittered stamps make the mean step wrong.
+            assert!(cm.is_finite() && q1.is_finite(), "{mode} {exp}");
+            assert!(q1 > 2.0 * exact_q1, "{mode} {exp}: {q1} against exact {exact_q1}");
+            assert!(q1 < 0.6, "{mode} {exp}: q̈1 residual {:.0} % of its RMS", 100.0 * q1);
+        }
     }
+}
+
+/// The largest residual of `channel` over the runs (relative to its RMS when `relative`).
+fn worst(fa: &FolderAnalysis, channel: &str, relative: bool) -> f64 {
+    rows(fa, channel)
+        .iter()
+        .map(|s| s.rms_difference / if relative { s.rms_observed } else { 1.0 })
+        .fold(0.0, f64::max)
 }
 
 /// The independent simulator's clean runs: no channel shows a systematic

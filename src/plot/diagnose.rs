@@ -14,8 +14,34 @@ fn legend() -> Vec<(Style, String)> {
     ]
 }
 
-/// The figures: the acceleration channel and the position channel that
-/// improve most (none when nothing was found).
+/// A channel counts as improved when its held-out RMS residual falls to
+/// this fraction of the nominal's or below.
+const IMPROVED: f64 = 0.8;
+
+/// The improved channels of `v`, most improved first.
+fn improved(v: &[crate::diagnose::augment::BeforeAfter]) -> Vec<crate::diagnose::augment::BeforeAfter> {
+    let mut out: Vec<_> = v
+        .iter()
+        .filter(|b| b.before > 0.0 && b.after.is_finite() && b.after <= IMPROVED * b.before)
+        .cloned()
+        .collect();
+    out.sort_by(|a, b| (a.after / a.before).total_cmp(&(b.after / b.before)));
+    out
+}
+
+fn position_name(channel: &str) -> String {
+    match channel {
+        "base_x" => "base x-position (Table frame)".to_string(),
+        "base_y" => "base y-position (Table frame)".to_string(),
+        "theta" => "base attitude θ".to_string(),
+        q => format!("joint {} position", q.trim_start_matches('q')),
+    }
+}
+
+/// The figures, one per chapter-4 channel and per integrated position that
+/// the effects improve (held-out RMS at most 80 % of the nominal's): the
+/// recording against the nominal and the augmented model, and below it the
+/// residual of each, all held-out runs overlaid. None when nothing was found.
 pub fn figures(d: &Diagnosis) -> Vec<Numbered> {
     let mut out = Vec::new();
     if d.identification.fitted().next().is_none() || d.comparisons.is_empty() {
@@ -27,38 +53,39 @@ pub fn figures(d: &Diagnosis) -> Vec<Numbered> {
             a.1.max(*c.nominal.t.last().unwrap_or(&0.0)),
         )
     });
-    let best = |v: &[crate::diagnose::augment::BeforeAfter]| {
-        v.iter()
-            .filter(|b| b.before > 0.0 && b.after.is_finite())
-            .min_by(|a, b| (a.after / a.before).total_cmp(&(b.after / b.before)))
-            .cloned()
+    let diff = |t: &[f64], a: &[f64], b: &[f64]| -> Vec<(f64, f64)> {
+        t.iter().zip(a.iter().zip(b)).map(|(t, (a, b))| (*t, a - b)).collect()
     };
-    if let Some(b) = best(&d.accelerations) {
-        let mut series = Vec::new();
+    for b in improved(&d.accelerations) {
+        let (mut over, mut resid) = (Vec::new(), Vec::new());
         for c in &d.comparisons {
-            if let (Some(n), Some(a)) = (
+            let (Some(n), Some(a)) = (
                 c.nominal.channels.iter().find(|k| k.id == b.channel),
                 c.augmented.channels.iter().find(|k| k.id == b.channel),
-            ) {
-                series.push(Series {
-                    points: c.nominal.t.iter().copied().zip(n.observed.iter().copied()).collect(),
-                    style: Style::Observed,
-                });
-                series.push(Series {
-                    points: c.nominal.t.iter().copied().zip(n.calculated.iter().copied()).collect(),
-                    style: Style::Calculated,
-                });
-                series.push(Series {
-                    points: c
-                        .augmented
-                        .t
-                        .iter()
-                        .copied()
-                        .zip(a.calculated.iter().copied())
-                        .collect(),
-                    style: Style::Augmented,
-                });
-            }
+            ) else {
+                continue;
+            };
+            let (tn, ta) = (&c.nominal.t, &c.augmented.t);
+            over.push(Series {
+                points: tn.iter().copied().zip(n.observed.iter().copied()).collect(),
+                style: Style::Observed,
+            });
+            over.push(Series {
+                points: tn.iter().copied().zip(n.calculated.iter().copied()).collect(),
+                style: Style::Calculated,
+            });
+            over.push(Series {
+                points: ta.iter().copied().zip(a.calculated.iter().copied()).collect(),
+                style: Style::Augmented,
+            });
+            resid.push(Series {
+                points: diff(tn, &n.observed, &n.calculated),
+                style: Style::Calculated,
+            });
+            resid.push(Series {
+                points: diff(ta, &a.observed, &a.calculated),
+                style: Style::Augmented,
+            });
         }
         let label = d.comparisons[0]
             .nominal
@@ -69,60 +96,81 @@ pub fn figures(d: &Diagnosis) -> Vec<Numbered> {
             .unwrap_or_default();
         out.push(Numbered {
             figure: Figure {
-                stem: "before_after_acceleration".into(),
+                stem: format!("before_after_{}", b.channel),
                 title: format!("{label}: before and after"),
-                panels: vec![Panel {
-                    title: label.clone(),
-                    y_label: b.unit.clone(),
-                    series,
-                    y_range: None,
-                }],
+                panels: vec![
+                    Panel {
+                        title: label.clone(),
+                        y_label: b.unit.clone(),
+                        series: over,
+                        y_range: None,
+                    },
+                    Panel {
+                        title: "residual: observed − calculated".into(),
+                        y_label: b.unit.clone(),
+                        series: resid,
+                        y_range: None,
+                    },
+                ],
                 legend: legend(),
                 x_range: x,
             },
             thesis: String::new(),
             caption: format!(
-                "{label} on held-out runs: RMS residual {:.4} → {:.4} {} with the effects found.",
+                "{label} on held-out runs, and the residual below: RMS {:.4} → {:.4} {} with the effects found.",
                 b.before, b.after, b.unit
             ),
         });
     }
-    if let Some(b) = best(&d.positions) {
-        let mut series = Vec::new();
+    for b in improved(&d.positions).into_iter().take(3) {
+        let (mut over, mut resid) = (Vec::new(), Vec::new());
         for c in &d.comparisons {
-            if let Some(p) = &c.positions {
-                if let Some(k) = p.names.iter().position(|n| *n == b.channel) {
-                    series.push(Series {
-                        points: p.t.iter().copied().zip(p.recorded[k].iter().copied()).collect(),
-                        style: Style::Observed,
-                    });
-                    series.push(Series {
-                        points: p.t.iter().copied().zip(p.nominal[k].iter().copied()).collect(),
-                        style: Style::Calculated,
-                    });
-                    series.push(Series {
-                        points: p.t.iter().copied().zip(p.augmented[k].iter().copied()).collect(),
-                        style: Style::Augmented,
-                    });
-                }
-            }
+            let Some(p) = &c.positions else { continue };
+            let Some(k) = p.names.iter().position(|n| *n == b.channel) else {
+                continue;
+            };
+            over.push(Series {
+                points: p.t.iter().copied().zip(p.recorded[k].iter().copied()).collect(),
+                style: Style::Observed,
+            });
+            over.push(Series {
+                points: p.t.iter().copied().zip(p.nominal[k].iter().copied()).collect(),
+                style: Style::Calculated,
+            });
+            over.push(Series {
+                points: p.t.iter().copied().zip(p.augmented[k].iter().copied()).collect(),
+                style: Style::Augmented,
+            });
+            resid.push(Series {
+                points: diff(&p.t, &p.recorded[k], &p.nominal[k]),
+                style: Style::Calculated,
+            });
+            resid.push(Series {
+                points: diff(&p.t, &p.recorded[k], &p.augmented[k]),
+                style: Style::Augmented,
+            });
         }
-        let name = match b.channel.as_str() {
-            "base_x" => "base x-position (Table frame)".to_string(),
-            "base_y" => "base y-position (Table frame)".to_string(),
-            "theta" => "base attitude θ".to_string(),
-            q => format!("joint {} position", q.trim_start_matches('q')),
-        };
+        let name = position_name(&b.channel);
         out.push(Numbered {
             figure: Figure {
-                stem: "before_after_position".into(),
+                stem: format!("before_after_position_{}", b.channel),
                 title: format!("{name}, integrated with the recorded torques: before and after"),
-                panels: vec![Panel { title: name.clone(), y_label: b.unit.clone(), series, y_range: None }],
-                legend: vec![(Style::Observed, "recorded".into()), (Style::Calculated, "nominal model".into()), (Style::Augmented, "with the effects".into())],
+                panels: vec![
+                    Panel { title: name.clone(), y_label: b.unit.clone(), series: over, y_range: None },
+                    Panel { title: "error: recorded − integrated".into(), y_label: b.unit.clone(), series: resid, y_range: None },
+                ],
+                legend: vec![
+                    (Style::Observed, "recorded".into()),
+                    (Style::Calculated, "nominal model".into()),
+                    (Style::Augmented, "with the effects".into()),
+                ],
                 x_range: (0.0, x.1),
             },
             thesis: String::new(),
-            caption: format!("{name} on held-out runs, integrated from the state before the maneuver with the recorded currents: RMS error {:.4} → {:.4} {} with the effects found.", b.before, b.after, b.unit),
+            caption: format!(
+                "{name} on held-out runs, integrated from the state before the maneuver with the recorded currents, and the error below: RMS {:.4} → {:.4} {} with the effects found.",
+                b.before, b.after, b.unit
+            ),
         });
     }
     out
