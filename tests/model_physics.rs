@@ -335,3 +335,71 @@ fn momentum_form_matches_lagrangian() {
         }
     }
 }
+
+/// Virtual work on a general chain, checked against the independent direct
+/// kinematics: a force F at any point of any link has generalized force
+/// Q_i = F·∂r_p/∂u_i (the CM-translation part is F itself, in link-0
+/// components), and a pure torque n on link k does work n δφ_k, so it acts
+/// on θ and on q_1..q_k and on nothing else.
+#[test]
+fn forces_and_torques_on_any_link_do_their_virtual_work() {
+    for (n, seed) in [(2usize, 5u64), (3, 6), (5, 7)] {
+        let params = random_chain(n, seed);
+        let model = Model::new(&params, &Assembly::default()).unwrap();
+        let direct = Direct::from_params(&params);
+        let mut ws = Workspace::new();
+        let mut r = Rng::new(seed + 100);
+        for _ in 0..10 {
+            let mut u = vec![r.range(-0.5, 0.5), r.range(-0.5, 0.5), r.range(-3.0, 3.0)];
+            u.extend((0..n).map(|_| r.range(-2.0, 2.0)));
+            ws.update(&model, &u[3..], &vec![0.0; n + 1]);
+            let theta = u[2];
+            for link in 0..=n {
+                let at = Vec2::new(r.range(-0.3, 0.3), r.range(-0.3, 0.3));
+                let f = Vec2::new(r.range(-2.0, 2.0), r.range(-2.0, 2.0)); // Table frame
+                let mut g = model.zero_force();
+                ws.add_point_force(&model, &model.point_on_link(link, at), rotate(-theta, f), &mut g);
+                // The point in the Table frame by direct kinematics.
+                let point = |u: &[f64]| -> Vec2 {
+                    let (p, phi) = direct.kinematics::<f64>(u);
+                    let c = direct.cm[link];
+                    Vec2::new(p[link][0], p[link][1]) + rotate(phi[link], at - Vec2::new(c[0], c[1]))
+                };
+                let h = 1e-6;
+                let mut q_fd = Vec::new();
+                for i in 0..u.len() {
+                    let (mut up, mut um) = (u.clone(), u.clone());
+                    up[i] += h;
+                    um[i] -= h;
+                    q_fd.push(f.dot(&((point(&up) - point(&um)) / (2.0 * h))));
+                }
+                // Translation: Q = F, expressed in link-0 components by the model.
+                let trans = rotate(theta, Vec2::new(g.v[0], g.v[1]));
+                assert!(
+                    (trans - Vec2::new(q_fd[0], q_fd[1])).norm() < 1e-7,
+                    "N={n} link {link}: translation"
+                );
+                for i in 2..u.len() {
+                    assert!(
+                        (g.v[i] - q_fd[i]).abs() < 1e-7 * (1.0 + q_fd[i].abs()),
+                        "N={n} link {link}: Q[{i}] {} vs virtual work {}",
+                        g.v[i],
+                        q_fd[i]
+                    );
+                }
+                // A pure torque on the same link.
+                let torque = r.range(-1.0, 1.0);
+                let mut gt = model.zero_force();
+                ws.add_body_torque(link, torque, &mut gt);
+                for i in 0..u.len() {
+                    let expected = if (2..=2 + link).contains(&i) { torque } else { 0.0 };
+                    assert!(
+                        (gt.v[i] - expected).abs() < 1e-15,
+                        "N={n} torque on link {link}: Q[{i}] = {}",
+                        gt.v[i]
+                    );
+                }
+            }
+        }
+    }
+}

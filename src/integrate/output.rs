@@ -204,10 +204,17 @@ pub fn verdict(f: &FolderIntegration) -> Vec<String> {
             })
             .collect();
         let limited = gains.iter().filter(|r| r.fit_limited).count();
+        let saturation = match limited {
+            0 => "no run needed a torque limit (the data does not saturate)".to_string(),
+            l if l == gains.len() => format!("a torque limit was kept in all {l} runs (the data saturates)"),
+            l => format!(
+                "a torque limit was kept in {l} of {} runs (those saturate)",
+                gains.len()
+            ),
+        };
         out.push(format!(
-            "Fitted PD law (medians over runs, ± the median one-sigma uncertainty): {}; a torque limit was kept in {limited} of {} runs (the data saturates).",
+            "Fitted PD law (medians over runs, ± the median one-sigma uncertainty): {}; {saturation}.",
             med.join(", "),
-            gains.len()
         ));
     }
     out

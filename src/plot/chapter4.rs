@@ -152,7 +152,11 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
             x_range: x,
         },
         thesis: if fa.experiment.kind == ExperimentKind::Thruster { "4.12(b)".into() } else { String::new() },
-        caption: format!("{label} close-up of the system CM x-acceleration (the thruster's F/M = 0.017 m/s² is the size to look for)."),
+        caption: if fa.experiment.thrusters.is_empty() {
+            format!("{label} close-up of the system CM x-acceleration: with no thruster firing the model says zero, so what shows is sensor noise and any external force (puck drag, a table tilt).")
+        } else {
+            format!("{label} close-up of the system CM x-acceleration (the thruster's F/M ≈ 0.017 m/s² is the size to look for).")
+        },
     });
 
     // Base angular acceleration.

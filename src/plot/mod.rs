@@ -160,9 +160,21 @@ where
             ("sans-serif", 26).into_font().color(&BLACK),
         ))
         .map_err(err)?;
-    // Legend in the title bar.
-    let mut lx = WIDTH as i32 - 20 - 190 * fig.legend.len() as i32;
-    for (style, text) in &fig.legend {
+    // Legend in the title bar, right-aligned, each entry as wide as its text.
+    let legend_font = ("sans-serif", 20).into_font().color(&BLACK);
+    let widths: Vec<i32> = fig
+        .legend
+        .iter()
+        .map(|(_, text)| {
+            let w = title_area
+                .estimate_text_size(text, &legend_font)
+                .map(|s| s.0)
+                .unwrap_or(150);
+            44 + w as i32 + 36
+        })
+        .collect();
+    let mut lx = WIDTH as i32 - 20 - widths.iter().sum::<i32>() + 36;
+    for ((style, text), width) in fig.legend.iter().zip(&widths) {
         let (color, dashed) = style_color(*style);
         let y = 62;
         if dashed {
@@ -180,13 +192,9 @@ where
                 .map_err(err)?;
         }
         title_area
-            .draw(&Text::new(
-                text.clone(),
-                (lx + 44, y - 10),
-                ("sans-serif", 20).into_font().color(&BLACK),
-            ))
+            .draw(&Text::new(text.clone(), (lx + 44, y - 10), legend_font.clone()))
             .map_err(err)?;
-        lx += 190;
+        lx += width;
     }
     let areas = body.split_evenly((fig.panels.len(), 1));
     for (panel, area) in fig.panels.iter().zip(areas) {
@@ -198,8 +206,12 @@ where
             .y_label_area_size(90)
             .build_cartesian_2d(fig.x_range.0..fig.x_range.1, y.0..y.1)
             .map_err(err)?;
+        let span = (y.1 - y.0).abs().max(1e-300);
+        let decimals = (2 - span.log10().floor() as i32).clamp(0, 8) as usize;
+        let y_tick = |v: &f64| tick_label(*v, decimals);
         chart
             .configure_mesh()
+            .y_label_formatter(&y_tick)
             .x_desc("time from line 101 (s)")
             .y_desc(panel.y_label.clone())
             .label_style(("sans-serif", 18))
@@ -239,6 +251,16 @@ where
     }
     root.present().map_err(err)?;
     Ok(())
+}
+
+/// A tick label with `decimals` decimals, never "-0.0".
+fn tick_label(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+        s[1..].to_string()
+    } else {
+        s
+    }
 }
 
 fn style_color(s: Style) -> (RGBAColor, bool) {
