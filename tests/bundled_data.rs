@@ -83,5 +83,13 @@ fn bundled_folders_have_ten_runs_and_truth() {
             serde_json::from_str(&std::fs::read_to_string(repo(d).join("truth.json")).unwrap()).unwrap();
         let n_effects = truth["effects"].as_array().unwrap().len();
         assert_eq!(n_effects == 0, d.contains("clean"), "{d}: effects {n_effects}");
+        // The truth carries the vehicle the runs were made with, which is
+        // params/abv.toml as it is now.
+        let vehicle: spacearm::params::ParamsFile = serde_json::from_value(truth["vehicle"].clone()).unwrap();
+        assert_eq!(
+            vehicle,
+            support::abv().file,
+            "{d}: truth.json's vehicle is not params/abv.toml"
+        );
     }
 }

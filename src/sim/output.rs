@@ -62,6 +62,7 @@ pub fn truth(cfg: &SimConfig, runs: &[SimRun], params_path: &str, scenario_path:
         seed: cfg.seed,
         tolerances: [cfg.tol.rtol, cfg.tol.atol],
         params: params_path.to_string(),
+        vehicle: Some(cfg.params.file.clone()),
         scenario: scenario_path.to_string(),
         note: format!(
             "made by spacearm {} simulate, following conventions.md",

@@ -73,6 +73,10 @@ pub struct Truth {
     pub tolerances: [f64; 2],
     /// The nominal parameter file used.
     pub params: String,
+    /// Its contents as they were when the runs were made (the effects
+    /// perturb these), so the truth stays true if the file changes.
+    #[serde(default)]
+    pub vehicle: Option<crate::params::ParamsFile>,
     /// The scenario file used.
     pub scenario: String,
     /// Who made it.
