@@ -56,18 +56,37 @@ fn measured_currents_reproduce_a_clean_run_within_the_noise() {
         for run in 0..3 {
             let rec = sim(vec![], noise_free, run);
             let r = integrate_recording(&m, &[], &rec, &only(vec![Choice::Measured])).unwrap();
-            let err = r.results[0].rms_joints;
+            let err = |c: &str| r.results[0].rms.iter().find(|x| x.0 == c).unwrap().1;
             if noise_free {
-                assert!(err < 0.05, "noise-free run {run}: {err:.4} rad");
-                // The base follows from momentum conservation: within centimetres.
-                let bx = r.results[0].rms.iter().find(|c| c.0 == "base_x").unwrap().1;
-                assert!(bx < 0.02, "base x {bx:.4} m");
+                // Exact currents: what remains is the linear interpolation of
+                // the torque between lines, integrated open-loop for 3.5 s.
+                assert!(
+                    r.results[0].rms_joints < 0.05,
+                    "noise-free run {run}: {:.4} rad",
+                    r.results[0].rms_joints
+                );
+                // The base follows from momentum conservation: within millimetres.
+                for (c, lim) in [("base_x", 0.005), ("base_y", 0.005), ("theta", 0.01)] {
+                    assert!(err(c) < lim, "noise-free run {run}: {c} {:.4}", err(c));
+                }
             } else {
+                // Every channel, base included, within what the current
+                // sensors' own noise explains (a Monte Carlo of it), plus
+                // ARToolkit's noise on the base.
                 let env = r.noise_envelope.unwrap();
                 assert!(
-                    err < 3.0 * env,
-                    "noisy run {run}: {err:.4} rad against a noise envelope of {env:.4} rad"
+                    r.results[0].rms_joints < 3.0 * env,
+                    "noisy run {run}: {:.4} rad against a noise envelope of {env:.4} rad",
+                    r.results[0].rms_joints
                 );
+                for (c, e) in &r.noise_envelopes {
+                    let vision = if c.starts_with("base_") { 0.001 } else { 0.005 };
+                    assert!(
+                        err(c) < 3.0 * e + vision,
+                        "noisy run {run}: {c} {:.4} against an envelope of {e:.4}",
+                        err(c)
+                    );
+                }
             }
         }
     }

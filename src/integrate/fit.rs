@@ -312,6 +312,14 @@ pub fn fit_torque_scale(model: &Model, p: &Prepared, tol: &Tolerances) -> FitRes
 /// and the RMS joint-angle change of the integration is averaged (rad).
 /// An error well above this is not noise: the torques are wrong.
 pub fn current_noise_envelope(model: &Model, p: &Prepared, tol: &Tolerances, trials: usize, seed: u64) -> f64 {
+    let env = current_noise_envelopes(model, p, tol, trials, seed);
+    let joints = &env[env.len().min(3)..];
+    (joints.iter().map(|e| e * e).sum::<f64>() / joints.len().max(1) as f64).sqrt()
+}
+
+/// [`current_noise_envelope`] per channel: base x, y (m), attitude (rad)
+/// and each free joint's angle (rad); NaN when the run cannot be integrated.
+pub fn current_noise_envelopes(model: &Model, p: &Prepared, tol: &Tolerances, trials: usize, seed: u64) -> Vec<f64> {
     let n = p.q.len();
     let sigma: Vec<f64> = (0..n)
         .map(|k| {
@@ -326,10 +334,13 @@ pub fn current_noise_envelope(model: &Model, p: &Prepared, tol: &Tolerances, tri
         })
         .collect();
     let Ok(base) = integrate_run(model, p, &TorqueLaw::Measured { scale: 1.0 }, tol) else {
-        return f64::NAN;
+        return vec![f64::NAN; 3 + n];
     };
+    let channels =
+        |tr: &super::Trajectory| -> Vec<Vec<f64>> { tr.base.iter().cloned().chain(tr.q.iter().cloned()).collect() };
+    let reference = channels(&base);
     let mut rng = crate::rng::Rng::new(seed);
-    let mut acc = 0.0;
+    let mut acc = vec![0.0; 3 + n];
     let mut count = 0;
     for _ in 0..trials {
         let mut pp = p.clone();
@@ -339,17 +350,12 @@ pub fn current_noise_envelope(model: &Model, p: &Prepared, tol: &Tolerances, tri
             }
         }
         if let Ok(tr) = integrate_run(model, &pp, &TorqueLaw::Measured { scale: 1.0 }, tol) {
-            let mut s = 0.0;
-            let mut m = 0;
-            for k in 0..n {
-                for (a, b) in tr.q[k].iter().zip(&base.q[k]) {
-                    s += (a - b).powi(2);
-                    m += 1;
-                }
+            for (c, (a, b)) in channels(&tr).iter().zip(&reference).enumerate() {
+                let m = a.len().min(b.len()).max(1);
+                acc[c] += a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / m as f64;
             }
-            acc += s / m.max(1) as f64;
             count += 1;
         }
     }
-    (acc / count.max(1) as f64).sqrt()
+    acc.iter().map(|s| (s / count.max(1) as f64).sqrt()).collect()
 }

@@ -1,6 +1,6 @@
 //! The alternate analysis of every run of a folder, for every torque choice.
 
-use super::fit::{FitResult, current_noise_envelope, fit_pd_auto, fit_torque_scale};
+use super::fit::{FitResult, current_noise_envelopes, fit_pd_auto, fit_torque_scale};
 use super::{
     IntegrateOptions, PdLaw, PdVariant, Prepared, TorqueLaw, Trajectory, fill_gaps, integrate_run, prepare, thesis_pd,
 };
@@ -102,6 +102,9 @@ pub struct RunIntegration {
     /// Joint-angle RMS error (rad) that the current sensors' noise alone
     /// explains for the measured torques, if `measured` ran.
     pub noise_envelope: Option<f64>,
+    /// The same per channel (base_x, base_y in m; theta, q<j> in rad), if
+    /// `measured` ran.
+    pub noise_envelopes: Vec<(String, f64)>,
 }
 
 /// A folder.
@@ -169,11 +172,18 @@ pub fn integrate_recording(
     let mut fit_limited = false;
     let mut torque_scale = None;
     let mut noise_envelope = None;
+    let mut noise_envelopes = Vec::new();
     for &choice in &s.choices {
         let law = match choice {
             Choice::Measured => {
                 torque_scale = Some(fit_torque_scale(model, &p, &tol));
-                noise_envelope = Some(current_noise_envelope(model, &p, &tol, 6, 7));
+                let env = current_noise_envelopes(model, &p, &tol, 6, 7);
+                let joints = &env[3..];
+                noise_envelope = Some((joints.iter().map(|e| e * e).sum::<f64>() / joints.len().max(1) as f64).sqrt());
+                let names = ["base_x".to_string(), "base_y".into(), "theta".into()]
+                    .into_iter()
+                    .chain(free.iter().map(|j| format!("q{j}")));
+                noise_envelopes = names.zip(env).collect();
                 TorqueLaw::Measured { scale: 1.0 }
             }
             Choice::Pd => TorqueLaw::Pd(thesis_pd(&s.pd_gains, &p.q_ss, s.pd_variant)),
@@ -208,6 +218,7 @@ pub fn integrate_recording(
         fit_limited,
         torque_scale,
         noise_envelope,
+        noise_envelopes,
     })
 }
 

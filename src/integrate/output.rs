@@ -299,6 +299,7 @@ pub fn write_tables(dir: &Path, title: &str, f: &FolderIntegration) -> anyhow::R
             "fit_limited": r.fit_limited,
             "torque_scale": r.torque_scale,
             "current_noise_envelope_rad": r.noise_envelope,
+            "current_noise_envelopes": r.noise_envelopes.iter().map(|(c, v)| serde_json::json!({"channel": c, "rms": v})).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
     });
     atomic_write(
