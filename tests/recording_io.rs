@@ -844,3 +844,29 @@ fn bare_folder_experiment_is_inferred_from_the_runs() {
     let e = resolve_in(empty.path(), &Default::default()).unwrap();
     assert!(e.inferred.is_none() && e.kind == ExperimentKind::TwoDof);
 }
+
+/// An experiment that does not fit its vehicle is one error about the
+/// folder, naming experiment.toml and the key, not one per run.
+#[test]
+fn an_experiment_naming_a_missing_thruster_or_brace_is_refused_once() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(manifest().join("data/2dof/run01.txt"), dir.path().join("run01.txt")).unwrap();
+    let params = manifest().join("params/abv.toml");
+    let cases = [
+        ("experiment = \"2dof\"\nthrusters = [9]\n", "thruster 9"),
+        (
+            "experiment = \"1dof\"\n[[lock]]\njoint = 2\nbrace = \"nope\"\n",
+            "brace \"nope\"",
+        ),
+    ];
+    for (text, what) in cases {
+        std::fs::write(
+            dir.path().join("experiment.toml"),
+            format!("params = \"{}\"\n{text}", params.display()),
+        )
+        .unwrap();
+        let e = spacearm::recording::resolve(dir.path(), &Default::default(), &params).unwrap();
+        let err = e.load_params(dir.path()).unwrap_err().to_string();
+        assert!(err.contains(what) && err.contains("experiment.toml"), "{err}");
+    }
+}

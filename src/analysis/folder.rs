@@ -5,7 +5,7 @@ use super::stats::{ChannelStats, run_stats};
 use super::{AnalysisOptions, RunAnalysis, analyze_run, run_model};
 use crate::params::Params;
 use crate::recording::{Experiment, ExperimentKind, ExperimentOverrides, list_runs, read_run, resolve};
-use anyhow::{Context, bail};
+use anyhow::bail;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -55,8 +55,7 @@ pub fn analyze_folder(
     progress: &(dyn Fn() + Sync),
 ) -> anyhow::Result<FolderAnalysis> {
     let experiment = resolve(dir, overrides, default_params)?;
-    let params = Params::load(&experiment.params_path)
-        .with_context(|| format!("{}: cannot load the vehicle parameters", dir.display()))?;
+    let params = experiment.load_params(dir)?;
     let paths = list_runs(dir)?;
     let results: Vec<(PathBuf, Result<RunAnalysis, String>)> = paths
         .par_iter()

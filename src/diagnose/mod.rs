@@ -738,8 +738,7 @@ pub fn diagnose_folder(
     use anyhow::Context;
     use rayon::prelude::*;
     let experiment = crate::recording::resolve(dir, overrides, default_params)?;
-    let params = crate::params::Params::load(&experiment.params_path)
-        .with_context(|| format!("{}: cannot load the vehicle parameters", dir.display()))?;
+    let params = experiment.load_params(dir)?;
     let paths = crate::recording::list_runs(dir)?;
     type ReadRun = (std::path::PathBuf, Result<(Recording, Model), String>);
     let read: Vec<ReadRun> = paths

@@ -5,9 +5,8 @@ use super::{
     IntegrateOptions, PdLaw, PdVariant, Prepared, TorqueLaw, Trajectory, fill_gaps, integrate_run, prepare, thesis_pd,
 };
 use crate::analysis::run_model;
-use crate::params::Params;
 use crate::recording::{Experiment, ExperimentOverrides, list_runs, read_run, resolve};
-use anyhow::{Context, bail};
+use anyhow::bail;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -232,8 +231,7 @@ pub fn integrate_folder(
     progress: &(dyn Fn() + Sync),
 ) -> anyhow::Result<FolderIntegration> {
     let experiment = resolve(dir, overrides, default_params)?;
-    let params = Params::load(&experiment.params_path)
-        .with_context(|| format!("{}: cannot load the vehicle parameters", dir.display()))?;
+    let params = experiment.load_params(dir)?;
     let paths = list_runs(dir)?;
     let results: Vec<(PathBuf, Result<RunIntegration, String>)> = paths
         .par_iter()

@@ -593,6 +593,53 @@ pub fn median(v: &[f64]) -> f64 {
 }
 
 impl Experiment {
+    /// Load the vehicle parameters and check that this experiment fits
+    /// them (its thrusters, locked joints and braces exist), so that a
+    /// mismatch is one error about the folder, not one per run.
+    pub fn load_params(&self, dir: &Path) -> anyhow::Result<crate::params::Params> {
+        use anyhow::Context;
+        let params = crate::params::Params::load(&self.params_path)
+            .with_context(|| format!("{}: cannot load the vehicle parameters", dir.display()))?;
+        let source = if dir.join("experiment.toml").is_file() {
+            format!("{}", dir.join("experiment.toml").display())
+        } else {
+            "the command-line flags".to_string()
+        };
+        let fail = |what: String| {
+            anyhow::anyhow!(
+                "{}: {what} (the experiment is from {source}; the vehicle from {})",
+                dir.display(),
+                self.params_path.display()
+            )
+        };
+        let ids: Vec<u32> = params.file.thrusters.iter().map(|t| t.id).collect();
+        for t in &self.thrusters {
+            if !ids.contains(t) {
+                return Err(fail(format!(
+                    "`thrusters` names thruster {t}, which the parameter file does not define (it has {ids:?})"
+                )));
+            }
+        }
+        let n = params.n_joints();
+        for l in &self.locks {
+            if l.joint == 0 || l.joint > n {
+                return Err(fail(format!(
+                    "a lock names joint {}, but the vehicle has joints 1..={n}",
+                    l.joint
+                )));
+            }
+            if let Some(b) = &l.brace {
+                if !params.file.braces.iter().any(|x| x.name.as_deref() == Some(b.as_str())) {
+                    return Err(fail(format!(
+                        "the lock of joint {} names brace \"{b}\", which the parameter file has no [[brace]] of",
+                        l.joint
+                    )));
+                }
+            }
+        }
+        Ok(params)
+    }
+
     /// The lock angle of each locked joint in run `rec`: `(joint (1-based),
     /// angle (rad), brace)`. For [`LockAngle::Recorded`] it is the median of
     /// that joint's encoder column; NaN if the recording has no such joint.

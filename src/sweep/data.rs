@@ -152,6 +152,8 @@ pub fn load(
     let shorts = short_names(dirs);
     for (dir, short) in dirs.iter().zip(shorts) {
         let experiment = resolve(dir, overrides, default_params)?;
+        // The experiment must fit its vehicle (thrusters, locks, braces).
+        experiment.load_params(dir)?;
         let canon = std::fs::canonicalize(&experiment.params_path).unwrap_or_else(|_| experiment.params_path.clone());
         let pidx = match params
             .iter()
