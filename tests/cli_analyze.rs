@@ -217,9 +217,13 @@ fn reproduce_writes_index_with_every_figure() {
         "Figure 4.18",
         "Figure 4.19",
         "Figure 4.20",
+        "Table 3.2",
         "Table 3.3",
         "Table 3.4",
         "Table 3.5",
+        "Table 3.6",
+        "Table 4.1",
+        "table 4.2",
     ] {
         assert!(index.contains(n), "index.html lacks {n}");
     }

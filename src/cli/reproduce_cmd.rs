@@ -74,11 +74,13 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
         atomic_write(&ch3.join("params.md"), audit::render_markdown(&r).as_bytes())?;
         atomic_write(&ch3.join("params.json"), (serde_json::to_string_pretty(&r)? + "\n").as_bytes())?;
         let bad = r.findings.iter().filter(|f| !f.consistent).count();
-        lines.push(format!("chapter 3: tables 3.3-3.5 and H⁺; audit: {bad} of {} checks find the printed tables inconsistent", r.findings.len()));
+        lines.push(format!("chapter 3: tables 3.2-3.6 and H⁺; audit: {bad} of {} checks find the printed tables inconsistent", r.findings.len()));
         page.sections.push(report::chapter3::section(
             &r,
+            &params,
             vec![("text".into(), "chapter3/params.txt".into()), ("Markdown".into(), "chapter3/params.md".into()), ("JSON".into(), "chapter3/params.json".into())],
         ));
+        page.sections.push(report::chapter3::recording_section(&spacearm::recording::ColumnMap::data_txt()));
         // Chapter 4.
         let overrides = ExperimentOverrides { params: Some(params_path.clone()), ..Default::default() };
         for e in EXPERIMENTS {

@@ -17,12 +17,64 @@ fn pair(v: Option<[f64; 2]>) -> String {
 }
 
 /// Tables 3.3, 3.4, 3.5, H⁺ at the home pose and the audit, as a section.
-pub fn section(r: &Report, links: Vec<(String, String)>) -> Section {
+pub fn section(r: &Report, params: &crate::params::Params, links: Vec<(String, String)>) -> Section {
     let mut blocks = vec![Block::Paragraph(format!(
         "Derived from {} ({} joints, M = {:.3} kg), beside the values the thesis printed. The same numbers come from `spacearm params`.",
         r.params, r.n_joints, r.total_mass
     ))];
     blocks.push(Block::Links(links));
+    let f = &params.file;
+    blocks.push(Block::Paragraph(
+        "Table 3.2: the links' masses and centres of mass, in each link's own frame (the input; table 3.1's puck-load measurements are the thesis's route to the base CM and are not repeated here).".into(),
+    ));
+    blocks.push(Block::Table {
+        header: vec![
+            "link".into(),
+            "mass (kg)".into(),
+            "CM (m)".into(),
+            "next joint (m)".into(),
+            "I_zz (kg m²)".into(),
+        ],
+        rows: f
+            .links
+            .iter()
+            .enumerate()
+            .map(|(k, l)| {
+                vec![
+                    l.name.clone().unwrap_or_else(|| format!("link {k}")),
+                    format!("{:.3}", l.mass),
+                    pair(Some(l.cm)),
+                    pair(Some(l.next)),
+                    format!("{:.4}", l.inertia),
+                ]
+            })
+            .collect(),
+    });
+    if !f.thrusters.is_empty() {
+        blocks.push(Block::Paragraph(
+            "Table 3.6: thruster locations and directions of thrust, in the link 0 frame.".into(),
+        ));
+        blocks.push(Block::Table {
+            header: vec![
+                "thruster".into(),
+                "location (m)".into(),
+                "direction".into(),
+                "force (N)".into(),
+            ],
+            rows: f
+                .thrusters
+                .iter()
+                .map(|t| {
+                    vec![
+                        t.id.to_string(),
+                        pair(Some(t.at)),
+                        pair(Some(t.direction)),
+                        format!("{:.3}", t.force),
+                    ]
+                })
+                .collect(),
+        });
+    }
     blocks.push(Block::Paragraph("Table 3.3: mass distribution μᵢ.".into()));
     blocks.push(Block::Table {
         header: vec!["".into(), "thesis".into(), "derived".into(), "difference".into()],
@@ -128,7 +180,48 @@ pub fn section(r: &Report, links: Vec<(String, String)>) -> Section {
     ));
     Section {
         id: "chapter3".into(),
-        heading: "Chapter 3: the model's parameters (tables 3.3–3.5)".into(),
+        heading: "Chapter 3: the model's parameters (tables 3.2–3.6)".into(),
         blocks,
+    }
+}
+
+/// Tables 4.1 and 4.2: the fields of a recording and how each is converted
+/// for the analysis (the column map in use).
+pub fn recording_section(map: &crate::recording::ColumnMap) -> Section {
+    let rows = map
+        .columns()
+        .iter()
+        .map(|c| {
+            let scale = c.scale();
+            vec![
+                c.index.to_string(),
+                match c.joint {
+                    Some(j) => format!("{} (joint {j})", c.quantity.name()),
+                    None => c.quantity.name().to_string(),
+                },
+                c.unit.to_string(),
+                c.frame.name().to_string(),
+                format!("{:.6}", scale.to_si(1.0)),
+            ]
+        })
+        .collect();
+    Section {
+        id: "recording".into(),
+        heading: "The recording (tables 4.1–4.2)".into(),
+        blocks: vec![
+            Block::Paragraph(
+                "Table 4.1: the fields of Data.txt, and table 4.2: the conversion of each to the SI units and the link 0 frame the analysis uses (the built-in column map; another logger's layout is a column-map file).".into(),
+            ),
+            Block::Table {
+                header: vec![
+                    "field".into(),
+                    "quantity".into(),
+                    "recorded in".into(),
+                    "frame".into(),
+                    "SI value of 1 recorded unit".into(),
+                ],
+                rows,
+            },
+        ],
     }
 }
