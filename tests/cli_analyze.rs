@@ -291,3 +291,33 @@ fn same_named_folders_get_distinct_outputs() {
         .success();
     assert!(tmp.path().join("data-2dof/summary.csv").exists() && tmp.path().join("clean-2dof/summary.csv").exists());
 }
+
+/// A run with no motion after line 101 cannot determine a PD law: the
+/// verdict says so instead of quoting its gains as if they meant something.
+#[test]
+fn a_run_without_motion_is_flagged_in_the_pd_fit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let runs = tmp.path().join("runs");
+    std::fs::create_dir(&runs).unwrap();
+    let text = std::fs::read_to_string(repo("data/2dof/run01.txt")).unwrap();
+    let short: String = text.lines().take(105).map(|l| format!("{l}\n")).collect();
+    std::fs::write(runs.join("run01.txt"), short).unwrap();
+    std::fs::copy(repo("data/2dof/run02.txt"), runs.join("run02.txt")).unwrap();
+    let out = spacearm()
+        .args([
+            "integrate",
+            "--experiment",
+            "2dof",
+            "--torque",
+            "fitted",
+            "--no-figures",
+            "--quiet",
+            "--out",
+        ])
+        .arg(tmp.path().join("out"))
+        .arg(&runs)
+        .assert()
+        .success();
+    let stdout = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(stdout.contains("not determined in 1 run(s) (run01)"), "{stdout}");
+}

@@ -290,6 +290,10 @@ pub fn prepare(
     })
 }
 
+/// Most integrator steps per recorded line, over a whole run, before an
+/// integration gives up (a smooth run takes about one).
+pub const STEPS_PER_LINE: usize = 200;
+
 /// An integrated trajectory at the recorded lines from line 101 on.
 #[derive(Debug, Clone, Serialize)]
 pub struct Trajectory {
@@ -356,8 +360,18 @@ pub fn integrate_run_with(
     push(&mut ws_out, &y, &mut traj);
     let mut stats = Stats::default();
     let mut h: Option<f64> = None;
+    // A step budget for the whole run: a smooth run takes about one step per
+    // line; a law that makes the equations stiff (a fit wandering to huge
+    // gains, say) fails fast instead of crawling for minutes.
+    let budget = STEPS_PER_LINE * p.t.len();
+    let mut used = 0usize;
     for i in first..p.t.len() - 1 {
         let (t0, t1) = (p.t[i], p.t[i + 1]);
+        let seg_tol = Tolerances {
+            max_steps: budget.saturating_sub(used).clamp(1, tol.max_steps),
+            ..*tol
+        };
+        let tol = &seg_tol;
         let thrust = p.thrust[i] / p.thrusters.len().max(1) as f64;
         let (st, hn) = integrate_from(
             |t, y, dy| {
@@ -381,6 +395,7 @@ pub fn integrate_run_with(
             |_| {},
         )?;
         h = Some(hn);
+        used += st.accepted + st.rejected;
         stats.evals += st.evals;
         push(&mut ws_out, &y, &mut traj);
     }

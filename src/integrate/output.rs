@@ -216,6 +216,25 @@ pub fn verdict(f: &FolderIntegration) -> Vec<String> {
             "Fitted PD law (medians over runs, ± the median one-sigma uncertainty): {}; {saturation}.",
             med.join(", "),
         ));
+        // A fit with fewer than ten residuals per parameter, or a gain whose
+        // uncertainty exceeds its value, is not determined by the run (too
+        // little motion, or too few lines after line 101).
+        let loose: Vec<String> = gains
+            .iter()
+            .filter(|r| {
+                r.fit
+                    .as_ref()
+                    .is_some_and(|f| f.n < 10 * f.params.len() || f.params.iter().any(|p| p.sigma.is_nan() || p.sigma > p.value.abs()))
+            })
+            .map(|r| r.name.clone())
+            .collect();
+        if !loose.is_empty() {
+            out.push(format!(
+                "Warning: the PD fit is not determined in {} run(s) ({}): the run holds too little motion after line 101 to fit the law (fewer than ten residuals per gain, or a gain less certain than its size); its fitted results say little.",
+                loose.len(),
+                loose.join(", ")
+            ));
+        }
     }
     out
 }
