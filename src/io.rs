@@ -43,6 +43,14 @@ pub const OUTPUT_MARKER: &str = ".spacearm-output";
 const MARKER_TEXT: &str =
     "This folder was written by spacearm, which replaces it as a whole when it writes here again.\n";
 
+/// Mark `dir` as spacearm's output (see [`OUTPUT_MARKER`]): every folder
+/// a command writes carries it, including those inside `reproduce`'s, so
+/// that a later command may replace them.
+pub fn mark_output(dir: &Path) -> anyhow::Result<()> {
+    atomic_write(&dir.join(OUTPUT_MARKER), MARKER_TEXT.as_bytes())
+        .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", dir.join(OUTPUT_MARKER).display()))
+}
+
 /// Whether `dest` may be replaced as a whole: it does not exist, is an
 /// empty folder, or holds spacearm's marker. Anything else (a folder of
 /// the user's, a file) is refused, so `--out .` cannot delete a repository.
@@ -90,7 +98,7 @@ pub fn build_dir_atomically(dest: &Path, fill: impl FnOnce(&Path) -> anyhow::Res
         std::fs::remove_dir_all(&tmp).ok();
     }
     create_dir_all(&tmp)?;
-    if let Err(e) = fill(&tmp).and_then(|_| Ok(atomic_write(&tmp.join(OUTPUT_MARKER), MARKER_TEXT.as_bytes())?)) {
+    if let Err(e) = fill(&tmp).and_then(|_| mark_output(&tmp)) {
         std::fs::remove_dir_all(&tmp).ok();
         return Err(e);
     }

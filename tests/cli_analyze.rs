@@ -233,6 +233,12 @@ fn reproduce_writes_index_with_every_figure() {
         assert!(out.join(src).exists(), "{src} missing");
     }
     assert!(out.join("chapter3/params.json").exists());
+    // The folders inside are spacearm's too: a later command may replace them.
+    spacearm()
+        .args(["diagnose", "data/2dof", "--no-figures", "--quiet", "--out"])
+        .arg(out.join("diagnose"))
+        .assert()
+        .success();
 }
 
 #[test]

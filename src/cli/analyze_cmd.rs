@@ -111,6 +111,7 @@ pub fn analyze_dirs(
 pub fn write_outputs(fa: &FolderAnalysis, dest: &Path, formats: &[Format], figures: bool) -> anyhow::Result<()> {
     output::write_tables(dest, &fa.title(), &fa.runs, &fa.stats, &fa.failures)
         .with_context(|| format!("cannot write the tables to {}", dest.display()))?;
+    spacearm::io::mark_output(dest)?;
     if figures {
         use rayon::prelude::*;
         plot::chapter4::figures(fa)

@@ -61,6 +61,7 @@ pub fn write_outputs(
     figures: bool,
 ) -> anyhow::Result<(serde_json::Value, Vec<plot::chapter4::Numbered>)> {
     spacearm::io::create_dir_all(dest)?;
+    spacearm::io::mark_output(dest)?;
     let json = report::json(d);
     atomic_write(
         &dest.join("diagnosis.json"),

@@ -107,6 +107,7 @@ pub fn write_outputs(fi: &FolderIntegration, dest: &Path, formats: &[Format], fi
     let title = spacearm::analysis::folder::experiment_label(&fi.experiment);
     output::write_tables(dest, &format!("{title} ({})", fi.dir.display()), fi)
         .with_context(|| format!("cannot write the tables to {}", dest.display()))?;
+    spacearm::io::mark_output(dest)?;
     if figures {
         use rayon::prelude::*;
         plot::alternate::figures(fi)

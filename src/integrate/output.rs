@@ -222,9 +222,9 @@ pub fn verdict(f: &FolderIntegration) -> Vec<String> {
         let loose: Vec<String> = gains
             .iter()
             .filter(|r| {
-                r.fit
-                    .as_ref()
-                    .is_some_and(|f| f.n < 10 * f.params.len() || f.params.iter().any(|p| p.sigma.is_nan() || p.sigma > p.value.abs()))
+                r.fit.as_ref().is_some_and(|f| {
+                    f.n < 10 * f.params.len() || f.params.iter().any(|p| p.sigma.is_nan() || p.sigma > p.value.abs())
+                })
             })
             .map(|r| r.name.clone())
             .collect();
