@@ -101,7 +101,7 @@ pub struct RunIntegration {
     /// Joint-angle RMS error (rad) that the current sensors' noise alone
     /// explains for the measured torques, if `measured` ran.
     pub noise_envelope: Option<f64>,
-    /// The same per channel (base_x, base_y in m; theta, q<j> in rad), if
+    /// The same per channel (base_x, base_y in m; theta, `q<j>` in rad), if
     /// `measured` ran.
     pub noise_envelopes: Vec<(String, f64)>,
 }
