@@ -148,6 +148,28 @@ fn one_bad_folder_does_not_block_the_others() {
             "{cmd} --strict"
         );
     }
+    // A sweep compares the folders that can be used, then says which could not.
+    let out = spacearm()
+        .args([
+            "sweep",
+            "--variants",
+            "params/variants-thesis.toml",
+            "--level",
+            "accel",
+            "--quiet",
+            "--out",
+        ])
+        .arg(tmp.path().join("sweep"))
+        .arg(&empty)
+        .arg("data/1dof")
+        .assert()
+        .failure();
+    let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
+    assert!(
+        err.contains("1 of 2 folder(s)") && err.contains("empty"),
+        "sweep: {err}"
+    );
+    assert!(tmp.path().join("sweep/results.csv").exists());
 }
 
 /// `--out` never deletes a folder spacearm did not write.

@@ -78,6 +78,9 @@ fn sweep_dirs(a: &SweepArgs) -> anyhow::Result<()> {
         &|| pb.inc(1),
     )?;
     pb.finish_and_clear();
+    for (_, e) in &data.skipped_folders {
+        eprintln!("error: {e}\n  (this folder is skipped; the others are compared)");
+    }
     for f in &data.folders {
         if let Some(n) = super::runs_args::inferred_note(&f.dir, &f.experiment) {
             eprintln!("{n}");
@@ -138,6 +141,18 @@ fn sweep_dirs(a: &SweepArgs) -> anyhow::Result<()> {
     );
     for v in &summary.verdict {
         println!("  {v}");
+    }
+    if !data.skipped_folders.is_empty() {
+        anyhow::bail!(
+            "{} of {} folder(s) could not be swept (errors above): {}",
+            data.skipped_folders.len(),
+            a.runs.dirs.len(),
+            data.skipped_folders
+                .iter()
+                .map(|(p, _)| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
     }
     Ok(())
 }

@@ -93,6 +93,9 @@ pub struct SweepData {
     pub runs: Vec<Run>,
     /// The chapter-4 options.
     pub analysis: AnalysisOptions,
+    /// Folders left out because they could not be used (missing, no runs,
+    /// an experiment that does not fit its vehicle), with why.
+    pub skipped_folders: Vec<(PathBuf, String)>,
 }
 
 /// The model of `params` with `locks` (as [`crate::analysis::run_model`] builds it).
@@ -146,6 +149,32 @@ pub fn load(
     if dirs.is_empty() {
         bail!("no folder of runs given");
     }
+    // A folder that cannot be used at all is reported and left out (the
+    // others are still compared); with --strict it ends the sweep.
+    let mut skipped_folders = Vec::new();
+    let mut usable = Vec::new();
+    for dir in dirs {
+        let check = resolve(dir, overrides, default_params)
+            .map_err(anyhow::Error::from)
+            .and_then(|e| e.load_params(dir).map(|_| ()))
+            .and_then(|_| list_runs(dir).map(|_| ()).map_err(anyhow::Error::from));
+        match check {
+            Ok(()) => usable.push(dir.clone()),
+            Err(e) if strict => return Err(e),
+            Err(e) => skipped_folders.push((dir.clone(), format!("{e:#}"))),
+        }
+    }
+    if usable.is_empty() {
+        bail!(
+            "no folder could be used:\n  {}",
+            skipped_folders
+                .iter()
+                .map(|(_, e)| e.as_str())
+                .collect::<Vec<_>>()
+                .join("\n  ")
+        );
+    }
+    let dirs = &usable[..];
     let mut params: Vec<ParamsSource> = Vec::new();
     let mut folders = Vec::new();
     let mut runs: Vec<Run> = Vec::new();
@@ -270,6 +299,7 @@ pub fn load(
         folders,
         runs,
         analysis: *analysis,
+        skipped_folders,
     })
 }
 
