@@ -5,7 +5,6 @@ use super::stats::{ChannelStats, run_stats};
 use super::{AnalysisOptions, RunAnalysis, analyze_run, run_model};
 use crate::params::Params;
 use crate::recording::{Experiment, ExperimentKind, ExperimentOverrides, list_runs, read_run, resolve};
-use anyhow::bail;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -79,29 +78,7 @@ pub fn analyze_folder(
             Err(e) => failures.push((p, e)),
         }
     }
-    if strict && !failures.is_empty() {
-        bail!(
-            "{}: {} run(s) could not be analysed (--strict):\n  {}",
-            dir.display(),
-            failures.len(),
-            failures
-                .iter()
-                .map(|(_, e)| e.as_str())
-                .collect::<Vec<_>>()
-                .join("\n  ")
-        );
-    }
-    if runs.is_empty() {
-        bail!(
-            "{}: no run could be analysed:\n  {}",
-            dir.display(),
-            failures
-                .iter()
-                .map(|(_, e)| e.as_str())
-                .collect::<Vec<_>>()
-                .join("\n  ")
-        );
-    }
+    crate::recording::check_run_failures(dir, &failures, runs.len(), strict, "analysed")?;
     let stats = runs.iter().flat_map(run_stats).collect();
     Ok(FolderAnalysis {
         dir: dir.to_path_buf(),

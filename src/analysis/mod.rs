@@ -206,6 +206,79 @@ pub fn analyze_run(
 /// has found (friction, drag).
 pub type ExtraForces<'a> = &'a (dyn Fn(&Model, &Workspace, usize, &mut crate::model::GenForce) + Sync);
 
+/// Check that a run fits its model: the joints the recording has are the
+/// model's free ones plus the `n_locks` locked ones, and every thruster fired exists.
+pub(crate) fn check_run(
+    model: &Model,
+    n_locks: usize,
+    thrusters: &[u32],
+    rec: &Recording,
+) -> Result<(), AnalysisError> {
+    let expected = model.free_joints().len() + n_locks;
+    if expected != rec.n_joints() {
+        return Err(AnalysisError::JointCount {
+            path: rec.source.display().to_string(),
+            expected,
+            found: rec.n_joints(),
+        });
+    }
+    for id in thrusters {
+        if model.thruster(*id).is_none() {
+            return Err(AnalysisError::NoSuchThruster { id: *id });
+        }
+    }
+    Ok(())
+}
+
+/// A run's differenced signals: q̇ and q̈ of the free joints (q̈ from the
+/// unfiltered q̇) and θ̈ from the gyro rate, with the command step masked
+/// when the options say so, and filtered when the options filter the
+/// derivatives (`qd`, `qdd`, `thdd`; `qd_raw` is q̇ unfiltered).
+pub(crate) struct Derivatives {
+    pub(crate) qd_raw: Vec<Vec<f64>>,
+    pub(crate) qd: Vec<Vec<f64>>,
+    pub(crate) qdd: Vec<Vec<f64>>,
+    pub(crate) thdd: Vec<f64>,
+}
+
+/// [`Derivatives`] of `rec` for the free joints `free` (1-based).
+pub(crate) fn derivatives(rec: &Recording, free: &[usize], opt: &AnalysisOptions) -> Derivatives {
+    let len = rec.len();
+    let st = Stencil::new(&rec.t, opt.differencing);
+    let qd_raw: Vec<Vec<f64>> = free.iter().map(|&j| st.apply(&rec.q[j - 1])).collect();
+    let mut qdd: Vec<Vec<f64>> = qd_raw.iter().map(|v| st.apply(v)).collect();
+    let mut thdd = st.apply(&rec.gyro_rate);
+    if opt.mask_command_step {
+        // q̈ jumps at the command line c: q̇ estimates at c−1..c+1 straddle it,
+        // and q̈ estimates use q̇ two lines either side; θ̈ uses the gyro rate directly.
+        let c = crate::recording::COMMAND_LINE;
+        for v in qdd.iter_mut() {
+            for x in v.iter_mut().take((c + 4).min(len)).skip(c.saturating_sub(3)) {
+                *x = f64::NAN;
+            }
+        }
+        for x in thdd.iter_mut().take((c + 2).min(len)).skip(c.saturating_sub(1)) {
+            *x = f64::NAN;
+        }
+    }
+    if opt.stage == FilterStage::Derivatives {
+        let filt = |x: &[f64]| opt.filter.apply(x);
+        Derivatives {
+            qd: qd_raw.iter().map(|v| filt(v)).collect(),
+            qdd: qdd.iter().map(|v| filt(v)).collect(),
+            thdd: filt(&thdd),
+            qd_raw,
+        }
+    } else {
+        Derivatives {
+            qd: qd_raw.clone(),
+            qdd,
+            thdd,
+            qd_raw,
+        }
+    }
+}
+
 /// [`analyze_run`] with extra generalized forces in the calculated accelerations.
 pub fn analyze_run_with(
     model: &Model,
@@ -215,20 +288,7 @@ pub fn analyze_run_with(
     opt: &AnalysisOptions,
     extra: Option<ExtraForces>,
 ) -> Result<RunAnalysis, AnalysisError> {
-    let n_full = rec.n_joints();
-    let expected = model.free_joints().len() + locks.len();
-    if expected != n_full {
-        return Err(AnalysisError::JointCount {
-            path: rec.source.display().to_string(),
-            expected,
-            found: n_full,
-        });
-    }
-    for id in thrusters {
-        if model.thruster(*id).is_none() {
-            return Err(AnalysisError::NoSuchThruster { id: *id });
-        }
-    }
+    check_run(model, locks.len(), thrusters, rec)?;
     let mut notes = Vec::new();
     let n = model.n_joints();
     let len = rec.len();
@@ -237,33 +297,13 @@ pub fn analyze_run_with(
     let free: Vec<usize> = model.free_joints().to_vec();
     let filt = |x: &[f64]| opt.filter.apply(x);
 
-    // Differenced signals.
-    let qd_raw: Vec<Vec<f64>> = free.iter().map(|&j| st.apply(&rec.q[j - 1])).collect();
-    let mut qdd_raw: Vec<Vec<f64>> = qd_raw.iter().map(|v| st.apply(v)).collect();
-    let mut thdd_raw = st.apply(&rec.gyro_rate);
-    if opt.mask_command_step {
-        // q̈ jumps at the command line c: q̇ estimates at c−1..c+1 straddle it,
-        // and q̈ estimates use q̇ two lines either side; θ̈ uses the gyro rate directly.
-        let c = crate::recording::COMMAND_LINE;
-        for v in qdd_raw.iter_mut() {
-            for x in v.iter_mut().take((c + 4).min(len)).skip(c.saturating_sub(3)) {
-                *x = f64::NAN;
-            }
-        }
-        for x in thdd_raw.iter_mut().take((c + 2).min(len)).skip(c.saturating_sub(1)) {
-            *x = f64::NAN;
-        }
-    }
     let by_derivative = opt.stage == FilterStage::Derivatives;
-    let (qd_use, qdd_use, thdd_use) = if by_derivative {
-        (
-            qd_raw.iter().map(|v| filt(v)).collect::<Vec<_>>(),
-            qdd_raw.iter().map(|v| filt(v)).collect::<Vec<_>>(),
-            filt(&thdd_raw),
-        )
-    } else {
-        (qd_raw.clone(), qdd_raw.clone(), thdd_raw.clone())
-    };
+    let Derivatives {
+        qd_raw,
+        qd: qd_use,
+        qdd: qdd_use,
+        thdd: thdd_use,
+    } = derivatives(rec, &free, opt);
 
     let torque: Vec<Vec<f64>> = free
         .iter()

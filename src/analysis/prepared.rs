@@ -22,7 +22,6 @@ use super::{AnalysisError, AnalysisOptions, Channel, FilterStage, run_name};
 use crate::math::Vec2;
 use crate::model::{MAX_BODIES, MAX_JOINTS, Model, Workspace};
 use crate::recording::Recording;
-use crate::signal::Stencil;
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -143,46 +142,9 @@ impl PreparedRun {
         opt: &AnalysisOptions,
     ) -> Result<PreparedRun, AnalysisError> {
         let free: Vec<usize> = model.free_joints().to_vec();
-        let expected = free.len() + locks.len();
-        if expected != rec.n_joints() {
-            return Err(AnalysisError::JointCount {
-                path: rec.source.display().to_string(),
-                expected,
-                found: rec.n_joints(),
-            });
-        }
-        for id in thrusters {
-            if model.thruster(*id).is_none() {
-                return Err(AnalysisError::NoSuchThruster { id: *id });
-            }
-        }
+        super::check_run(model, locks.len(), thrusters, rec)?;
         let len = rec.len();
-        let st = Stencil::new(&rec.t, opt.differencing);
-        let filt = |x: &[f64]| opt.filter.apply(x);
-        let qd_raw: Vec<Vec<f64>> = free.iter().map(|&j| st.apply(&rec.q[j - 1])).collect();
-        let mut qdd_raw: Vec<Vec<f64>> = qd_raw.iter().map(|v| st.apply(v)).collect();
-        let mut thdd_raw = st.apply(&rec.gyro_rate);
-        if opt.mask_command_step {
-            let c = crate::recording::COMMAND_LINE;
-            for v in qdd_raw.iter_mut() {
-                for x in v.iter_mut().take((c + 4).min(len)).skip(c.saturating_sub(3)) {
-                    *x = f64::NAN;
-                }
-            }
-            for x in thdd_raw.iter_mut().take((c + 2).min(len)).skip(c.saturating_sub(1)) {
-                *x = f64::NAN;
-            }
-        }
-        let by_derivative = opt.stage == FilterStage::Derivatives;
-        let (qd, qdd, thdd) = if by_derivative {
-            (
-                qd_raw.iter().map(|v| filt(v)).collect::<Vec<_>>(),
-                qdd_raw.iter().map(|v| filt(v)).collect::<Vec<_>>(),
-                filt(&thdd_raw),
-            )
-        } else {
-            (qd_raw, qdd_raw, thdd_raw)
-        };
+        let super::Derivatives { qd, qdd, thdd, .. } = super::derivatives(rec, &free, opt);
         // The observed angular channels exist where the model can be
         // evaluated (all rates finite); they do not depend on the parameters.
         let n = free.len();
@@ -196,9 +158,9 @@ impl PreparedRun {
                 }
             }
         }
-        if !by_derivative {
+        if opt.stage != FilterStage::Derivatives {
             for v in observed_rot.iter_mut() {
-                *v = filt(v);
+                *v = opt.filter.apply(v);
             }
         }
         Ok(PreparedRun {

@@ -761,13 +761,10 @@ pub fn diagnose_folder(
             Err(e) => failures.push((p, e)),
         }
     }
-    if strict && !failures.is_empty() {
-        anyhow::bail!(
-            "{}: {} run(s) could not be read (--strict):\n  {}",
-            dir.display(),
-            failures.len(),
-            failures.iter().map(|f| f.1.as_str()).collect::<Vec<_>>().join("\n  ")
-        );
+    // Only the --strict rule here: the diagnosis's own minimum (two good
+    // runs, with the skipped ones listed) is checked below.
+    if strict {
+        crate::recording::check_run_failures(dir, &failures, runs.len(), true, "read")?;
     }
     anyhow::ensure!(
         runs.len() >= 2,

@@ -6,7 +6,6 @@ use super::{
 };
 use crate::analysis::run_model;
 use crate::recording::{Experiment, ExperimentOverrides, list_runs, read_run, resolve};
-use anyhow::bail;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -253,29 +252,7 @@ pub fn integrate_folder(
             Err(e) => failures.push((p, e)),
         }
     }
-    if strict && !failures.is_empty() {
-        bail!(
-            "{}: {} run(s) could not be integrated (--strict):\n  {}",
-            dir.display(),
-            failures.len(),
-            failures
-                .iter()
-                .map(|(_, e)| e.as_str())
-                .collect::<Vec<_>>()
-                .join("\n  ")
-        );
-    }
-    if runs.is_empty() {
-        bail!(
-            "{}: no run could be integrated:\n  {}",
-            dir.display(),
-            failures
-                .iter()
-                .map(|(_, e)| e.as_str())
-                .collect::<Vec<_>>()
-                .join("\n  ")
-        );
-    }
+    crate::recording::check_run_failures(dir, &failures, runs.len(), strict, "integrated")?;
     Ok(FolderIntegration {
         dir: dir.to_path_buf(),
         experiment,

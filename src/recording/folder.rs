@@ -128,3 +128,35 @@ pub fn read_paths(paths: &[PathBuf], map: &ColumnMap) -> FolderRuns {
 pub fn read_runs(dir: &Path, map: &ColumnMap) -> Result<FolderRuns, FolderError> {
     Ok(read_paths(&list_runs(dir)?, map))
 }
+
+/// The rule for runs of a folder that could not be used (`failures`: file
+/// and why): with `strict`, any is an error; otherwise they are skipped,
+/// unless no run (`good` = 0) is left. `done` says what failed
+/// ("analysed", "read"…).
+pub fn check_run_failures(
+    dir: &Path,
+    failures: &[(PathBuf, String)],
+    good: usize,
+    strict: bool,
+    done: &str,
+) -> anyhow::Result<()> {
+    let list = || {
+        failures
+            .iter()
+            .map(|(_, e)| e.as_str())
+            .collect::<Vec<_>>()
+            .join("\n  ")
+    };
+    if strict && !failures.is_empty() {
+        anyhow::bail!(
+            "{}: {} run(s) could not be {done} (--strict):\n  {}",
+            dir.display(),
+            failures.len(),
+            list()
+        );
+    }
+    if good == 0 {
+        anyhow::bail!("{}: no run could be {done}:\n  {}", dir.display(), list());
+    }
+    Ok(())
+}

@@ -4,7 +4,7 @@
 //! variants overall and the best variant against the nominal.
 
 use super::{Block, Page, Section};
-use crate::sweep::output::{FigureRef, SCORE_DEFINITION, Summary, grid_channel_table, mc_table, ranked_table};
+use crate::sweep::output::{FigureRef, SCORE_DEFINITION, Summary, grid_channel_table, lead, mc_table, ranked_table};
 
 fn figure(f: &FigureRef, png: bool) -> Block {
     let (src, links) = if png {
@@ -31,20 +31,7 @@ fn find<'a>(s: &'a Summary, stem: &Option<String>) -> Option<&'a FigureRef> {
 pub fn page(s: &Summary, png: bool) -> Page {
     let mut sections = Vec::new();
     let mut blocks = vec![Block::List(s.verdict.clone())];
-    blocks.push(Block::Paragraph(format!(
-        "{} variants × {} runs ({}), scored at the {} level{}{}. {} variant × run evaluations; {} reused from the nominal because the variant did not change that run's model.",
-        s.n_variants,
-        s.runs,
-        s.folders.join("; "),
-        s.levels,
-        if s.levels.contains("and") { "s" } else { "" },
-        match &s.torque {
-            Some(t) => format!(" (position level: {t} torques held fixed across variants, weight w = {})", s.weight),
-            None => String::new(),
-        },
-        s.evaluated,
-        s.reused
-    )));
+    blocks.push(Block::Paragraph(lead(s)));
     blocks.push(Block::Links(vec![
         ("summary (Markdown)".into(), "summary.md".into()),
         ("summary (JSON)".into(), "summary.json".into()),

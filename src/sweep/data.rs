@@ -261,29 +261,8 @@ pub fn load(
                 Err(e) => failures.push((p, e)),
             }
         }
-        if strict && !failures.is_empty() {
-            bail!(
-                "{}: {} run(s) could not be read (--strict):\n  {}",
-                dir.display(),
-                failures.len(),
-                failures
-                    .iter()
-                    .map(|(_, e)| e.as_str())
-                    .collect::<Vec<_>>()
-                    .join("\n  ")
-            );
-        }
-        if groups.is_empty() {
-            bail!(
-                "{}: no run could be read:\n  {}",
-                dir.display(),
-                failures
-                    .iter()
-                    .map(|(_, e)| e.as_str())
-                    .collect::<Vec<_>>()
-                    .join("\n  ")
-            );
-        }
+        let good: usize = groups.iter().map(|g| g.runs.len()).sum();
+        crate::recording::check_run_failures(dir, &failures, good, strict, "read")?;
         folders.push(Folder {
             dir: dir.clone(),
             short,

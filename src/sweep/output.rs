@@ -969,6 +969,28 @@ pub fn grid_channel_table(g: &GridSummary) -> (Vec<String>, Vec<Vec<String>>) {
     (header, rows)
 }
 
+/// The summary's opening sentence: what was swept over what, at which
+/// level, and how many evaluations were reused (Markdown and HTML).
+pub fn lead(s: &Summary) -> String {
+    format!(
+        "{} variants × {} runs ({}), scored at the {} level{}{}. {} variant × run evaluations, {} reused from the nominal (the variant did not change that run's model).",
+        s.n_variants,
+        s.runs,
+        s.folders.join("; "),
+        s.levels,
+        if s.levels.contains("and") { "s" } else { "" },
+        match &s.torque {
+            Some(t) => format!(
+                " (position level: {t} torques held fixed across variants, weight w = {})",
+                s.weight
+            ),
+            None => String::new(),
+        },
+        s.evaluated,
+        s.reused
+    )
+}
+
 /// The Markdown summary.
 pub fn markdown(s: &Summary) -> String {
     let mut out = String::new();
@@ -976,21 +998,7 @@ pub fn markdown(s: &Summary) -> String {
     if !s.description.is_empty() {
         let _ = writeln!(out, "{}\n", s.description);
     }
-    let _ = writeln!(
-        out,
-        "{} variants × {} runs ({}), scored at the {} level{}{}. {} variant × run evaluations, {} reused from the nominal (the variant did not change that run's model).\n",
-        s.n_variants,
-        s.runs,
-        s.folders.join("; "),
-        s.levels,
-        if s.levels.contains("and") { "s" } else { "" },
-        match &s.torque {
-            Some(t) => format!(" (position level: {t} torques held fixed, weight w = {})", s.weight),
-            None => String::new(),
-        },
-        s.evaluated,
-        s.reused
-    );
+    let _ = writeln!(out, "{}\n", lead(s));
     let _ = writeln!(out, "## Verdict\n");
     for v in &s.verdict {
         let _ = writeln!(out, "- {v}");
