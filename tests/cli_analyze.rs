@@ -265,7 +265,15 @@ fn reproduce_writes_index_with_every_figure() {
 
 #[test]
 fn help_has_examples() {
-    for cmd in ["analyze", "reproduce", "simulate"] {
+    for cmd in [
+        "analyze",
+        "reproduce",
+        "simulate",
+        "integrate",
+        "sweep",
+        "diagnose",
+        "params",
+    ] {
         let out = spacearm().args([cmd, "--help"]).assert().success();
         assert!(
             String::from_utf8(out.get_output().stdout.clone())
@@ -348,4 +356,46 @@ fn a_run_without_motion_is_flagged_in_the_pd_fit() {
         .success();
     let stdout = String::from_utf8(out.get_output().stdout.clone()).unwrap();
     assert!(stdout.contains("not determined in 1 run(s) (run01)"), "{stdout}");
+}
+
+/// `spacearm diagnose DIR --json FILE` end to end: it names the bundled
+/// data's effects without being told, writes the reports and the
+/// before-and-after figures, and the JSON has the shape in the
+/// conventions' identifiers.
+#[test]
+fn diagnose_names_the_effects_and_writes_its_reports() {
+    let tmp = tempfile::tempdir().unwrap();
+    let json = tmp.path().join("d.json");
+    let out = spacearm()
+        .args(["diagnose", "data/2dof", "--quiet", "--json"])
+        .arg(&json)
+        .arg("--out")
+        .arg(tmp.path().join("out"))
+        .assert()
+        .success();
+    let stdout = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    assert!(stdout.contains("Viscous friction in joint 1"), "{stdout}");
+    let d = tmp.path().join("out/2dof");
+    for f in [
+        "report.md",
+        "report.html",
+        "diagnosis.json",
+        "before_after_q1_dd.png",
+        "before_after_q1_dd.svg",
+    ] {
+        assert!(d.join(f).exists(), "missing {f}");
+    }
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let ids: Vec<&str> = v["effects"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["id"].as_str().unwrap())
+        .collect();
+    for id in ["joint_viscous", "joint_coulomb", "puck_drag", "torque_constant"] {
+        assert!(ids.contains(&id), "{id} not in {ids:?}");
+    }
+    assert!(v["effects"][0]["uncertainty"].is_object() && v["effects"][0]["evidence"].is_object());
+    assert!(v["unexplained"].as_array().unwrap().is_empty(), "{}", v["unexplained"]);
+    assert!(v["fit"].is_object());
 }
