@@ -241,10 +241,10 @@ pub(crate) struct Derivatives {
     pub(crate) thdd: Vec<f64>,
 }
 
-/// [`Derivatives`] of `rec` for the free joints `free` (1-based).
-pub(crate) fn derivatives(rec: &Recording, free: &[usize], opt: &AnalysisOptions) -> Derivatives {
+/// [`Derivatives`] of `rec` for the free joints `free` (1-based), with the
+/// run's stencil `st` (built once per run: it is the costly part).
+pub(crate) fn derivatives(rec: &Recording, st: &Stencil, free: &[usize], opt: &AnalysisOptions) -> Derivatives {
     let len = rec.len();
-    let st = Stencil::new(&rec.t, opt.differencing);
     let qd_raw: Vec<Vec<f64>> = free.iter().map(|&j| st.apply(&rec.q[j - 1])).collect();
     let mut qdd: Vec<Vec<f64>> = qd_raw.iter().map(|v| st.apply(v)).collect();
     let mut thdd = st.apply(&rec.gyro_rate);
@@ -303,7 +303,7 @@ pub fn analyze_run_with(
         qd: qd_use,
         qdd: qdd_use,
         thdd: thdd_use,
-    } = derivatives(rec, &free, opt);
+    } = derivatives(rec, &st, &free, opt);
 
     let torque: Vec<Vec<f64>> = free
         .iter()

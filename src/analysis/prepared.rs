@@ -144,7 +144,8 @@ impl PreparedRun {
         let free: Vec<usize> = model.free_joints().to_vec();
         super::check_run(model, locks.len(), thrusters, rec)?;
         let len = rec.len();
-        let super::Derivatives { qd, qdd, thdd, .. } = super::derivatives(rec, &free, opt);
+        let st = crate::signal::Stencil::new(&rec.t, opt.differencing);
+        let super::Derivatives { qd, qdd, thdd, .. } = super::derivatives(rec, &st, &free, opt);
         // The observed angular channels exist where the model can be
         // evaluated (all rates finite); they do not depend on the parameters.
         let n = free.len();
