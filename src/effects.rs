@@ -205,6 +205,7 @@ impl Effect {
 /// b = 0.1
 /// ```
 pub fn load(path: &Path, n_joints: usize) -> Result<Vec<Effect>, EffectsError> {
+    crate::io::register_input(path);
     let text = std::fs::read_to_string(path).map_err(|source| EffectsError::Io {
         path: path.to_path_buf(),
         source,

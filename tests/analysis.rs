@@ -37,15 +37,7 @@ fn simulated(dir: &Path, experiment: &str, noise_free: bool, seed: u64, runs: us
         tol: Tolerances::default(),
     };
     let r = simulate(&cfg, runs).unwrap();
-    write_folder(
-        dir,
-        &cfg,
-        &r,
-        &repo("params/abv.toml"),
-        &repo("params/scenario.toml"),
-        true,
-    )
-    .unwrap();
+    write_folder(dir, &cfg, &r, &repo("params/abv.toml"), &repo("params/scenario.toml")).unwrap();
 }
 
 fn rows<'a>(fa: &'a FolderAnalysis, ch: &str) -> Vec<&'a ChannelStats> {

@@ -186,7 +186,8 @@ fn output_never_replaces_a_foreign_folder() {
         .assert()
         .failure();
     let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
-    assert!(err.contains(".spacearm-output"), "{err}");
+    // notes.txt is what the reader would take for a run.
+    assert!(err.contains("never replaces a folder of recordings"), "{err}");
     spacearm()
         .args(["analyze", "data/2dof", "--no-figures", "--quiet", "--out"])
         .arg(&mine)

@@ -88,7 +88,7 @@ fn same_arguments_give_byte_identical_files() {
 }
 
 #[test]
-fn refuses_to_overwrite_without_force() {
+fn never_writes_into_a_folder_that_holds_anything() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("keep.txt"), "mine").unwrap();
     let out = spacearm()
@@ -97,7 +97,7 @@ fn refuses_to_overwrite_without_force() {
         .assert()
         .failure();
     let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
-    assert!(err.contains("--force"), "{err}");
+    assert!(err.contains("never replaces a folder of recordings"), "{err}");
     assert_eq!(std::fs::read_to_string(dir.path().join("keep.txt")).unwrap(), "mine");
 }
 

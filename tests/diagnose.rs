@@ -46,7 +46,6 @@ fn sim_folder_with(
         &sims,
         &repo("params/abv.toml"),
         &repo("params/scenario.toml"),
-        true,
     )
     .expect("write folder");
     dir

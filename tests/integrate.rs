@@ -194,7 +194,6 @@ fn under_reading_torques_drift_and_the_report_says_so() {
             &runs,
             &repo("params/abv.toml"),
             &repo("params/scenario.toml"),
-            true,
         )
         .unwrap();
         let fi = spacearm::integrate::folder::integrate_folder(

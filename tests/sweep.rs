@@ -144,7 +144,6 @@ fn grid_finds_a_known_base_inertia() {
         &runs,
         &repo("params/abv.toml"),
         &repo("params/scenario.toml"),
-        true,
     )
     .unwrap();
     let text = r#"

@@ -450,10 +450,10 @@ pub fn run_name(path: &std::path::Path) -> String {
         .file_stem()
         .map(|s| s.to_string_lossy().to_string())
         .unwrap_or_default();
-    if stem.eq_ignore_ascii_case("data") {
-        if let Some(p) = path.parent().and_then(|p| p.file_name()) {
-            return p.to_string_lossy().to_string();
-        }
+    if stem.eq_ignore_ascii_case("data")
+        && let Some(p) = path.parent().and_then(|p| p.file_name())
+    {
+        return p.to_string_lossy().to_string();
     }
     stem
 }

@@ -61,7 +61,7 @@ pub fn options(a: &AnalyzeArgs) -> anyhow::Result<AnalysisOptions> {
             o.stage = FilterStage::Channels;
         }
     }
-    if o.filter.kind == FilterKind::Centered && window % 2 == 0 {
+    if o.filter.kind == FilterKind::Centered && window.is_multiple_of(2) {
         anyhow::bail!("--window {window}: a centred filter needs an odd window");
     }
     if a.no_lever_arm {
@@ -79,6 +79,7 @@ pub fn analyze_dirs(
     figures: bool,
 ) -> anyhow::Result<(Vec<(FolderAnalysis, PathBuf)>, FolderFailures)> {
     let overrides = runs.overrides()?;
+    super::runs_args::check_out_dirs(out, &runs.dirs)?;
     let default_params = resolve_default(Path::new("params/abv.toml"));
     let total = runs.run_count();
     let pb = progress::bar(total as u64, runs.quiet, "analysing");
@@ -100,7 +101,9 @@ pub fn analyze_dirs(
             pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
         }
         let dest = out.join(name);
-        spacearm::io::build_dir_atomically(&dest, |tmp| write_outputs(&fa, tmp, formats, figures))?;
+        spacearm::io::build_dir_atomically(&dest, spacearm::io::Contents::Output, |tmp| {
+            write_outputs(&fa, tmp, formats, figures)
+        })?;
         done.push((fa, dest));
     }
     pb.finish_and_clear();
@@ -111,7 +114,6 @@ pub fn analyze_dirs(
 pub fn write_outputs(fa: &FolderAnalysis, dest: &Path, formats: &[Format], figures: bool) -> anyhow::Result<()> {
     output::write_tables(dest, &fa.title(), &fa.runs, &fa.stats, &fa.failures)
         .with_context(|| format!("cannot write the tables to {}", dest.display()))?;
-    spacearm::io::mark_output(dest)?;
     if figures {
         use rayon::prelude::*;
         plot::chapter4::figures(fa)

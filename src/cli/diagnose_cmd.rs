@@ -61,7 +61,6 @@ pub fn write_outputs(
     figures: bool,
 ) -> anyhow::Result<(serde_json::Value, Vec<plot::chapter4::Numbered>)> {
     spacearm::io::create_dir_all(dest)?;
-    spacearm::io::mark_output(dest)?;
     let json = report::json(d);
     atomic_write(
         &dest.join("diagnosis.json"),
@@ -82,6 +81,10 @@ pub fn write_outputs(
 /// Run it.
 pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
     let overrides = a.runs.overrides()?;
+    super::runs_args::check_out_dirs(&a.out, &a.runs.dirs)?;
+    if let Some(p) = &a.json {
+        spacearm::io::check_user_json(p)?;
+    }
     let default_params = resolve_default(Path::new("params/abv.toml"));
     let total = a.runs.run_count();
     let pb = progress::bar(total as u64, a.runs.quiet, "diagnosing");
@@ -116,7 +119,7 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
         }
         let dest = a.out.join(name);
         let mut json = serde_json::Value::Null;
-        spacearm::io::build_dir_atomically(&dest, |tmp| {
+        spacearm::io::build_dir_atomically(&dest, spacearm::io::Contents::Output, |tmp| {
             json = write_outputs(&d, tmp, &a.figures.format, !a.figures.no_figures)?.0;
             Ok(())
         })
@@ -136,8 +139,7 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
         } else {
             serde_json::Value::Array(jsons)
         };
-        atomic_write(path, (serde_json::to_string_pretty(&v)? + "\n").as_bytes())
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        spacearm::io::write_user_json(path, &v)?;
     }
     failed.finish(a.runs.dirs.len(), "diagnosed")
 }

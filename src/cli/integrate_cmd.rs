@@ -48,7 +48,7 @@ pub struct IntegrateArgs {
 pub fn settings(a: &IntegrateArgs) -> anyhow::Result<Settings> {
     anyhow::ensure!(a.span > 0.0, "--span must be positive");
     anyhow::ensure!(
-        a.pd_gains.len() >= 2 && a.pd_gains.len() % 2 == 0,
+        a.pd_gains.len() >= 2 && a.pd_gains.len().is_multiple_of(2),
         "--pd-gains takes pairs kd,kp per joint"
     );
     anyhow::ensure!(a.rtol > 0.0 && a.atol > 0.0, "--rtol and --atol must be positive");
@@ -74,6 +74,7 @@ pub fn integrate_dirs(
     figures: bool,
 ) -> anyhow::Result<(Vec<(FolderIntegration, PathBuf)>, FolderFailures)> {
     let overrides = runs.overrides()?;
+    super::runs_args::check_out_dirs(out, &runs.dirs)?;
     let default_params = resolve_default(Path::new("params/abv.toml"));
     let total = runs.run_count();
     let pb = progress::bar(total as u64, runs.quiet, "integrating");
@@ -95,7 +96,9 @@ pub fn integrate_dirs(
             pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
         }
         let dest = out.join(name);
-        spacearm::io::build_dir_atomically(&dest, |tmp| write_outputs(&fi, tmp, formats, figures))?;
+        spacearm::io::build_dir_atomically(&dest, spacearm::io::Contents::Output, |tmp| {
+            write_outputs(&fi, tmp, formats, figures)
+        })?;
         done.push((fi, dest));
     }
     pb.finish_and_clear();
@@ -107,7 +110,6 @@ pub fn write_outputs(fi: &FolderIntegration, dest: &Path, formats: &[Format], fi
     let title = spacearm::analysis::folder::experiment_label(&fi.experiment);
     output::write_tables(dest, &format!("{title} ({})", fi.dir.display()), fi)
         .with_context(|| format!("cannot write the tables to {}", dest.display()))?;
-    spacearm::io::mark_output(dest)?;
     if figures {
         use rayon::prelude::*;
         plot::alternate::figures(fi)

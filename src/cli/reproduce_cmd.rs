@@ -43,6 +43,10 @@ const EXPERIMENTS: [&str; 3] = ["1dof", "2dof", "thruster"];
 pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
     let params_path = resolve_default(&a.params);
     let data = resolve_default(&a.data);
+    spacearm::io::register_input(&data);
+    spacearm::io::register_input(&params_path);
+    spacearm::io::check_output_dir(&a.out)?;
+    spacearm::io::check_replaceable(&a.out)?;
     let params = Params::load(&params_path)?;
     let published = Published::load(&resolve_default(&a.published))?;
     let opt = AnalysisOptions::default();
@@ -55,7 +59,7 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
     }
     let pb = progress::bar(3 * total as u64, a.quiet, "reproducing");
     let mut lines = Vec::new();
-    spacearm::io::build_dir_atomically(&a.out, |tmp| {
+    spacearm::io::build_dir_atomically(&a.out, spacearm::io::Contents::Output, |tmp| {
         let mut page = Page {
             title: "spacearm: the thesis's chapter 3 and 4 regenerated".into(),
             lead: format!(

@@ -69,8 +69,12 @@ impl RunsArgs {
             .sum()
     }
 
-    /// The experiment overrides these flags make.
+    /// The experiment overrides these flags make. Every path they name is
+    /// registered as an input first, so that no output can land on one.
     pub fn overrides(&self) -> anyhow::Result<ExperimentOverrides> {
+        for p in self.dirs.iter().chain(&self.params).chain(&self.columns) {
+            spacearm::io::register_input(p);
+        }
         let experiment = match &self.experiment {
             Some(e) => Some(
                 ExperimentKind::from_name(e)
@@ -125,6 +129,24 @@ pub fn dest_names(dirs: &[PathBuf]) -> Vec<String> {
             if clash { two(d) } else { last(d) }
         })
         .collect()
+}
+
+/// Check, before any work, that each input folder's output folder
+/// `out/<name>` may be written: neither `out` nor it overlaps an input,
+/// and it is new, empty or spacearm's own.
+pub fn check_out_dirs(out: &std::path::Path, dirs: &[PathBuf]) -> anyhow::Result<()> {
+    spacearm::io::check_output_dir(out)?;
+    anyhow::ensure!(
+        !out.exists() || out.is_dir(),
+        "--out {}: exists and is a file; --out names a folder, in which each input folder gets a subfolder of results",
+        out.display()
+    );
+    for name in dest_names(dirs) {
+        let d = out.join(name);
+        spacearm::io::check_output_dir(&d)?;
+        spacearm::io::check_replaceable(&d)?;
+    }
+    Ok(())
 }
 
 /// The figure flags of every command that draws figures.

@@ -43,12 +43,9 @@ pub struct SimulateArgs {
     /// Integrator absolute tolerance.
     #[arg(long, default_value_t = 1e-10)]
     pub atol: f64,
-    /// Output folder (created; replaced only with --force).
+    /// Output folder: new or empty (a folder of recordings is never replaced).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Replace an existing, non-empty output folder.
-    #[arg(long)]
-    pub force: bool,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -67,6 +64,8 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
         Some(p) => effects::load(p, params.n_joints())?,
         None => Vec::new(),
     };
+    spacearm::io::check_output_dir(&a.out)?;
+    sim::output::check_new_folder(&a.out)?;
     let cfg = SimConfig {
         experiment: a.experiment.clone(),
         params,
@@ -93,7 +92,7 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
             .collect::<anyhow::Result<Vec<_>>>()?
     };
     pb.finish_and_clear();
-    sim::output::write_folder(&a.out, &cfg, &runs, &params_path, &scenario_path, a.force)
+    sim::output::write_folder(&a.out, &cfg, &runs, &params_path, &scenario_path)
         .with_context(|| format!("cannot write the runs to {}", a.out.display()))?;
     if !a.quiet {
         eprintln!(

@@ -66,6 +66,8 @@ fn sweep_dirs(a: &SweepArgs) -> anyhow::Result<()> {
     // Syntax first, so that a typo in the variants file is reported before any reading.
     let file = VariantsFile::load(&a.variants)?;
     let overrides = a.runs.overrides()?;
+    spacearm::io::check_output_dir(&a.out)?;
+    spacearm::io::check_replaceable(&a.out)?;
     let default_params = resolve_default(Path::new("params/abv.toml"));
     let total = a.runs.run_count();
     let pb = progress::bar(total as u64, quiet, "reading");

@@ -89,10 +89,10 @@ pub fn signals(model: &Model, rec: &Recording, delay: usize, clip: Option<Clip>)
                 if cur[i].abs() >= c.i_max - 0.5 * lsb {
                     let s = cur[i].signum();
                     let mut mag = d.current_limit;
-                    if let (Some(is), Some(w0)) = (d.stall_current, d.no_load_speed) {
-                        if qd[k][i].is_finite() {
-                            mag = mag.min(is * (1.0 - s * qd[k][i] / w0));
-                        }
+                    if let (Some(is), Some(w0)) = (d.stall_current, d.no_load_speed)
+                        && qd[k][i].is_finite()
+                    {
+                        mag = mag.min(is * (1.0 - s * qd[k][i] / w0));
                     }
                     cur[i] = s * mag.max(c.i_max);
                     imputed[k][i] = true;

@@ -257,6 +257,7 @@ pub fn json(d: &Diagnosis) -> Value {
         .collect();
     let id = &d.identification;
     json!({
+        crate::io::WRITTEN_BY: crate::io::written_by("diagnose"),
         "effects": effects,
         "unexplained": unexplained,
         "fit": {

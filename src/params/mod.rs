@@ -86,6 +86,7 @@ impl Params {
     /// Read a parameter file, apply `overrides` (dotted key, TOML value), then
     /// parse and validate.
     pub fn load_with_overrides(path: &Path, overrides: &[(String, toml::Value)]) -> Result<Params, ParamsError> {
+        crate::io::register_input(path);
         let text = std::fs::read_to_string(path).map_err(|source| ParamsError::Io {
             path: path.to_path_buf(),
             source,

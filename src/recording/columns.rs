@@ -376,6 +376,7 @@ impl ColumnMap {
 
     /// Read and validate a column map file.
     pub fn load(path: &Path) -> Result<ColumnMap, ColumnMapError> {
+        crate::io::register_input(path);
         let text = std::fs::read_to_string(path).map_err(|source| ColumnMapError::Io {
             path: path.to_path_buf(),
             source,

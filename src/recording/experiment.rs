@@ -260,17 +260,15 @@ pub fn resolve(
         || overrides.locks.is_some()
         || file.as_ref().is_some_and(said);
     let mut e = resolve_parsed(file.as_ref(), dir, &file_path, overrides, default_params)?;
-    if !given {
-        if let Some((kind, why)) = infer_kind(dir, &e.columns) {
-            if kind != e.kind {
-                let o = ExperimentOverrides {
-                    experiment: Some(kind),
-                    ..overrides.clone()
-                };
-                e = resolve_parsed(file.as_ref(), dir, &file_path, &o, default_params)?;
-            }
-            e.inferred = Some(why);
+    if !given && let Some((kind, why)) = infer_kind(dir, &e.columns) {
+        if kind != e.kind {
+            let o = ExperimentOverrides {
+                experiment: Some(kind),
+                ..overrides.clone()
+            };
+            e = resolve_parsed(file.as_ref(), dir, &file_path, &o, default_params)?;
         }
+        e.inferred = Some(why);
     }
     Ok(e)
 }
@@ -425,15 +423,15 @@ fn check_locks<E>(
         if l.joint == 0 {
             return Err(err(i, "joint", "0".into(), "expected a 1-based joint"));
         }
-        if let Some(n) = n_joints {
-            if l.joint > n {
-                return Err(err(
-                    i,
-                    "joint",
-                    l.joint.to_string(),
-                    &format!("the column map has {n} joint(s)"),
-                ));
-            }
+        if let Some(n) = n_joints
+            && l.joint > n
+        {
+            return Err(err(
+                i,
+                "joint",
+                l.joint.to_string(),
+                &format!("the column map has {n} joint(s)"),
+            ));
         }
         if locks[..i].iter().any(|o| o.joint == l.joint) {
             return Err(err(
@@ -443,15 +441,15 @@ fn check_locks<E>(
                 "each joint can be locked only once",
             ));
         }
-        if let LockAngle::Fixed(a) = l.angle {
-            if !a.is_finite() {
-                return Err(err(
-                    i,
-                    "angle",
-                    a.to_string(),
-                    "expected \"recorded\" or a finite angle in rad",
-                ));
-            }
+        if let LockAngle::Fixed(a) = l.angle
+            && !a.is_finite()
+        {
+            return Err(err(
+                i,
+                "angle",
+                a.to_string(),
+                "expected \"recorded\" or a finite angle in rad",
+            ));
         }
         if l.brace.as_deref() == Some("") {
             return Err(err(
@@ -628,13 +626,13 @@ impl Experiment {
                     l.joint
                 )));
             }
-            if let Some(b) = &l.brace {
-                if !params.file.braces.iter().any(|x| x.name.as_deref() == Some(b.as_str())) {
-                    return Err(fail(format!(
-                        "the lock of joint {} names brace \"{b}\", which the parameter file has no [[brace]] of",
-                        l.joint
-                    )));
-                }
+            if let Some(b) = &l.brace
+                && !params.file.braces.iter().any(|x| x.name.as_deref() == Some(b.as_str()))
+            {
+                return Err(fail(format!(
+                    "the lock of joint {} names brace \"{b}\", which the parameter file has no [[brace]] of",
+                    l.joint
+                )));
             }
         }
         Ok(params)

@@ -65,6 +65,7 @@ fn excluded(name: &str) -> bool {
 /// The run files of a folder, sorted by name (the file name, or the
 /// subfolder's name for a `Data.txt` in a subfolder).
 pub fn list_runs(dir: &Path) -> Result<Vec<PathBuf>, FolderError> {
+    crate::io::register_input(dir);
     if !dir.is_dir() {
         return Err(FolderError::NotFound { dir: dir.to_path_buf() });
     }

@@ -156,6 +156,7 @@ impl RecordingError {
 
 /// Read one run from a file.
 pub fn read_run(path: &Path, map: &ColumnMap) -> Result<Recording, RecordingError> {
+    crate::io::register_input(path);
     let bytes = std::fs::read(path).map_err(|source| RecordingError::Io {
         path: path.to_path_buf(),
         source,

@@ -102,32 +102,41 @@ fn experiment_toml(cfg: &SimConfig, params_rel: &Path) -> anyhow::Result<String>
     Ok(s)
 }
 
-/// Write the runs, `truth.json` and `experiment.toml` into `out`.
-/// An existing non-empty `out` is replaced only with `force`.
+/// `out` is new or an empty folder, as [`write_folder`] requires.
+pub fn check_new_folder(out: &Path) -> anyhow::Result<()> {
+    if out.exists() {
+        if !out.is_dir() {
+            bail!(
+                "{} exists and is a file; --out names a new folder for the runs",
+                out.display()
+            );
+        }
+        let non_empty = std::fs::read_dir(out)
+            .with_context(|| format!("{} exists and cannot be read", out.display()))?
+            .next()
+            .is_some();
+        if non_empty {
+            bail!(
+                "{} already exists and is not empty; simulated runs go into a new or empty folder, because spacearm never replaces a folder of recordings (remove it yourself if you mean to)",
+                out.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Write the runs, `truth.json` and `experiment.toml` into `out`, which
+/// must be new or empty: spacearm never replaces a folder of recordings,
+/// whoever made them, and leaves no output marker in one.
 pub fn write_folder(
     out: &Path,
     cfg: &SimConfig,
     runs: &[SimRun],
     params_path: &Path,
     scenario_path: &Path,
-    force: bool,
 ) -> anyhow::Result<()> {
-    if out.exists() {
-        let non_empty = std::fs::read_dir(out)
-            .with_context(|| format!("{} exists and cannot be read", out.display()))?
-            .next()
-            .is_some();
-        if non_empty && !force {
-            bail!(
-                "{} already exists and is not empty; pass --force to replace it",
-                out.display()
-            );
-        }
-        if !out.is_dir() {
-            bail!("{} exists and is not a directory", out.display());
-        }
-    }
-    crate::io::build_dir_atomically(out, |tmp| {
+    check_new_folder(out)?;
+    crate::io::build_dir_atomically(out, crate::io::Contents::Recordings, |tmp| {
         for r in runs {
             let text = format_data_txt(&r.recording).with_context(|| format!("cannot format {}", r.truth.file))?;
             let p = tmp.join(&r.truth.file);

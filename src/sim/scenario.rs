@@ -123,6 +123,7 @@ pub struct Scenario {
 impl Scenario {
     /// Load and check.
     pub fn load(path: &Path) -> anyhow::Result<Scenario> {
+        crate::io::register_input(path);
         use anyhow::Context;
         let text =
             std::fs::read_to_string(path).with_context(|| format!("{}: cannot read scenario file", path.display()))?;

@@ -387,11 +387,11 @@ fn evaluate_variant(
                 (None, None) => &group.nominal_model,
                 (Some(p), _) => match build_model(p, &group.locks) {
                     Ok(m) => {
-                        if let Some(nom) = nominal {
-                            if same_dynamics(&m, &group.nominal_model, &folder.experiment.thrusters) {
-                                reuse(&mut res, nom, &group.runs);
-                                continue;
-                            }
+                        if let Some(nom) = nominal
+                            && same_dynamics(&m, &group.nominal_model, &folder.experiment.thrusters)
+                        {
+                            reuse(&mut res, nom, &group.runs);
+                            continue;
                         }
                         built = m;
                         &built

@@ -1333,41 +1333,41 @@ pub fn figures(
             ),
         });
     }
-    if let Some(ms) = summary.monte_carlo.as_mut() {
-        if ms.analysis.note.is_none() {
-            let a = &ms.analysis;
-            let mut channels = Vec::new();
-            for (c, id) in scores.channels.accel.iter().enumerate() {
-                channels.push((
-                    plot_label(id),
-                    a.params.iter().map(|p| (p.accel[c].minus, p.accel[c].plus)).collect(),
-                ));
-            }
-            for (c, id) in scores.channels.position.iter().enumerate() {
-                channels.push((
-                    format!("{} (position)", plot_label(id)),
-                    a.params
-                        .iter()
-                        .map(|p| (p.position[c].minus, p.position[c].plus))
-                        .collect(),
-                ));
-            }
-            let t = plot::sweep::Tornado {
-                title: format!(
-                    "Monte Carlo \u{201c}{}\u{201d}: sensitivity of the fit ({} draws)",
-                    ms.name, a.used
-                ),
-                params: a.params.iter().map(|p| p.key.clone()).collect(),
-                total: a.params.iter().map(|p| (p.total.minus, p.total.plus)).collect(),
-                channels,
-            };
-            plot::sweep::write_tornado(&t, dir, "tornado", formats)?;
-            ms.figure = Some("tornado".into());
-            summary.figures.push(FigureRef {
+    if let Some(ms) = summary.monte_carlo.as_mut()
+        && ms.analysis.note.is_none()
+    {
+        let a = &ms.analysis;
+        let mut channels = Vec::new();
+        for (c, id) in scores.channels.accel.iter().enumerate() {
+            channels.push((
+                plot_label(id),
+                a.params.iter().map(|p| (p.accel[c].minus, p.accel[c].plus)).collect(),
+            ));
+        }
+        for (c, id) in scores.channels.position.iter().enumerate() {
+            channels.push((
+                format!("{} (position)", plot_label(id)),
+                a.params
+                    .iter()
+                    .map(|p| (p.position[c].minus, p.position[c].plus))
+                    .collect(),
+            ));
+        }
+        let t = plot::sweep::Tornado {
+            title: format!(
+                "Monte Carlo \u{201c}{}\u{201d}: sensitivity of the fit ({} draws)",
+                ms.name, a.used
+            ),
+            params: a.params.iter().map(|p| p.key.clone()).collect(),
+            total: a.params.iter().map(|p| (p.total.minus, p.total.plus)).collect(),
+            channels,
+        };
+        plot::sweep::write_tornado(&t, dir, "tornado", formats)?;
+        ms.figure = Some("tornado".into());
+        summary.figures.push(FigureRef {
                 stem: "tornado".into(),
                 caption: "Monte Carlo sensitivities: the change of the score (top) and of each channel's mean ratio when a parameter is one standard deviation below (blue, upper bar) or above (orange, lower bar) its mean, from a quadratic fit in each parameter; largest effect on top.".into(),
             });
-        }
     }
     if let Some((fig, caption)) = best_figure(set, data, params, res, scores)? {
         plot::render(&fig, dir, formats)?;
@@ -1392,7 +1392,7 @@ pub fn write_all(
     with_figures: bool,
 ) -> anyhow::Result<Summary> {
     let mut summary = summarize(set, data, res, scores);
-    crate::io::build_dir_atomically(out, |dir| {
+    crate::io::build_dir_atomically(out, crate::io::Contents::Output, |dir| {
         if with_figures && !formats.is_empty() {
             figures(dir, &mut summary, set, data, params, res, scores, formats)?;
         }

@@ -334,6 +334,7 @@ pub const MAX_VARIANTS: usize = 100_000;
 impl VariantsFile {
     /// Read and parse a variants file (syntax and structure only).
     pub fn load(path: &Path) -> Result<VariantsFile, SweepError> {
+        crate::io::register_input(path);
         let text = std::fs::read_to_string(path).map_err(|error| SweepError::Io {
             path: path.to_path_buf(),
             error,
