@@ -24,7 +24,9 @@
 
 pub mod augment;
 pub mod candidates;
+pub mod linfit;
 pub mod locate;
+pub mod momentum;
 pub mod refine;
 pub mod report;
 pub mod rows;
