@@ -104,6 +104,7 @@ pub fn signals(model: &Model, rec: &Recording, delay: usize, clip: Option<Clip>)
     }
     RunSignals {
         imputed,
+        v_cm: None,
         name: crate::analysis::run_name(&rec.source),
         t,
         q,

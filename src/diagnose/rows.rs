@@ -121,6 +121,11 @@ pub struct RunSignals {
     /// clipped reading replaced by the drive's saturated current): the
     /// torque there is a model's guess, not a measurement.
     pub imputed: Vec<Vec<bool>>,
+    /// The system CM's velocity (Table frame) per line as the model with
+    /// the current estimates of the external forces implies it
+    /// ([`super::momentum::cm_velocity`]); `None`: a straight line through
+    /// the camera's CM.
+    pub v_cm: Option<Vec<Vec2>>,
 }
 
 /// Build the rows of one run for the candidate list.
@@ -244,8 +249,9 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
         // Puck drag with c = 1: F_p = −v_p at each puck.
         let mut g = model.zero_force();
         let mut ft = Vec2::zeros();
+        let vc = s.v_cm.as_ref().map_or(v_drift + vthr_pre[i], |v| v[i]);
         for pk in &pucks {
-            let v = v_drift + vthr_pre[i] + rotate(th, ws.velocity(model, pk));
+            let v = vc + rotate(th, ws.velocity(model, pk));
             ft -= v;
             ws.add_point_force(model, pk, rotate(-th, -v), &mut g);
         }

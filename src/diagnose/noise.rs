@@ -1,0 +1,101 @@
+//! The sensors' noise, and what it makes of each row.
+//!
+//! A physics check is only absolute if it knows how large its residual
+//! would be with the model right. That size comes from the sensors: each
+//! channel's scatter is measured on the quiet lines before the maneuver
+//! (about a local straight line, so that a slow drift does not count and
+//! quantised readings do), the encoders' quantisation from their
+//! resolution, and the rows are then rebuilt with a fresh draw of that
+//! noise added to every channel: the change of each row is a draw of its
+//! noise, whatever the row's algebra. The checks compare the fitted
+//! residual with this, so an effect that acts all the time (a tether, a
+//! tilt, a thrust error) fails its check even though it is present before
+//! the maneuver as much as during it.
+
+use super::linfit::local_line_noise;
+use super::rows::RunSignals;
+use crate::rng::Rng;
+use serde::Serialize;
+
+/// The noise of each channel of a run (SI).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensorNoise {
+    /// Camera base position x, y (m) and attitude (rad).
+    pub vision: [f64; 3],
+    /// Gyro (rad/s).
+    pub gyro: f64,
+    /// Accelerometer x, y (m/s²).
+    pub accel: [f64; 2],
+    /// Per free joint: the encoder's resolution (rad).
+    pub encoder_lsb: Vec<f64>,
+    /// Per free joint: the current reading's scatter (A).
+    pub current: Vec<f64>,
+}
+
+/// The smallest non-zero step between readings.
+pub fn resolution(v: &[f64]) -> f64 {
+    let mut s = f64::INFINITY;
+    for w in v.windows(2) {
+        let d = (w[1] - w[0]).abs();
+        if d.is_finite() && d > 1e-12 && d < s {
+            s = d;
+        }
+    }
+    if s.is_finite() { s } else { 0.0 }
+}
+
+/// Lines per local line fit.
+const LOCAL: usize = 10;
+
+impl SensorNoise {
+    /// Measure the noise on lines `quiet` of a run's signals.
+    pub fn measure(s: &RunSignals, quiet: std::ops::Range<usize>) -> SensorNoise {
+        let q = quiet.start.min(s.t.len())..quiet.end.min(s.t.len());
+        let scatter = |v: &[f64]| {
+            let x = local_line_noise(&v[q.clone()], LOCAL);
+            if x.is_finite() { x } else { 0.0 }
+        };
+        SensorNoise {
+            vision: [scatter(&s.base[0]), scatter(&s.base[1]), scatter(&s.base[2])],
+            gyro: scatter(&s.gyro),
+            accel: [scatter(&s.accel[0]), scatter(&s.accel[1])],
+            encoder_lsb: s.q.iter().map(|v| resolution(v)).collect(),
+            current: s.current.iter().map(|v| scatter(v)).collect(),
+        }
+    }
+
+    /// The signals with a fresh draw of this noise added (the encoders get
+    /// a uniform error of one resolution step, as quantisation does).
+    pub fn perturb(&self, s: &RunSignals, rng: &mut Rng) -> RunSignals {
+        let mut o = s.clone();
+        let add = |v: &mut Vec<f64>, sd: f64, rng: &mut Rng| {
+            if sd > 0.0 {
+                for x in v.iter_mut().filter(|x| x.is_finite()) {
+                    *x += sd * rng.normal();
+                }
+            }
+        };
+        for c in 0..3 {
+            add(&mut o.base[c], self.vision[c], rng);
+        }
+        add(&mut o.gyro, self.gyro, rng);
+        for c in 0..2 {
+            add(&mut o.accel[c], self.accel[c], rng);
+        }
+        for (k, v) in o.current.iter_mut().enumerate() {
+            add(v, self.current[k], rng);
+        }
+        for (k, v) in o.q.iter_mut().enumerate() {
+            let lsb = self.encoder_lsb[k];
+            if lsb > 0.0 {
+                for x in v.iter_mut().filter(|x| x.is_finite()) {
+                    *x += lsb * (rng.uniform() - 0.5);
+                }
+            }
+        }
+        // The rates follow the perturbed angles.
+        let st = crate::signal::Stencil::new(&o.t, crate::signal::Differencing::Exact);
+        o.qd = o.q.iter().map(|v| st.apply(v)).collect();
+        o
+    }
+}
