@@ -21,6 +21,7 @@ fn bench(c: &mut Criterion) {
         params: Params::load(&repo("params/abv.toml")).unwrap(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),
         effects: spacearm::effects::load(&repo("params/effects/thesis-suspected.toml"), 2).unwrap(),
+        extras: Vec::new(),
         seed: 1,
         noise_free: false,
         tol: Tolerances::default(),

@@ -32,6 +32,7 @@ fn simulated(dir: &Path, experiment: &str, noise_free: bool, seed: u64, runs: us
         params: Params::load(&repo("params/abv.toml")).unwrap(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),
         effects: vec![],
+        extras: Vec::new(),
         seed,
         noise_free,
         tol: Tolerances::default(),

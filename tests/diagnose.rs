@@ -35,6 +35,7 @@ fn sim_folder_with(
         params: abv(),
         scenario: Scenario::load(&repo("params/scenario.toml")).expect("scenario"),
         effects: effects.to_vec(),
+        extras: Vec::new(),
         seed,
         noise_free,
         tol: Default::default(),

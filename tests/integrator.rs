@@ -102,6 +102,7 @@ fn respects_tolerances_on_the_vehicle() {
         params: params.clone(),
         scenario: scenario.clone(),
         effects: vec![],
+        extras: Vec::new(),
         seed: 4,
         noise_free: true,
         tol: Tolerances {

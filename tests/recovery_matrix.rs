@@ -60,6 +60,7 @@ fn identify_case(c: &Case, scenario: &Scenario) -> Identification {
         params: params.clone(),
         scenario: scaled(scenario, c.noise),
         effects: c.effects.clone(),
+        extras: Vec::new(),
         seed: c.seed,
         noise_free: false,
         tol: Default::default(),

@@ -21,6 +21,7 @@ fn config(experiment: &str, effects: Vec<Effect>) -> SimConfig {
         params: Params::load(&repo("params/abv.toml")).unwrap(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),
         effects,
+        extras: Vec::new(),
         seed: 11,
         noise_free: true,
         tol: Tolerances {

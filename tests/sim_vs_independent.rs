@@ -99,6 +99,7 @@ fn own_noise_free_runs_match_the_model() {
         params: Params::load(&repo("params/abv.toml")).unwrap(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),
         effects: vec![],
+        extras: Vec::new(),
         seed: 5,
         noise_free: true,
         tol: Tolerances::default(),

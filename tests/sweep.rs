@@ -133,6 +133,7 @@ fn grid_finds_a_known_base_inertia() {
             link: 0,
             inertia: 0.301,
         }],
+        extras: Vec::new(),
         seed: 41,
         noise_free: false,
         tol: Tolerances::default(),

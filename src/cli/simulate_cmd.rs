@@ -10,11 +10,62 @@ use spacearm::sim::scenario::Scenario;
 use spacearm::sim::{self, SimConfig};
 use std::path::PathBuf;
 
+const AFTER_HELP: &str = "Examples:
+  spacearm simulate --experiment 2dof --runs 10 --seed 1 --out runs/2dof
+  spacearm simulate --experiment 1dof --runs 3 --seed 7 --effects params/effects/thesis-suspected.toml --out runs/1dof-friction
+  spacearm simulate --experiment thruster --runs 2 --seed 3 --noise-free --out runs/ideal
+  spacearm simulate --experiment 2dof --runs 6 --seed 5 --form controller=back_emf --form initial_attitude=half_swing \\
+      --form coulomb_smoothing=0.005 --form current_noise_before=0.012 --form current_noise_after=0.004 --out runs/samples2-like
+  spacearm simulate --experiment 2dof --runs 6 --seed 5 --effects params/effects/extras-example.toml --out runs/tethered
+
+Each run flies the scenario's maneuver (params/scenario.toml), with the joint
+motion commanded at line 101, and is written in the Data.txt format of
+conventions.md as runNN.txt. truth.json records the effects, extras, forms,
+seeds, maneuvers and sensor settings; experiment.toml lets `spacearm analyze`
+read the folder with no flags. The same arguments always give byte-identical
+files.
+
+Effects file: the vocabulary of conventions.md as [[effect]] tables, and
+physics outside it as [[extra]] tables (truth.json lists those under
+\"extras\", each with the coordinates it acts on, never under \"effects\"):
+  [[effect]]
+  id = \"joint_offset\"   # also mass_error {link, mass}, thrust_scale {k}, ...
+  joint = 1
+  angle = 0.02          # rad: the encoder reads the true angle minus this
+
+  [[extra]]
+  id = \"tether\"         # a linear spring from a table anchor to a base point
+  anchor = [0.0, 0.0]   # m, Table frame
+  at = [-0.121, 0.0]    # m, link 0
+  k = 0.5               # N/m
+  rest_length = 0.0     # m
+
+Extras: tether {anchor, at, k, rest_length}; base_force {at, force} (a
+constant force fixed in link 0: a leaking thruster); joint_spring {joint, k,
+q0} (a cable harness, -k (q - q0)); accel_scale {k} (fields 6-7 read k times
+the specific force).
+
+Model forms (--form KEY=VALUE, repeatable, over the scenario's [forms];
+absent = today's simulator):
+  current_noise_before=A    current noise before the clip (default [sensors] current_noise)
+  current_noise_after=A     current noise after the clip, before the ADC (default 0)
+  initial_attitude=uniform|around|half_swing
+                            theta0 ~ U(-pi, pi) (default); attitude_centre + U(-s, s);
+                            or -(half the swing the joint motion causes) + U(-s, s)
+  attitude_centre=RAD       centre of `around` (default 0)
+  attitude_spread=RAD       half-width s of `around` and `half_swing` (default 0.5)
+  coulomb_smoothing=RAD/S   eps of -f tanh(qd/eps) (default 0.01)
+  pucks=params|link_cms|none  the parameters' pucks (default), one under each link's CM, or none
+  extra_pucks=[{link=0,at=[X,Y]},...]  pucks added to the layout
+  encoder_counts=N          encoder counts/rev (default [sensors] encoder_counts, 4096)
+  controller=motor_curve|back_emf
+                            today's DC-motor curve (stall current, no-load speed), or an
+                            H-bridge: |R i + K_b qd| <= V with K_b = the true k_tau
+  supply_voltage=V, armature_resistance=OHM   of back_emf (default 18 V, 2.5 ohm)";
+
 /// Arguments of `spacearm simulate`.
 #[derive(Debug, Args)]
-#[command(
-    after_help = "Examples:\n  spacearm simulate --experiment 2dof --runs 10 --seed 1 --out runs/2dof\n  spacearm simulate --experiment 1dof --runs 3 --seed 7 --effects params/effects/thesis-suspected.toml --out runs/1dof-friction\n  spacearm simulate --experiment thruster --runs 2 --seed 3 --noise-free --out runs/ideal\n\nEach run flies the scenario's maneuver (params/scenario.toml), with the joint\nmotion commanded at line 101, and is written in the Data.txt format of\nconventions.md as runNN.txt. truth.json records the effects, seeds, maneuvers\nand sensor settings; experiment.toml lets `spacearm analyze` read the folder\nwith no flags. The same arguments always give byte-identical files.\n\nEffects file (the vocabulary of conventions.md):\n  [[effect]]\n  id = \"joint_viscous\"\n  joint = 1\n  b = 0.1"
-)]
+#[command(after_help = AFTER_HELP)]
 pub struct SimulateArgs {
     /// Experiment: a maneuver of the scenario file (1dof, 2dof, thruster, or your own).
     #[arg(long, value_name = "NAME")]
@@ -25,9 +76,12 @@ pub struct SimulateArgs {
     /// Seed; each run draws its own stream from it.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Effects to switch on (TOML, conventions' vocabulary).
+    /// Effects to switch on (TOML: [[effect]] tables of the conventions' vocabulary, [[extra]] tables outside it).
     #[arg(long, value_name = "FILE")]
     pub effects: Option<PathBuf>,
+    /// A model form, KEY=VALUE (repeatable; overrides the scenario's [forms]; listed below).
+    #[arg(long = "form", value_name = "KEY=VALUE")]
+    pub forms: Vec<String>,
     /// Nominal vehicle parameters.
     #[arg(long, default_value = "params/abv.toml", value_name = "FILE")]
     pub params: PathBuf,
@@ -58,11 +112,14 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
     let params_path = resolve_default(&a.params);
     let scenario_path = resolve_default(&a.scenario);
     let params = Params::load(&params_path)?;
-    let scenario = Scenario::load(&scenario_path)?;
+    let mut scenario = Scenario::load(&scenario_path)?;
     scenario.maneuver(&a.experiment)?;
-    let effects = match &a.effects {
-        Some(p) => effects::load(p, params.n_joints())?,
-        None => Vec::new(),
+    if !a.forms.is_empty() {
+        scenario.forms = scenario.forms.with_overrides(&a.forms).map_err(anyhow::Error::msg)?;
+    }
+    let spec = match &a.effects {
+        Some(p) => effects::load_with_extras(p, params.n_joints())?,
+        None => Default::default(),
     };
     spacearm::io::check_output_dir(&a.out)?;
     sim::output::check_new_folder(&a.out)?;
@@ -70,7 +127,8 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
         experiment: a.experiment.clone(),
         params,
         scenario,
-        effects,
+        effects: spec.effects,
+        extras: spec.extras,
         seed: a.seed,
         noise_free: a.noise_free,
         tol: Tolerances {

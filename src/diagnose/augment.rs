@@ -36,6 +36,11 @@ pub struct Augmented {
     pub drag: f64,
     /// Table tilt (m/s², Table frame).
     pub tilt: Vec2,
+    /// Encoder zero errors to undo (`joint_offset`: original joint, rad; the
+    /// true angle is the reading plus it).
+    pub joint_offset: Vec<(usize, f64)>,
+    /// Delivered / recorded thrust (`thrust_scale`; 1 nominal).
+    pub thrust_scale: f64,
 }
 
 impl Augmented {
@@ -51,6 +56,8 @@ impl Augmented {
             coulomb: vec![],
             drag: 0.0,
             tilt: Vec2::zeros(),
+            joint_offset: vec![],
+            thrust_scale: 1.0,
         };
         for e in effects {
             match *e {
@@ -64,6 +71,9 @@ impl Augmented {
                 Effect::GyroBias { bias } => a.gyro_bias += bias.to_radians(),
                 Effect::InertiaError { link, inertia } => p.file.links[link].inertia = inertia,
                 Effect::EncoderDelay { samples } => a.delay = samples as usize,
+                Effect::MassError { link, mass } => p.file.links[link].mass = mass,
+                Effect::JointOffset { joint, angle } => a.joint_offset.push((joint, angle)),
+                Effect::ThrustScale { k } => a.thrust_scale = k,
             }
         }
         a.params = p;
@@ -94,6 +104,14 @@ impl Augmented {
         }
         for g in r.gyro_rate.iter_mut() {
             *g += self.gyro_bias;
+        }
+        for &(joint, angle) in &self.joint_offset {
+            if let Some(q) = r.q.get_mut(joint - 1) {
+                q.iter_mut().for_each(|v| *v += angle);
+            }
+        }
+        if self.thrust_scale != 1.0 {
+            r.thrust.iter_mut().for_each(|f| *f *= self.thrust_scale);
         }
         if let Some(c) = self.clip {
             let sig = super::signals(model, &r, 0, Some(c));

@@ -471,8 +471,9 @@ pub fn term_index(e: &Effect) -> Option<usize> {
     match *e {
         Effect::JointViscous { joint, .. }
         | Effect::JointCoulomb { joint, .. }
-        | Effect::TorqueConstant { joint, .. } => Some(joint),
-        Effect::InertiaError { link, .. } => Some(link),
+        | Effect::TorqueConstant { joint, .. }
+        | Effect::JointOffset { joint, .. } => Some(joint),
+        Effect::InertiaError { link, .. } | Effect::MassError { link, .. } => Some(link),
         _ => None,
     }
 }
@@ -499,6 +500,9 @@ pub fn parameter_names(e: &Effect) -> Vec<String> {
         Effect::GyroBias { .. } => vec!["bias".into()],
         Effect::InertiaError { .. } => vec!["inertia".into()],
         Effect::EncoderDelay { .. } => vec!["samples".into()],
+        Effect::MassError { .. } => vec!["mass".into()],
+        Effect::JointOffset { .. } => vec!["angle".into()],
+        Effect::ThrustScale { .. } => vec!["k".into()],
     }
 }
 

@@ -38,6 +38,16 @@ pub fn channels_of(e: &Effect, free: &[usize]) -> Vec<String> {
             j.extend(["cm_x".to_string(), "cm_y".into()]);
             j
         }
+        // Not candidates of the diagnosis yet: the channels their physics
+        // reaches. A mass changes the barycentric vectors (all rotational
+        // accelerations) and the CM's response to external forces; an
+        // encoder zero error puts the model at the wrong configuration; a
+        // thrust scale changes the base wrench.
+        Effect::MassError { .. } | Effect::JointOffset { .. } | Effect::ThrustScale { .. } => {
+            let mut j = vec!["cm_x".to_string(), "cm_y".into(), "theta_dd".into()];
+            j.extend(joints.clone());
+            j
+        }
     };
     v.dedup();
     v
@@ -117,6 +127,22 @@ pub fn sentence(f: &Found, d: &Diagnosis) -> String {
         Effect::EncoderDelay { samples } => format!(
             "The encoder fields (9–10) lag the other fields by {samples} line(s), about {:.0} ms.",
             samples as f64 * 10.4
+        ),
+        Effect::MassError { link, mass } => {
+            let nominal = p.links[link].mass;
+            format!(
+                "The mass of link {link} is {} kg, not the nominal {nominal} kg ({:+.1} %){sig}.",
+                pm(f, "mass", mass, 4),
+                100.0 * (mass - nominal) / nominal
+            )
+        }
+        Effect::JointOffset { joint, angle } => format!(
+            "The encoder of joint {joint} is zeroed {} rad off: it reads the true angle minus that{sig}.",
+            pm(f, "angle", angle, 4)
+        ),
+        Effect::ThrustScale { k } => format!(
+            "The thrusters deliver {} times the commanded force{sig}; the log keeps the commanded value.",
+            pm(f, "k", k, 3)
         ),
     }
 }

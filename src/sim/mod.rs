@@ -7,7 +7,14 @@
 //! motion with Dormand–Prince 5(4) in two segments (before and after the
 //! command at line 101), sample the state by dense output at the logger's
 //! time stamps, and pass the samples through the sensor models.
+//!
+//! The scenario's model forms ([`forms`]: drive, friction smoothing, pucks,
+//! sensor details, initial attitude) and the extras of the effects file
+//! ([`extras`]: physics outside the vocabulary) change the plant and the
+//! sensors; left unset they are today's simulator, bit for bit.
 
+pub mod extras;
+pub mod forms;
 pub mod integrator;
 pub mod output;
 pub mod plant;
@@ -21,11 +28,14 @@ use crate::effects::Effect;
 use crate::math::{Vec2, v2};
 use crate::model::{Assembly, Lock, Model, Workspace};
 use crate::params::Params;
+use crate::params::PointSpec;
 use crate::recording::{COMMAND_LINE, Recording};
 use crate::rng::Rng;
 use anyhow::Context;
+use extras::Extra;
+use forms::{AttitudeRule, ControllerForm, PuckLayout};
 use integrator::{Stats, Tolerances};
-use plant::{DriveSim, Instant, Plant};
+use plant::{DriveSim, Instant, MotorLimit, Plant};
 use scenario::{Maneuver, Scenario};
 use sensors::{JointSource, SensorEffects, stream};
 use std::path::PathBuf;
@@ -37,10 +47,12 @@ pub struct SimConfig {
     pub experiment: String,
     /// Nominal vehicle parameters.
     pub params: Params,
-    /// The scenario.
+    /// The scenario, with its model forms (`scenario.forms`).
     pub scenario: Scenario,
     /// Effects switched on.
     pub effects: Vec<Effect>,
+    /// Physics outside the vocabulary (`[[extra]]` of the effects file).
+    pub extras: Vec<Extra>,
     /// Base seed.
     pub seed: u64,
     /// Perfect sensors: no noise, quantisation, dropouts or stalls (time
@@ -73,14 +85,54 @@ fn spread(r: &mut Rng, centre: f64, half: f64) -> f64 {
     centre + r.range(-half, half)
 }
 
-/// Build the true plant of a run: true inertias, locks, brace, drives, effects.
-pub fn build_plant(cfg: &SimConfig, m: &Maneuver, locks: &[(usize, f64, Option<String>)]) -> anyhow::Result<Plant> {
+/// The true parameters of a run: the nominal ones with the inertia and
+/// mass errors and the puck layout of the forms applied.
+fn true_params(cfg: &SimConfig) -> anyhow::Result<Params> {
     let mut truep = cfg.params.clone();
     for e in &cfg.effects {
-        if let Effect::InertiaError { link, inertia } = *e {
-            truep.file.links[link].inertia = inertia;
+        match *e {
+            Effect::InertiaError { link, inertia } => truep.file.links[link].inertia = inertia,
+            Effect::MassError { link, mass } => truep.file.links[link].mass = mass,
+            _ => {}
         }
     }
+    let forms = &cfg.scenario.forms;
+    match forms.pucks.unwrap_or(PuckLayout::Params) {
+        PuckLayout::Params => {}
+        PuckLayout::LinkCms => {
+            truep.file.pucks = (truep.file.links.iter().enumerate())
+                .map(|(link, l)| PointSpec {
+                    name: Some(format!("under the CM of link {link}")),
+                    link,
+                    at: l.cm,
+                })
+                .collect()
+        }
+        PuckLayout::None => truep.file.pucks.clear(),
+    }
+    let n_links = truep.file.links.len();
+    for (i, p) in forms.extra_pucks.iter().flatten().enumerate() {
+        if p.link >= n_links {
+            anyhow::bail!(
+                "forms.extra_pucks[{i}].link = {}: {} has links 0..={}",
+                p.link,
+                cfg.params.source.display(),
+                n_links - 1
+            );
+        }
+        truep.file.pucks.push(PointSpec {
+            name: Some(format!("extra puck {}", i + 1)),
+            link: p.link,
+            at: p.at,
+        });
+    }
+    Ok(truep)
+}
+
+/// Build the true plant of a run: true inertias and masses, locks, brace,
+/// pucks, drives, effects and extras.
+pub fn build_plant(cfg: &SimConfig, m: &Maneuver, locks: &[(usize, f64, Option<String>)]) -> anyhow::Result<Plant> {
+    let truep = true_params(cfg)?;
     let assembly = Assembly {
         locks: locks.iter().map(|&(joint, angle, _)| Lock { joint, angle }).collect(),
         braces: locks.iter().filter_map(|(_, _, b)| b.clone()).collect(),
@@ -95,33 +147,45 @@ pub fn build_plant(cfg: &SimConfig, m: &Maneuver, locks: &[(usize, f64, Option<S
             free
         );
     }
+    let forms = cfg.scenario.forms.resolved();
     let drives = model
         .drives()
         .iter()
         .enumerate()
         .map(|(k, d)| {
+            let motor = match forms.controller.unwrap_or(ControllerForm::MotorCurve) {
+                ControllerForm::MotorCurve => MotorLimit::Curve {
+                    stall_current: d.stall_current.with_context(|| {
+                        format!(
+                            "{}: joint[{}].stall_current is needed to simulate the motor",
+                            cfg.params.source.display(),
+                            d.joint - 1
+                        )
+                    })?,
+                    no_load_speed: d.no_load_speed.with_context(|| {
+                        format!(
+                            "{}: joint[{}].no_load_speed is needed to simulate the motor",
+                            cfg.params.source.display(),
+                            d.joint - 1
+                        )
+                    })?,
+                },
+                ControllerForm::BackEmf => MotorLimit::BackEmf {
+                    supply_voltage: forms.supply_voltage.unwrap_or(forms::SUPPLY_VOLTAGE),
+                    resistance: forms.armature_resistance.unwrap_or(forms::ARMATURE_RESISTANCE),
+                },
+            };
             Ok(DriveSim {
                 kp: m.kp[k],
                 kd: m.kd[k],
                 k_nominal: d.torque_constant,
                 k_true: d.torque_constant,
                 current_limit: d.current_limit,
-                stall_current: d.stall_current.with_context(|| {
-                    format!(
-                        "{}: joint[{}].stall_current is needed to simulate the motor",
-                        cfg.params.source.display(),
-                        d.joint - 1
-                    )
-                })?,
-                no_load_speed: d.no_load_speed.with_context(|| {
-                    format!(
-                        "{}: joint[{}].no_load_speed is needed to simulate the motor",
-                        cfg.params.source.display(),
-                        d.joint - 1
-                    )
-                })?,
+                motor,
+                zero_offset: 0.0,
                 viscous: 0.0,
                 coulomb: 0.0,
+                coulomb_width: forms.coulomb_width(),
             })
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
@@ -134,12 +198,15 @@ pub fn build_plant(cfg: &SimConfig, m: &Maneuver, locks: &[(usize, f64, Option<S
             );
         }
     }
+    let extras = cfg.extras.iter().filter_map(|x| x.resolve(&model)).collect();
     let mut plant = Plant {
         model,
         drives,
         thrusters: m.thrusters.clone(),
         puck_drag: 0.0,
         tilt: Vec2::zeros(),
+        thrust_scale: 1.0,
+        extras,
     };
     plant.apply_effects(&cfg.effects);
     Ok(plant)
@@ -173,14 +240,28 @@ pub fn simulate_run(cfg: &SimConfig, index: usize) -> anyhow::Result<SimRun> {
     let t_cmd = t[COMMAND_LINE];
     let t_end = *t.last().expect("timing.lines > 0");
 
-    // Initial state: at rest at q_start, drifting slowly.
+    // Initial state: at rest at q_start (in the drives' terms: the true
+    // angle is q_start plus a joint offset), drifting slowly.
     let mut ir = rng(stream::INITIAL);
     let init = &cfg.scenario.initial;
+    let forms = cfg.scenario.forms.resolved();
+    let true_angle = |cmd: &[f64]| -> Vec<f64> { (0..n).map(|k| cmd[k] + plant.drives[k].zero_offset).collect() };
+    let (q_true_start, q_true_end) = (true_angle(&q_start), true_angle(&q_end));
+    let spread_theta = forms.attitude_spread.unwrap_or(forms::ATTITUDE_SPREAD);
+    let mut swing = None;
     let mut y = vec![0.0; 2 * d];
     y[0] = ir.range(-init.position_spread, init.position_spread);
     y[1] = ir.range(-init.position_spread, init.position_spread);
-    y[2] = ir.range(-std::f64::consts::PI, std::f64::consts::PI);
-    y[3..d].copy_from_slice(&q_start);
+    y[2] = match forms.initial_attitude.unwrap_or(AttitudeRule::Uniform) {
+        AttitudeRule::Uniform => ir.range(-std::f64::consts::PI, std::f64::consts::PI),
+        AttitudeRule::Around => forms.attitude_centre.unwrap_or(0.0) + ir.range(-spread_theta, spread_theta),
+        AttitudeRule::HalfSwing => {
+            let s = forms::attitude_swing(&plant.model, &q_true_start, &q_true_end);
+            swing = Some(s);
+            -0.5 * s + ir.range(-spread_theta, spread_theta)
+        }
+    };
+    y[3..d].copy_from_slice(&q_true_start);
     y[d] = ir.normal() * init.velocity_sd;
     y[d + 1] = ir.normal() * init.velocity_sd;
     y[d + 2] = (ir.normal() * init.rate_sd).to_radians();
@@ -225,7 +306,8 @@ pub fn simulate_run(cfg: &SimConfig, index: usize) -> anyhow::Result<SimRun> {
         .iter()
         .filter_map(|id| plant.model.thruster(*id))
         .fold(0.0, |a, t| a + t.force);
-    let fx = SensorEffects::from_effects(&cfg.effects);
+    let fx = SensorEffects::new(&cfg.effects, &cfg.extras, &cfg.scenario.forms);
+    let sensor_settings = cfg.scenario.forms.sensors(&cfg.scenario.sensors);
     let mut recording = sensors::record(
         &plant.model,
         &samples,
@@ -234,7 +316,7 @@ pub fn simulate_run(cfg: &SimConfig, index: usize) -> anyhow::Result<SimRun> {
         &joints,
         thrust,
         plant.tilt,
-        &cfg.scenario.sensors,
+        &sensor_settings,
         &fx,
         !cfg.noise_free,
         rng,
@@ -260,6 +342,7 @@ pub fn simulate_run(cfg: &SimConfig, index: usize) -> anyhow::Result<SimRun> {
         thrusters: m.thrusters.clone(),
         initial_state: initial,
         clock_start: clock0,
+        attitude_swing: swing,
         rhs_evaluations: stats.evals,
         steps_accepted: stats.accepted,
         steps_rejected: stats.rejected,

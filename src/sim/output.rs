@@ -3,7 +3,7 @@
 //! read the folder with no flags. The folder appears complete or not at all:
 //! everything is written into a temporary sibling, which is then renamed.
 
-use super::truth::{CONTROLLER, Truth};
+use super::truth::Truth;
 use super::{SimConfig, SimRun};
 use crate::recording::format_data_txt;
 use anyhow::{Context, bail};
@@ -50,13 +50,15 @@ pub fn truth(cfg: &SimConfig, runs: &[SimRun], params_path: &str, scenario_path:
     Truth {
         experiment: cfg.experiment.clone(),
         effects: cfg.effects.clone(),
+        extras: cfg.extras.iter().map(|x| x.truth(&free_joints(cfg))).collect(),
+        forms: cfg.scenario.forms.resolved(),
         runs: runs.iter().map(|r| r.truth.clone()).collect(),
         sensor_noise: !cfg.noise_free,
-        controller: CONTROLLER.to_string(),
+        controller: cfg.scenario.forms.controller_text(),
         sensors: if cfg.noise_free {
             None
         } else {
-            Some(cfg.scenario.sensors.clone())
+            Some(cfg.scenario.forms.sensors(&cfg.scenario.sensors))
         },
         timing: cfg.scenario.timing.clone(),
         seed: cfg.seed,
@@ -69,6 +71,14 @@ pub fn truth(cfg: &SimConfig, runs: &[SimRun], params_path: &str, scenario_path:
             env!("CARGO_PKG_VERSION")
         ),
     }
+}
+
+/// The joints an experiment leaves free (original numbers).
+fn free_joints(cfg: &SimConfig) -> Vec<usize> {
+    cfg.scenario
+        .maneuver(&cfg.experiment)
+        .map(|m| m.joints_moving.clone())
+        .unwrap_or_default()
 }
 
 fn experiment_toml(cfg: &SimConfig, params_rel: &Path) -> anyhow::Result<String> {

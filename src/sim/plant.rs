@@ -4,12 +4,33 @@
 //! State y = (x_cm, y_cm, θ, q_1..q_n, ẋ_cm, ẏ_cm, θ̇, q̇_1..q̇_n) with the
 //! system CM in the (inertial) Table frame.
 
+use super::extras::ExtraForce;
 use crate::effects::Effect;
 use crate::math::{Vec2, rotate};
 use crate::model::{MAX_JOINTS, Model, Workspace};
 
-/// One joint drive: PD position control in the motor controller, its current
-/// limit, and the DC motor's voltage limit.
+/// The motor's limit on the current the controller asks for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MotorLimit {
+    /// The DC motor's curve: i ∈ [−i_s (1 + q̇/ω₀), i_s (1 − q̇/ω₀)].
+    Curve {
+        /// Stall current at full voltage (A).
+        stall_current: f64,
+        /// No-load speed (rad/s).
+        no_load_speed: f64,
+    },
+    /// An H-bridge of supply V into the armature resistance R, with the
+    /// back-EMF constant K_b = the true k_τ: |R i + K_b q̇| ≤ V.
+    BackEmf {
+        /// Supply (V).
+        supply_voltage: f64,
+        /// Armature resistance (Ω).
+        resistance: f64,
+    },
+}
+
+/// One joint drive: PD position control in the motor controller on the
+/// drive's own angle sensor, its current limit, and the motor's limit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DriveSim {
     /// Proportional gain (N m/rad), applied through the nominal k_τ.
@@ -22,35 +43,56 @@ pub struct DriveSim {
     pub k_true: f64,
     /// Current limit of the controller (A).
     pub current_limit: f64,
-    /// Stall current at full voltage (A).
-    pub stall_current: f64,
-    /// No-load speed (rad/s).
-    pub no_load_speed: f64,
+    /// The motor's limit.
+    pub motor: MotorLimit,
+    /// Zero error of the drive's angle sensor, zeroed like the encoder
+    /// (`joint_offset`): it reads q − zero_offset (rad).
+    pub zero_offset: f64,
     /// Viscous friction (N m s/rad).
     pub viscous: f64,
     /// Coulomb friction (N m).
     pub coulomb: f64,
+    /// Width ε of the Coulomb smoothing f·tanh(q̇/ε) (rad/s).
+    pub coulomb_width: f64,
 }
 
-/// Width of the Coulomb-friction smoothing: f·tanh(q̇/ε) (rad/s).
+/// Default width of the Coulomb-friction smoothing: f·tanh(q̇/ε) (rad/s).
 pub const COULOMB_SMOOTHING: f64 = 0.01;
 
 impl DriveSim {
-    /// Motor current for command `q_cmd` at the true angle and rate:
-    /// i = clip((k_p (q_cmd − q) − k_d q̇)/k_nom, ±i_limit), then the voltage
-    /// limit i ∈ [−i_s (1 + q̇/ω₀), i_s (1 − q̇/ω₀)] (back-EMF of a DC motor).
+    /// Motor current for command `q_cmd` (in the drive's terms) at the true
+    /// angle and rate: i = clip((k_p (q_cmd − q_drive) − k_d q̇)/k_nom,
+    /// ±i_limit) with q_drive = q − zero_offset, then the motor's limit
+    /// ([`MotorLimit`]).
     #[inline]
     pub fn current(&self, q_cmd: f64, q: f64, qd: f64) -> f64 {
-        let demand = (self.kp * (q_cmd - q) - self.kd * qd) / self.k_nominal;
+        let demand = (self.kp * (q_cmd - (q - self.zero_offset)) - self.kd * qd) / self.k_nominal;
         let i = demand.clamp(-self.current_limit, self.current_limit);
-        let back = self.stall_current * qd / self.no_load_speed;
-        i.clamp(-self.stall_current - back, self.stall_current - back)
+        match self.motor {
+            MotorLimit::Curve {
+                stall_current,
+                no_load_speed,
+            } => {
+                let back = stall_current * qd / no_load_speed;
+                i.clamp(-stall_current - back, stall_current - back)
+            }
+            MotorLimit::BackEmf {
+                supply_voltage,
+                resistance,
+            } => {
+                let emf = self.k_true * qd;
+                i.clamp(
+                    (-supply_voltage - emf) / resistance,
+                    (supply_voltage - emf) / resistance,
+                )
+            }
+        }
     }
 
     /// Friction torque at rate `qd` (N m).
     #[inline]
     pub fn friction(&self, qd: f64) -> f64 {
-        -self.viscous * qd - self.coulomb * (qd / COULOMB_SMOOTHING).tanh()
+        -self.viscous * qd - self.coulomb * (qd / self.coulomb_width).tanh()
     }
 }
 
@@ -67,6 +109,10 @@ pub struct Plant {
     pub puck_drag: f64,
     /// In-plane gravity, Table frame (m/s²).
     pub tilt: Vec2,
+    /// Delivered / commanded thruster force (`thrust_scale`; 1 nominal).
+    pub thrust_scale: f64,
+    /// Forces outside the vocabulary (`[[extra]]`), resolved onto the chain.
+    pub extras: Vec<ExtraForce>,
 }
 
 /// Everything the sensors need at one instant.
@@ -119,7 +165,12 @@ impl Plant {
         let mut g = self.model.zero_force();
         for id in &self.thrusters {
             if let Some(t) = self.model.thruster(*id) {
-                ws.add_point_force(&self.model, &t.point, t.direction * t.force, &mut g);
+                ws.add_point_force(
+                    &self.model,
+                    &t.point,
+                    t.direction * (t.force * self.thrust_scale),
+                    &mut g,
+                );
             }
         }
         let v_cm0 = rotate(-theta, Vec2::new(y[d], y[d + 1]));
@@ -134,6 +185,9 @@ impl Plant {
             let f0 = rotate(-theta, self.tilt) * self.model.total_mass();
             g.v[0] += f0.x;
             g.v[1] += f0.y;
+        }
+        for x in &self.extras {
+            x.add(&self.model, ws, y, &mut g);
         }
         let acc = ws.forward(&self.model, &torque[..n], &g);
         let mut yy = [0.0; 2 * crate::model::MAX_DOF];
@@ -161,8 +215,9 @@ impl Plant {
     }
 
     /// Apply the plant-side effects of the vocabulary (friction, drag, tilt,
-    /// torque constants). Inertia errors are applied to the parameters before
-    /// the model is built; sensor effects belong to the sensors.
+    /// torque constants, the drives' zero of a joint offset, thrust scale).
+    /// Inertia and mass errors are applied to the parameters before the
+    /// model is built; sensor effects belong to the sensors.
     pub fn apply_effects(&mut self, effects: &[Effect]) {
         for e in effects {
             match *e {
@@ -183,7 +238,18 @@ impl Plant {
                         d.k_true = k_tau;
                     }
                 }
-                _ => {}
+                Effect::JointOffset { joint, angle } => {
+                    if let Some(d) = self.drive_of_joint(joint) {
+                        d.zero_offset = angle;
+                    }
+                }
+                Effect::ThrustScale { k } => self.thrust_scale = k,
+                Effect::CurrentClip { .. }
+                | Effect::ImuOffset { .. }
+                | Effect::GyroBias { .. }
+                | Effect::EncoderDelay { .. }
+                | Effect::InertiaError { .. }
+                | Effect::MassError { .. } => {}
             }
         }
     }

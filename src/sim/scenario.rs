@@ -1,6 +1,8 @@
 //! The simulation scenario file (params/scenario.toml): logger timing,
-//! sensor settings, initial drift and one maneuver per experiment.
+//! sensor settings, initial drift, one maneuver per experiment, and the
+//! optional model forms (`[forms]`, [`super::forms`]).
 
+use super::forms::Forms;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -118,6 +120,9 @@ pub struct Scenario {
     pub initial: Initial,
     /// Maneuvers by experiment name.
     pub experiment: BTreeMap<String, Maneuver>,
+    /// Model forms (optional; absent is today's simulator).
+    #[serde(default, skip_serializing_if = "Forms::is_default")]
+    pub forms: Forms,
 }
 
 impl Scenario {
@@ -143,6 +148,7 @@ impl Scenario {
         if self.timing.min_period.is_nan() || self.timing.min_period <= 0.0 {
             return Err("timing.min_period must be positive".into());
         }
+        self.forms.check()?;
         for (name, m) in &self.experiment {
             let n = m.joints_moving.len();
             for (key, len) in [

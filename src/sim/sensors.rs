@@ -2,11 +2,13 @@
 //! §4.1): OS time stamps, ARToolkit, the IMU, the absolute encoders, the
 //! motor controllers' rate reports and the current sensors.
 
+use super::extras::Extra;
+use super::forms::Forms;
 use super::plant::Instant;
 use super::scenario::{Sensors, Timing};
 use crate::effects::Effect;
 use crate::math::{Vec2, rotate, wrap_angle};
-use crate::model::{BodyPoint, Model, Workspace};
+use crate::model::{BodyPoint, MAX_JOINTS, Model, Workspace};
 use crate::recording::Recording;
 use crate::rng::Rng;
 use std::f64::consts::TAU;
@@ -22,6 +24,7 @@ pub(crate) mod stream {
     pub const RATE: u64 = 6;
     pub const MANEUVER: u64 = 7;
     pub const INITIAL: u64 = 8;
+    pub const CURRENT_AFTER: u64 = 9;
 }
 
 /// OS time stamps from line 1 (sim time 0): each cycle takes the minimum
@@ -41,8 +44,9 @@ pub fn time_stamps(timing: &Timing, rng: &mut Rng, stalls: bool) -> Vec<f64> {
     t
 }
 
-/// The sensor side of the effects.
-#[derive(Debug, Clone, Copy, Default)]
+/// What the sensors do beyond their nominal settings: the sensor side of
+/// the effects, of the extras and of the forms.
+#[derive(Debug, Clone, Copy)]
 pub struct SensorEffects {
     /// True IMU point, if offset.
     pub imu_offset: Option<Vec2>,
@@ -52,11 +56,38 @@ pub struct SensorEffects {
     pub current_clip: Option<f64>,
     /// Encoder fields lag by this many lines.
     pub encoder_delay: usize,
+    /// Zero error of each encoder of the full vehicle (`joint_offset`,
+    /// index joint − 1): it reads the true angle minus this (rad).
+    pub joint_offset: [f64; MAX_JOINTS],
+    /// Accelerometer scale factor (extra `accel_scale`; 1 nominal).
+    pub accel_scale: f64,
+    /// Current noise after the clip, before the ADC (form
+    /// `current_noise_after`, A rms; 0 nominal).
+    pub current_noise_after: f64,
+}
+
+impl Default for SensorEffects {
+    fn default() -> Self {
+        SensorEffects {
+            imu_offset: None,
+            gyro_bias_dps: 0.0,
+            current_clip: None,
+            encoder_delay: 0,
+            joint_offset: [0.0; MAX_JOINTS],
+            accel_scale: 1.0,
+            current_noise_after: 0.0,
+        }
+    }
 }
 
 impl SensorEffects {
-    /// Collect from the effect list.
+    /// Collect from the effect list only.
     pub fn from_effects(effects: &[Effect]) -> SensorEffects {
+        Self::new(effects, &[], &Forms::default())
+    }
+
+    /// Collect from the effects, the extras and the forms.
+    pub fn new(effects: &[Effect], extras: &[Extra], forms: &Forms) -> SensorEffects {
         let mut s = SensorEffects::default();
         for e in effects {
             match *e {
@@ -64,9 +95,20 @@ impl SensorEffects {
                 Effect::GyroBias { bias } => s.gyro_bias_dps += bias,
                 Effect::CurrentClip { i_max } => s.current_clip = Some(i_max),
                 Effect::EncoderDelay { samples } => s.encoder_delay = samples as usize,
+                Effect::JointOffset { joint, angle } => {
+                    if let Some(o) = s.joint_offset.get_mut(joint.wrapping_sub(1)) {
+                        *o = angle;
+                    }
+                }
                 _ => {}
             }
         }
+        for x in extras {
+            if let Extra::AccelScale { k } = *x {
+                s.accel_scale *= k;
+            }
+        }
+        s.current_noise_after = forms.current_noise_after.unwrap_or(0.0);
         s
     }
 }
@@ -111,6 +153,7 @@ pub fn record(
     let mut gyro_rng = seed_rng(stream::GYRO);
     let mut accel_rng = seed_rng(stream::ACCEL);
     let mut cur_rng = seed_rng(stream::CURRENT);
+    let mut cur_after_rng = seed_rng(stream::CURRENT_AFTER);
     let mut rate_rng = seed_rng(stream::RATE);
     let g = crate::recording::units::STANDARD_GRAVITY;
     let enc_step = TAU / sensors.encoder_counts as f64;
@@ -177,7 +220,7 @@ pub fn record(
         // Accelerometer: specific force at the IMU point, link 0 axes; the
         // in-plane gravity of a tilted table is not sensed.
         let a_imu = s.cm_acc0 + ws.acceleration(model, &imu, &s.rot_acc[..d - 2]);
-        let f = a_imu - rotate(-theta, tilt);
+        let f = (a_imu - rotate(-theta, tilt)) * fx.accel_scale;
         let (ax, ay) = if noisy {
             (
                 accel_rng.normal() * sensors.accel_g * g,
@@ -193,7 +236,7 @@ pub fn record(
         // Joints.
         let delayed = &samples[i.saturating_sub(fx.encoder_delay)];
         for j in 0..n_full {
-            let q = joint_angle(delayed, j);
+            let q = joint_angle(delayed, j) - fx.joint_offset[j];
             rec.q[j].push(if noisy { (q / enc_step).round() * enc_step } else { q });
             let (current, rate) = match joints[j] {
                 JointSource::Free(k) => {
@@ -202,7 +245,8 @@ pub fn record(
                 }
                 JointSource::Locked(_) => (0.0, 0.0),
             };
-            // Current sensor: noise, saturation (effect), 10-bit ADC.
+            // Current sensor: noise, saturation (effect), noise after the
+            // saturation (form), 10-bit ADC.
             let mut c = current
                 + if noisy {
                     cur_rng.normal() * sensors.current_noise
@@ -211,6 +255,9 @@ pub fn record(
                 };
             if let Some(m) = fx.current_clip {
                 c = c.clamp(-m, m);
+            }
+            if noisy && fx.current_noise_after > 0.0 {
+                c += cur_after_rng.normal() * fx.current_noise_after;
             }
             if noisy {
                 c = (c / sensors.current_lsb).round() * sensors.current_lsb + 0.0; // count 0 reads as +0 A

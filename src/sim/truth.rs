@@ -3,6 +3,8 @@
 //! in the layout of the independent simulator's truth files where they
 //! overlap.
 
+use super::extras::ExtraTruth;
+use super::forms::Forms;
 use crate::effects::Effect;
 use serde::{Deserialize, Serialize};
 
@@ -42,6 +44,9 @@ pub struct RunTruth {
     pub initial_state: Vec<f64>,
     /// OS clock at line 1 (s).
     pub clock_start: f64,
+    /// The expected attitude swing Δθ of the `half_swing` rule (rad), when used.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attitude_swing: Option<f64>,
     /// Integrator right-hand-side evaluations.
     pub rhs_evaluations: usize,
     /// Accepted steps.
@@ -57,6 +62,14 @@ pub struct Truth {
     pub experiment: String,
     /// Effects switched on.
     pub effects: Vec<Effect>,
+    /// Physics outside the vocabulary (never under `effects`), each with
+    /// the coordinates it acts on and a description; absent when none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub extras: Vec<ExtraTruth>,
+    /// The model forms that were set, with the defaults they depend on
+    /// filled in; absent when none (today's simulator).
+    #[serde(default, skip_serializing_if = "Forms::is_default")]
+    pub forms: Forms,
     /// Runs.
     pub runs: Vec<RunTruth>,
     /// False for perfect sensors.
@@ -83,5 +96,6 @@ pub struct Truth {
     pub note: String,
 }
 
-/// The controller description written into truth files.
+/// The controller description written into truth files (today's drive;
+/// [`Forms::controller_text`] describes the others).
 pub const CONTROLLER: &str = "PD position control in the motor controller: current = clip((kp*(q_cmd - q) - kd*qd)/k_tau_nominal, +-current_limit), then the DC motor voltage limit current in [-i_stall*(1 + qd/w0), i_stall*(1 - qd/w0)]; torque = k_tau_true * current; command steps from q_start to q_end at line 101";

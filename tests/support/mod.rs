@@ -72,7 +72,9 @@ pub fn same_effect_kind(a: &Effect, b: &Effect) -> bool {
         (JointViscous { joint: x, .. }, JointViscous { joint: y, .. })
         | (JointCoulomb { joint: x, .. }, JointCoulomb { joint: y, .. })
         | (TorqueConstant { joint: x, .. }, TorqueConstant { joint: y, .. }) => x == y,
-        (InertiaError { link: x, .. }, InertiaError { link: y, .. }) => x == y,
+        (InertiaError { link: x, .. }, InertiaError { link: y, .. })
+        | (MassError { link: x, .. }, MassError { link: y, .. }) => x == y,
+        (JointOffset { joint: x, .. }, JointOffset { joint: y, .. }) => x == y,
         _ => a.id() == b.id(),
     }
 }
@@ -91,6 +93,9 @@ pub fn effect_values(e: &Effect) -> Vec<f64> {
         GyroBias { bias } => vec![bias],
         InertiaError { inertia, .. } => vec![inertia],
         EncoderDelay { samples } => vec![samples as f64],
+        MassError { mass, .. } => vec![mass],
+        JointOffset { angle, .. } => vec![angle],
+        ThrustScale { k } => vec![k],
     }
 }
 
@@ -104,6 +109,8 @@ pub fn effect_sizes(e: &Effect, p: &Params) -> Vec<f64> {
     match *e {
         TorqueConstant { joint, k_tau } => vec![(k_tau - p.file.joints[joint - 1].torque_constant).abs()],
         InertiaError { link, inertia } => vec![(inertia - p.file.links[link].inertia).abs()],
+        MassError { link, mass } => vec![(mass - p.file.links[link].mass).abs()],
+        ThrustScale { k } => vec![(k - 1.0).abs()],
         ImuOffset { x, y } => {
             let d = (x - p.file.imu.at[0]).hypot(y - p.file.imu.at[1]);
             vec![d, d]

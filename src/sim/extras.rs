@@ -1,0 +1,384 @@
+//! Physics outside the vocabulary ("extras"): simulator-only effects that
+//! the diagnosis cannot name, so that a recovery matrix can test that it
+//! reports them as unexplained instead of forcing them onto an effect of
+//! the vocabulary. They are written in the effects file as `[[extra]]`
+//! tables (never `[[effect]]`), and `truth.json` lists them under
+//! `"extras"` (never under `"effects"`), each with the generalized
+//! coordinates its generalized force acts on (`acts_on`, conventions.md's
+//! last paragraph) and a one-line description:
+//!
+//! ```toml
+//! [[extra]]
+//! id = "tether"          # a linear spring from the table to the base
+//! anchor = [0.0, 0.0]    # m, Table frame
+//! at = [-0.121, 0.0]     # m, link 0
+//! k = 0.5                # N/m
+//! rest_length = 0.0      # m (default 0)
+//!
+//! [[extra]]
+//! id = "base_force"      # a constant force fixed in link 0 (a leaking thruster)
+//! at = [-0.156, 0.127]   # m, link 0
+//! force = [0.0, 0.02]    # N, link 0 axes
+//!
+//! [[extra]]
+//! id = "joint_spring"    # a cable harness: τ = −k (q − q0)
+//! joint = 1
+//! k = 0.05               # N m/rad
+//! q0 = 0.0               # rad
+//!
+//! [[extra]]
+//! id = "accel_scale"     # accelerometer scale factor, fields 6–7
+//! k = 1.03
+//! ```
+//!
+//! `acts_on` is exact in the thesis's coordinates u = (x_cm, y_cm, θ, q):
+//! a force at a point of the base has the generalized force J_pᵀF, and
+//! with the CM as the translational coordinate ∂r_p/∂q_j ≠ 0 (turning a
+//! joint at fixed CM and θ moves the base), so a tether or a base force
+//! acts on x_cm, y_cm, θ *and* every free joint. A joint torque acts on
+//! that joint alone; a sensor error on no coordinate (`acts_on` empty, and
+//! `sensor_fields` names the `Data.txt` fields it corrupts).
+
+use crate::math::{Vec2, rotate, v2};
+use crate::model::{BodyPoint, GenForce, Model, Workspace};
+use serde::{Deserialize, Serialize};
+
+/// One extra, as written in the effects file.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "id", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Extra {
+    /// A linear spring (pushing and pulling) of stiffness k and rest length
+    /// L from a fixed anchor on the table to a point of the base:
+    /// F = −k (|d| − L) d/|d|, d = r_p − anchor (Table frame).
+    Tether {
+        /// Anchor, Table frame (m).
+        anchor: [f64; 2],
+        /// Attachment point on the base, link 0 frame (m).
+        at: [f64; 2],
+        /// Stiffness (N/m), ≥ 0.
+        k: f64,
+        /// Rest length (m), ≥ 0.
+        #[serde(default)]
+        rest_length: f64,
+    },
+    /// A constant force fixed in the base frame, acting at a base point (a
+    /// leaking thruster, a cable dragged along with the base).
+    BaseForce {
+        /// Point of application, link 0 frame (m).
+        at: [f64; 2],
+        /// Force, link 0 axes (N).
+        force: [f64; 2],
+    },
+    /// A torque −k (q_j − q0) on a joint, equal and opposite on its two
+    /// links (a cable harness); nothing when the joint is locked.
+    JointSpring {
+        /// Joint, 1..N.
+        joint: usize,
+        /// Stiffness (N m/rad), ≥ 0.
+        k: f64,
+        /// Neutral angle (rad).
+        q0: f64,
+    },
+    /// An accelerometer scale factor: fields 6–7 read k times the specific
+    /// force (before the sensor's noise).
+    AccelScale {
+        /// Dimensionless, > 0.
+        k: f64,
+    },
+}
+
+/// An extra as `truth.json` lists it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExtraTruth {
+    /// The extra and its parameters (`id`, …).
+    #[serde(flatten)]
+    pub extra: Extra,
+    /// Generalized coordinates its generalized force acts on.
+    pub acts_on: Vec<String>,
+    /// `Data.txt` fields it corrupts directly (sensor extras only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sensor_fields: Vec<u32>,
+    /// What it is, in one line.
+    pub description: String,
+}
+
+/// A force extra resolved onto the reduced chain, as the plant applies it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ExtraForce {
+    /// See [`Extra::Tether`].
+    Tether {
+        /// Anchor, Table frame (m).
+        anchor: Vec2,
+        /// Attachment point.
+        point: BodyPoint,
+        /// N/m.
+        k: f64,
+        /// m.
+        rest_length: f64,
+    },
+    /// See [`Extra::BaseForce`].
+    BaseForce {
+        /// Point of application.
+        point: BodyPoint,
+        /// Link 0 components (N).
+        force0: Vec2,
+    },
+    /// See [`Extra::JointSpring`].
+    JointSpring {
+        /// Free joint, 1-based in the reduced chain.
+        joint: usize,
+        /// N m/rad.
+        k: f64,
+        /// rad.
+        q0: f64,
+    },
+}
+
+impl Extra {
+    /// The identifier.
+    pub fn id(&self) -> &'static str {
+        match self {
+            Extra::Tether { .. } => "tether",
+            Extra::BaseForce { .. } => "base_force",
+            Extra::JointSpring { .. } => "joint_spring",
+            Extra::AccelScale { .. } => "accel_scale",
+        }
+    }
+
+    /// Check the parameters against a vehicle with `n_joints` joints.
+    pub fn check(&self, n_joints: usize) -> Result<(), String> {
+        let finite2 = |name: &str, v: [f64; 2]| {
+            if v[0].is_finite() && v[1].is_finite() {
+                Ok(())
+            } else {
+                Err(format!("`{name}` = {v:?}: expected finite [x, y] (m or N)"))
+            }
+        };
+        let nonneg = |name: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!("`{name}` = {v}: expected a finite number ≥ 0"))
+            }
+        };
+        match *self {
+            Extra::Tether {
+                anchor,
+                at,
+                k,
+                rest_length,
+            } => finite2("anchor", anchor)
+                .and(finite2("at", at))
+                .and(nonneg("k", k))
+                .and(nonneg("rest_length", rest_length)),
+            Extra::BaseForce { at, force } => finite2("at", at).and(finite2("force", force)),
+            Extra::JointSpring { joint, k, q0 } => {
+                if !(1..=n_joints).contains(&joint) {
+                    Err(format!("`joint` = {joint}: the vehicle has joints 1..={n_joints}"))
+                } else if !q0.is_finite() {
+                    Err(format!("`q0` = {q0}: expected a finite angle (rad)"))
+                } else {
+                    nonneg("k", k)
+                }
+            }
+            Extra::AccelScale { k } => {
+                if k.is_finite() && k > 0.0 {
+                    Ok(())
+                } else {
+                    Err(format!("`k` = {k}: expected a positive, finite number"))
+                }
+            }
+        }
+    }
+
+    /// The plant's force, if the extra is one and acts on this chain (a
+    /// spring on a locked joint does not).
+    pub fn resolve(&self, model: &Model) -> Option<ExtraForce> {
+        match *self {
+            Extra::Tether {
+                anchor,
+                at,
+                k,
+                rest_length,
+            } => Some(ExtraForce::Tether {
+                anchor: v2(anchor),
+                point: model.point_on_link(0, v2(at)),
+                k,
+                rest_length,
+            }),
+            Extra::BaseForce { at, force } => Some(ExtraForce::BaseForce {
+                point: model.point_on_link(0, v2(at)),
+                force0: v2(force),
+            }),
+            Extra::JointSpring { joint, k, q0 } => {
+                let pos = model.free_joints().iter().position(|&j| j == joint)?;
+                Some(ExtraForce::JointSpring { joint: pos + 1, k, q0 })
+            }
+            Extra::AccelScale { .. } => None,
+        }
+    }
+
+    /// The generalized coordinates the extra's generalized force acts on,
+    /// for a chain whose free joints (original numbers) are `free`.
+    pub fn acts_on(&self, free: &[usize]) -> Vec<String> {
+        match *self {
+            Extra::Tether { .. } | Extra::BaseForce { .. } => ["x_cm", "y_cm", "theta"]
+                .iter()
+                .map(|s| s.to_string())
+                .chain(free.iter().map(|j| format!("q{j}")))
+                .collect(),
+            Extra::JointSpring { joint, .. } => {
+                if free.contains(&joint) {
+                    vec![format!("q{joint}")]
+                } else {
+                    vec![]
+                }
+            }
+            Extra::AccelScale { .. } => vec![],
+        }
+    }
+
+    /// `Data.txt` fields the extra corrupts directly (sensor extras).
+    pub fn sensor_fields(&self) -> Vec<u32> {
+        match self {
+            Extra::AccelScale { .. } => vec![6, 7],
+            _ => vec![],
+        }
+    }
+
+    /// One line: what it is.
+    pub fn description(&self, free: &[usize]) -> String {
+        match *self {
+            Extra::Tether {
+                anchor,
+                at,
+                k,
+                rest_length,
+            } => format!(
+                "a linear spring, k = {k} N/m, rest length {rest_length} m, from ({}, {}) m on the table to ({}, {}) m on the base: an external force on the base that grows with the distance",
+                anchor[0], anchor[1], at[0], at[1]
+            ),
+            Extra::BaseForce { at, force } => format!(
+                "a constant force ({}, {}) N along link 0's axes at ({}, {}) m on the base (a leaking thruster): it turns with the base",
+                force[0], force[1], at[0], at[1]
+            ),
+            Extra::JointSpring { joint, k, q0 } => {
+                if free.contains(&joint) {
+                    format!(
+                        "a torque −{k}·(q{joint} − {q0}) N m on joint {joint} (a cable harness), equal and opposite on its two links"
+                    )
+                } else {
+                    format!(
+                        "a torque −{k}·(q{joint} − {q0}) N m on joint {joint}, which is locked in this experiment: the brace holds it, so it changes nothing"
+                    )
+                }
+            }
+            Extra::AccelScale { k } => format!(
+                "the accelerometer reads {k} times the specific force on both axes (fields 6–7): a sensor error, no generalized force"
+            ),
+        }
+    }
+
+    /// The entry of `truth.json`.
+    pub fn truth(&self, free: &[usize]) -> ExtraTruth {
+        ExtraTruth {
+            extra: *self,
+            acts_on: self.acts_on(free),
+            sensor_fields: self.sensor_fields(),
+            description: self.description(free),
+        }
+    }
+}
+
+impl ExtraForce {
+    /// Add the generalized force at state y = (x_cm, y_cm, θ, q, rates…) to
+    /// `g`; `ws` must have been updated at y. Point forces go through
+    /// [`Workspace::add_point_force`] (J_pᵀF), joint torques through
+    /// [`Workspace::add_joint_torque`].
+    #[inline]
+    pub fn add(&self, model: &Model, ws: &Workspace, y: &[f64], g: &mut GenForce) {
+        match *self {
+            ExtraForce::Tether {
+                anchor,
+                point,
+                k,
+                rest_length,
+            } => {
+                let f = tether_force(anchor, k, rest_length, self.point_table(model, ws, y));
+                ws.add_point_force(model, &point, rotate(-y[2], f), g);
+            }
+            ExtraForce::BaseForce { point, force0 } => ws.add_point_force(model, &point, force0, g),
+            ExtraForce::JointSpring { joint, k, q0 } => ws.add_joint_torque(joint, -k * (y[2 + joint] - q0), g),
+        }
+    }
+
+    /// The force in the Table frame and the inertial point it acts at (N, m);
+    /// `None` for a joint torque. `ws` must have been updated at y.
+    pub fn force_table(&self, model: &Model, ws: &Workspace, y: &[f64]) -> Option<(Vec2, Vec2)> {
+        match *self {
+            ExtraForce::Tether {
+                anchor, k, rest_length, ..
+            } => {
+                let p = self.point_table(model, ws, y);
+                Some((tether_force(anchor, k, rest_length, p), p))
+            }
+            ExtraForce::BaseForce { force0, .. } => Some((rotate(y[2], force0), self.point_table(model, ws, y))),
+            ExtraForce::JointSpring { .. } => None,
+        }
+    }
+
+    fn point_table(&self, model: &Model, ws: &Workspace, y: &[f64]) -> Vec2 {
+        let point = match self {
+            ExtraForce::Tether { point, .. } | ExtraForce::BaseForce { point, .. } => point,
+            ExtraForce::JointSpring { .. } => return Vec2::zeros(),
+        };
+        Vec2::new(y[0], y[1]) + rotate(y[2], ws.position(model, point))
+    }
+}
+
+/// F = −k (|d| − L) d/|d| with d = p − anchor; zero at d = 0.
+#[inline]
+fn tether_force(anchor: Vec2, k: f64, rest_length: f64, p: Vec2) -> Vec2 {
+    let d = p - anchor;
+    let len = d.norm();
+    if len > 0.0 {
+        d * (-k * (len - rest_length) / len)
+    } else {
+        Vec2::zeros()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn truth_entry_round_trips_with_its_acts_on() {
+        let e = Extra::Tether {
+            anchor: [0.1, 0.2],
+            at: [-0.121, 0.0],
+            k: 0.5,
+            rest_length: 0.0,
+        };
+        let t = e.truth(&[1, 2]);
+        let j = serde_json::to_value(&t).unwrap();
+        assert_eq!(j["id"], "tether");
+        assert_eq!(j["k"], 0.5);
+        assert_eq!(j["acts_on"], serde_json::json!(["x_cm", "y_cm", "theta", "q1", "q2"]));
+        assert!(j.get("sensor_fields").is_none());
+        let back: ExtraTruth = serde_json::from_value(j).unwrap();
+        assert_eq!(back, t);
+        let s = Extra::AccelScale { k: 1.02 }.truth(&[1]);
+        assert!(s.acts_on.is_empty() && s.sensor_fields == vec![6, 7]);
+        let spring = Extra::JointSpring {
+            joint: 2,
+            k: 0.1,
+            q0: 0.0,
+        };
+        assert!(
+            spring.acts_on(&[1]).is_empty(),
+            "a locked joint's spring acts on nothing"
+        );
+        assert_eq!(spring.acts_on(&[1, 2]), vec!["q2".to_string()]);
+    }
+}
