@@ -11,20 +11,25 @@ use spacearm::params::Params;
 use spacearm::recording::Recording;
 use spacearm::sim::integrator::Tolerances;
 use spacearm::sim::scenario::Scenario;
-use spacearm::sim::{SimConfig, simulate_run};
+use spacearm::sim::{SimConfig, SimRun, simulate_run};
 use support::repo;
 
 fn run(effects: Vec<Effect>) -> Recording {
+    sim("2dof", effects).recording
+}
+
+fn sim(experiment: &str, effects: Vec<Effect>) -> SimRun {
     let cfg = SimConfig {
-        experiment: "2dof".into(),
+        experiment: experiment.into(),
         params: Params::load(&repo("params/abv.toml")).unwrap(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),
         effects,
+        extras: Vec::new(),
         seed: 21,
         noise_free: true,
         tol: Tolerances::default(),
     };
-    simulate_run(&cfg, 0).unwrap().recording
+    simulate_run(&cfg, 0).unwrap()
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
@@ -152,4 +157,92 @@ fn encoder_delay_lags_the_encoders() {
     }
     assert_eq!(max_diff(&a.gyro_rate, &b.gyro_rate), 0.0);
     assert_eq!(diff(&a, &b).current, 0.0);
+}
+
+/// A different true mass (its CM and inertia kept) changes the mass
+/// distribution, so the base's reaction to the arm (gyro) and the joints'
+/// motion change; field 8 does not.
+#[test]
+fn mass_error_changes_the_dynamics() {
+    let a = sim("2dof", vec![]);
+    let b = sim("2dof", vec![Effect::MassError { link: 0, mass: 15.11 }]);
+    let m = &b.plant.model;
+    assert_eq!(m.mass(0), 15.11);
+    assert_eq!(m.inertia(0), 0.251, "the inertia about the link's CM is kept");
+    assert!((m.total_mass() - (15.11 + 4.189 + 3.518)).abs() < 1e-12);
+    let d = diff(&a.recording, &b.recording);
+    assert!(d.gyro > 1e-3 && d.q > 1e-5, "gyro {} q {}", d.gyro, d.q);
+    assert_eq!(a.recording.thrust, b.recording.thrust);
+}
+
+/// A zero-calibration error: the encoder reads the true angle minus the
+/// offset at every line, and the drive, zeroed like the encoder, holds the
+/// joint at command + offset (at rest before line 101, and its law gives
+/// no current there).
+#[test]
+fn joint_offset_shifts_the_encoder_and_the_drive_zero() {
+    let off = 0.02;
+    let r = sim("2dof", vec![Effect::JointOffset { joint: 1, angle: off }]);
+    for (i, s) in r.samples.iter().enumerate() {
+        assert_eq!(
+            r.recording.q[0][i],
+            s.y[3] - off,
+            "line {i}: joint 1 reads true − offset"
+        );
+        assert_eq!(r.recording.q[1][i], s.y[4], "line {i}: joint 2 is exact");
+    }
+    assert_eq!(
+        r.samples[0].y[3],
+        r.truth.q_start[0] + off,
+        "true start = command + offset"
+    );
+    let drive = &r.plant.drives[0];
+    assert_eq!(drive.zero_offset, off);
+    let q_cmd = r.truth.q_end[0];
+    assert!(
+        drive.current(q_cmd, q_cmd + off, 0.0).abs() < 1e-15,
+        "no current at command + offset"
+    );
+    assert!(
+        drive.current(q_cmd, q_cmd, 0.0) > 0.0,
+        "at the encoder's command the drive still pushes"
+    );
+    // Before the command the joint is held where it started.
+    assert!((r.samples[100].y[3] - (r.truth.q_start[0] + off)).abs() < 1e-4);
+    assert_eq!(r.plant.drives[1].zero_offset, 0.0);
+}
+
+/// A locked joint's encoder reads its lock angle minus the offset.
+#[test]
+fn joint_offset_on_a_locked_joint_shifts_its_reading_only() {
+    let a = sim("1dof", vec![]);
+    let b = sim("1dof", vec![Effect::JointOffset { joint: 2, angle: -0.03 }]);
+    let lock = b.truth.q2_locked.unwrap();
+    assert!(b.recording.q[1].iter().all(|&q| q == lock + 0.03));
+    assert_eq!(a.recording.q[0], b.recording.q[0]);
+    assert_eq!(a.recording.gyro_rate, b.recording.gyro_rate);
+}
+
+/// Thrust scale: Newton's second law for the CM, M ⁰a_cm = k F (thruster 3
+/// fires throughout), while field 8 keeps the commanded force; with no
+/// thruster firing it changes nothing at all.
+#[test]
+fn thrust_scale_scales_the_delivered_force_only() {
+    let k = 0.85;
+    let a = sim("thruster", vec![]);
+    let b = sim("thruster", vec![Effect::ThrustScale { k }]);
+    let t3 = *b.plant.model.thruster(3).unwrap();
+    let m = b.plant.model.total_mass();
+    for s in &b.samples {
+        assert!((s.cm_acc0 - t3.direction * (k * t3.force / m)).norm() < 1e-12);
+    }
+    assert_eq!(
+        a.recording.thrust, b.recording.thrust,
+        "the log keeps the commanded force"
+    );
+    assert!(a.recording.thrust.iter().all(|&f| f == t3.force));
+    let d = diff(&a.recording, &b.recording);
+    assert!(d.base > 1e-3 && d.accel > 1e-3, "base {} accel {}", d.base, d.accel);
+    let (c, e) = (run(vec![]), run(vec![Effect::ThrustScale { k }]));
+    assert_eq!(c, e, "no thruster fires in 2dof");
 }
