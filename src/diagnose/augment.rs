@@ -66,7 +66,12 @@ impl Augmented {
                 Effect::PuckDrag { c } => a.drag += c,
                 Effect::TableTilt { gx, gy } => a.tilt += Vec2::new(gx, gy),
                 Effect::TorqueConstant { joint, k_tau } => p.file.joints[joint - 1].torque_constant = k_tau,
-                Effect::CurrentClip { i_max } => a.clip = Some(Clip { i_max }),
+                Effect::CurrentClip { i_max } => {
+                    a.clip = Some(Clip {
+                        i_max,
+                        threshold: i_max,
+                    })
+                }
                 Effect::ImuOffset { x, y } => p.file.imu.at = [x, y],
                 Effect::GyroBias { bias } => a.gyro_bias += bias.to_radians(),
                 Effect::InertiaError { link, inertia } => p.file.links[link].inertia = inertia,
@@ -113,13 +118,28 @@ impl Augmented {
         if self.thrust_scale != 1.0 {
             r.thrust.iter_mut().for_each(|f| *f *= self.thrust_scale);
         }
-        if let Some(c) = self.clip {
+        if let Some(c) = self.clip_for(model, &r) {
             let sig = super::signals(model, &r, 0, Some(c));
             for (k, &j) in model.free_joints().iter().enumerate() {
                 r.current[j - 1] = sig.current[k].clone();
             }
         }
         r
+    }
+
+    /// The clip with its band for a recording: two ADC counts below the level.
+    pub fn clip_for(&self, model: &Model, rec: &Recording) -> Option<Clip> {
+        self.clip.map(|c| {
+            let lsb = model
+                .free_joints()
+                .iter()
+                .map(|&j| super::adc_step(&rec.current[j - 1]))
+                .fold(0.0f64, f64::max);
+            Clip {
+                i_max: c.i_max,
+                threshold: c.i_max - 2.0 * lsb,
+            }
+        })
     }
 
     fn friction(&self, model: &Model, qd: &[f64], g: &mut GenForce) {
@@ -324,7 +344,7 @@ pub fn compare_run(
     // known (the drive's saturated current is only a guess: the controller
     // may have asked for less), so the comparison with the effects leaves
     // those lines out, with the differencing stencil and filter around them.
-    let unknown_torque = match aug.clip {
+    let unknown_torque = match aug.clip_for(&model1, rec) {
         Some(c) => {
             let imputed = super::signals(&model1, rec, aug.delay, Some(c)).imputed;
             mask_lines(&mut augmented, &imputed, UNKNOWN_TORQUE_MARGIN)
@@ -431,4 +451,27 @@ pub fn summarize(runs: &[RunComparison]) -> (Vec<BeforeAfter>, Vec<BeforeAfter>)
         }
     }
     (acc, pos)
+}
+
+/// The §4.6 integration of one run with the recorded torques and the
+/// effects `effects` in the model: the sum of squared errors of each
+/// position channel against the recording (base x, y, θ, then the free
+/// joints, from line 101). `None` when the run cannot be integrated.
+pub fn position_sse(params: &Params, effects: &[Effect], experiment: &Experiment, rec: &Recording) -> Option<Vec<f64>> {
+    let aug = Augmented::new(params, effects);
+    let (model, _) = run_model(&aug.params, experiment, rec).ok()?;
+    let rec1 = aug.recording(&model, rec);
+    let iopt = IntegrateOptions::default();
+    let p = prepare(&model, &experiment.thrusters, &rec1, &iopt).ok()?;
+    let tr = aug.integrate(&model, &p, &iopt.tolerances()).ok()?;
+    let first = tr.first;
+    let mut out = Vec::new();
+    for c in 0..3 {
+        let m = tr.base[c].len();
+        out.push(rms_pair(&p.base[c][first..first + m], &tr.base[c]).0);
+    }
+    for (k, q) in tr.q.iter().enumerate() {
+        out.push(rms_pair(&p.q[k][first..first + q.len()], q).0);
+    }
+    Some(out)
 }

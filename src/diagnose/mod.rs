@@ -24,9 +24,14 @@
 
 pub mod augment;
 pub mod candidates;
+pub mod checks;
+pub mod evidence;
+pub mod external;
+pub mod identify;
 pub mod linfit;
 pub mod locate;
 pub mod momentum;
+pub mod noise;
 pub mod refine;
 pub mod report;
 pub mod rows;
@@ -36,11 +41,11 @@ use crate::effects::Effect;
 use crate::model::Model;
 use crate::recording::{COMMAND_LINE, Recording};
 use crate::signal::{Differencing, Stencil};
-use candidates::{Candidate, linear_candidates};
-use rows::{RunRows, RunSignals};
-use select::{Fit, Thresholds};
+pub use checks::Check;
+pub use identify::{Ambiguous, Found, Hypothesis, Identification, Inputs, identify};
+use rows::RunSignals;
+use select::Thresholds;
 use serde::Serialize;
-use std::collections::BTreeMap;
 
 /// Longest encoder delay tried (lines).
 pub const MAX_DELAY: usize = 4;
@@ -48,13 +53,19 @@ pub const MAX_DELAY: usize = 4;
 /// The current readings' clip, as detected.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Clip {
-    /// The plateau level (A).
+    /// The plateau level (A): the middle of the band of clipped readings.
     pub i_max: f64,
+    /// Readings at or above this magnitude (A) are taken as clipped: the
+    /// plateau's band, a few ADC counts wide, because a saturated amplifier
+    /// still shows the ADC's jitter.
+    pub threshold: f64,
 }
 
 /// Signals of a run for the rows, with the encoders advanced by `delay`
-/// lines (undoing an encoder lag) and clipped current readings replaced by
-/// the drive's saturated current.
+/// lines (undoing an encoder lag). With a clip, a reading in the clip's
+/// band is censored: the true current is only known to lie between the
+/// band and what the drive can deliver, and the signals hold that
+/// interval's middle with its half-width in `censor`.
 pub fn signals(model: &Model, rec: &Recording, delay: usize, clip: Option<Clip>) -> RunSignals {
     let free = model.free_joints().to_vec();
     let len = rec.len().saturating_sub(delay);
@@ -83,20 +94,23 @@ pub fn signals(model: &Model, rec: &Recording, delay: usize, clip: Option<Clip>)
         }
     }
     let mut imputed = vec![vec![false; len]; free.len()];
+    let mut censor = vec![vec![0.0; len]; free.len()];
     if let Some(c) = clip {
         for (k, cur) in current.iter_mut().enumerate() {
             let d = &model.drives()[k];
-            let lsb = adc_step(cur);
             for i in 0..len {
-                if cur[i].abs() >= c.i_max - 0.5 * lsb {
+                if cur[i].is_finite() && cur[i].abs() >= c.threshold {
                     let s = cur[i].signum();
-                    let mut mag = d.current_limit;
+                    let mut hi = d.current_limit;
                     if let (Some(is), Some(w0)) = (d.stall_current, d.no_load_speed)
                         && qd[k][i].is_finite()
                     {
-                        mag = mag.min(is * (1.0 - s * qd[k][i] / w0));
+                        hi = hi.min(is * (1.0 - s * qd[k][i] / w0));
                     }
-                    cur[i] = s * mag.max(c.i_max);
+                    let lo = c.threshold;
+                    let hi = hi.max(lo);
+                    cur[i] = s * 0.5 * (lo + hi);
+                    censor[k][i] = 0.5 * (hi - lo);
                     imputed[k][i] = true;
                 }
             }
@@ -104,6 +118,7 @@ pub fn signals(model: &Model, rec: &Recording, delay: usize, clip: Option<Clip>)
     }
     RunSignals {
         imputed,
+        censor,
         v_cm: None,
         name: crate::analysis::run_name(&rec.source),
         t,
@@ -122,7 +137,7 @@ pub fn signals(model: &Model, rec: &Recording, delay: usize, clip: Option<Clip>)
 }
 
 /// The smallest non-zero step between readings (the ADC resolution).
-fn adc_step(v: &[f64]) -> f64 {
+pub(crate) fn adc_step(v: &[f64]) -> f64 {
     let mut s = f64::INFINITY;
     for w in v.windows(2) {
         let d = (w[1] - w[0]).abs();
@@ -133,339 +148,58 @@ fn adc_step(v: &[f64]) -> f64 {
     if s.is_finite() { s } else { 0.0 }
 }
 
-/// Clipped current readings: a plateau of at least five lines at the
-/// largest magnitude, clearly below the controller's current limit.
+/// ADC counts of the band searched for a clipped plateau.
+pub const CLIP_BAND_COUNTS: f64 = 4.0;
+
+/// Clipped current readings: a pile-up of readings in a band a few ADC
+/// counts wide at the largest magnitude, several times denser than the band
+/// just below it, clearly below the controller's current limit, and in at
+/// least half the runs (a clip is a property of the sensor). The band's
+/// width follows the jitter the readings show there.
 pub fn detect_clip(model: &Model, recs: &[&Recording]) -> Option<Clip> {
     let mut levels = Vec::new();
+    let mut spreads = Vec::new();
+    let mut lsbs = Vec::new();
+    let mut runs_with = 0;
     for rec in recs {
+        let mut any = false;
         for (k, &j) in model.free_joints().iter().enumerate() {
-            let cur = &rec.current[j - 1];
-            let lsb = adc_step(cur).max(1e-6);
-            let m = cur.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-            let at = cur.iter().filter(|c| c.abs() >= m - 0.5 * lsb).count();
-            if at >= 5 && m < model.drives()[k].current_limit - 2.0 * lsb && m > 4.0 * lsb {
-                levels.push(m);
+            let cur: Vec<f64> = rec.current[j - 1]
+                .iter()
+                .map(|c| c.abs())
+                .filter(|c| c.is_finite())
+                .collect();
+            let lsb = adc_step(&rec.current[j - 1]).max(1e-6);
+            let m = cur.iter().fold(0.0f64, |a, b| a.max(*b));
+            let band = CLIP_BAND_COUNTS * lsb;
+            let top: Vec<f64> = cur.iter().copied().filter(|c| *c >= m - band).collect();
+            let below = cur.iter().filter(|c| **c >= m - 2.0 * band && **c < m - band).count();
+            let limit = model.drives()[k].current_limit;
+            if top.len() >= 6 && top.len() >= 3 * below.max(1) && m < limit - 3.0 * lsb && m > 8.0 * lsb {
+                let mean = top.iter().sum::<f64>() / top.len() as f64;
+                let sd = (top.iter().map(|c| (c - mean).powi(2)).sum::<f64>() / top.len() as f64).sqrt();
+                levels.push(mean);
+                spreads.push(sd);
+                lsbs.push(lsb);
+                any = true;
             }
         }
+        runs_with += any as usize;
     }
-    if levels.len() * 2 < recs.len().max(1) {
+    if runs_with * 2 < recs.len().max(1) || levels.is_empty() {
         return None; // a plateau in a few runs only is not a property of the sensor
     }
-    levels.sort_by(|a, b| a.total_cmp(b));
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(|a, b| a.total_cmp(b));
+        v[v.len() / 2]
+    };
+    let i_max = median(&mut levels);
+    let sd = median(&mut spreads);
+    let lsb = median(&mut lsbs);
     Some(Clip {
-        i_max: levels[levels.len() / 2],
+        i_max,
+        threshold: i_max - (3.0 * sd).max(1.5 * lsb),
     })
-}
-
-/// One hypothesis about the non-linear effects, with its fit.
-#[derive(Debug, Clone)]
-pub struct Hypothesis {
-    /// Encoder delay undone (lines).
-    pub delay: usize,
-    /// Clip undone.
-    pub clip: Option<Clip>,
-    /// Rows of each run.
-    pub rows: Vec<RunRows>,
-    /// Chosen linear candidates.
-    pub chosen: Vec<usize>,
-    /// The final fit.
-    pub fit: Fit,
-    /// Noise levels.
-    pub sigma: BTreeMap<select::NoiseKey, f64>,
-    /// Selection log.
-    pub log: Vec<select::Step>,
-    /// Σ over noise keys of n ln σ² per row, σ the RMS residual of the fit:
-    /// −2 ln L per row up to a constant, for comparing hypotheses whose
-    /// noise levels differ (a misread delay inflates every moving level).
-    pub log_var_per_row: f64,
-}
-
-/// Run the linear selection with noise re-estimation, from two starting
-/// noise levels, and keep the likelier outcome (fewer parameters when
-/// equal, by the information criterion).
-///
-/// The selection and the noise levels feed each other: an effect left in
-/// the residual inflates its group's level and hides itself, and a wrong
-/// early choice can make itself look right by inflating the levels where
-/// it misfits. So it starts once from the levels the data show with every
-/// candidate fitted (strong simultaneous effects cannot hide each other)
-/// and once from the nominal model's levels (where near-degenerate
-/// combinations of candidates, such as torque constants and inertias
-/// scaled together, cannot set the scale).
-pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds) -> Hypothesis {
-    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
-    let all: Vec<usize> = (0..rows.len()).collect();
-    let nominal_sigma = select::noise_levels(&rows, &vec![0.0; ncol]);
-    let mut full_sigma = nominal_sigma.clone();
-    let every: Vec<usize> = (0..ncol).collect();
-    for _ in 0..2 {
-        let normals = select::normals(&rows, &full_sigma, ncol);
-        if let Some(f) = select::fit(&normals, &every, &all) {
-            full_sigma = select::noise_levels(&rows, &f.beta);
-        }
-    }
-    let n_rows: usize = rows.iter().map(|r| r.rows.len()).sum();
-    let score = |h: &Hypothesis| h.log_var_per_row * n_rows as f64 + h.fit.beta.len() as f64 * (n_rows as f64).ln();
-    let a = select_from(cands, &rows, th, full_sigma);
-    let b = select_from(cands, &rows, th, nominal_sigma);
-    let mut best = if score(&b) < score(&a) { b } else { a };
-    best.rows = rows;
-    best
-}
-
-fn select_from(
-    cands: &[Candidate],
-    rows: &[RunRows],
-    th: &Thresholds,
-    mut sigma: BTreeMap<select::NoiseKey, f64>,
-) -> Hypothesis {
-    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
-    let all: Vec<usize> = (0..rows.len()).collect();
-    let mut chosen: Vec<usize> = Vec::new();
-    let mut log = Vec::new();
-    for _ in 0..8 {
-        let normals = select::normals(rows, &sigma, ncol);
-        let (c, l) = select::forward(cands, &normals, th);
-        let cols = select::columns(cands, &c);
-        let f = select::fit(&normals, &cols, &all).expect("fit");
-        let mut beta_full = vec![0.0; ncol];
-        for (i, &col) in cols.iter().enumerate() {
-            beta_full[col] = f.beta[i];
-        }
-        let new_sigma = select::noise_levels(rows, &beta_full);
-        let stable = c == chosen;
-        chosen = c;
-        log = l;
-        sigma = new_sigma;
-        if stable {
-            break;
-        }
-    }
-    let normals = select::normals(rows, &sigma, ncol);
-    let cols = select::columns(cands, &chosen);
-    let fit = select::fit(&normals, &cols, &all).expect("fit");
-    let mut beta_final = vec![0.0; ncol];
-    for (i, &col) in cols.iter().enumerate() {
-        beta_final[col] = fit.beta[i];
-    }
-    let log_var_per_row = select::log_variance_per_row(rows, &beta_final);
-    Hypothesis {
-        delay: 0,
-        clip: None,
-        rows: Vec::new(),
-        chosen,
-        fit,
-        sigma,
-        log,
-        log_var_per_row,
-    }
-}
-
-/// A named effect with its estimate.
-#[derive(Debug, Clone, Serialize)]
-pub struct Found {
-    /// The effect in the vocabulary.
-    pub effect: Effect,
-    /// One-sigma uncertainties, by parameter name.
-    pub uncertainty: BTreeMap<String, f64>,
-    /// Significance (σ).
-    pub z: f64,
-    /// Drop in χ² when it entered.
-    pub delta_chi2: f64,
-    /// Held-out χ² before and after it entered.
-    pub cv: (f64, f64),
-    /// Description.
-    pub label: String,
-}
-
-/// The result of the identification.
-#[derive(Debug, Clone)]
-pub struct Identification {
-    /// The effects found (empty when they leave a physics check failing).
-    pub found: Vec<Found>,
-    /// Effects the selection chose that leave a physics check failing: the
-    /// mismatch is not (only) of the vocabulary, so they are not named.
-    pub unconfirmed: Vec<Found>,
-    /// The physics checks on the residual with the chosen effects.
-    pub adequacy: Vec<Check>,
-    /// The chosen hypothesis.
-    pub hypothesis: Hypothesis,
-    /// The candidates.
-    pub candidates: Vec<Candidate>,
-    /// The nominal hypothesis (no effect) for comparisons.
-    pub nominal: Hypothesis,
-    /// Correlations between the found effects' parameters.
-    pub correlation: Vec<Vec<f64>>,
-    /// Names of the correlated parameters.
-    pub parameter_names: Vec<String>,
-}
-
-/// Identify the effects in a set of runs, each with its model, for the
-/// vehicle `params` (which hold the nominal values the effects perturb).
-pub fn identify(
-    runs: &[(Recording, Model)],
-    params: &crate::params::Params,
-    thrusters: &[u32],
-    th: &Thresholds,
-) -> Identification {
-    let model0 = &runs[0].1;
-    let link_inertia: Vec<f64> = params.file.links.iter().map(|l| l.inertia).collect();
-    let cands = linear_candidates(model0, &link_inertia);
-    let build = |delay: usize, clip: Option<Clip>| -> Vec<RunRows> {
-        use rayon::prelude::*;
-        runs.par_iter()
-            .map(|(rec, m)| rows::build(m, thrusters, &signals(m, rec, delay, clip), &cands))
-            .collect()
-    };
-    // The nominal hypothesis, then the non-linear alternatives against it.
-    let mut base = select_linear(&cands, build(0, None), th);
-    let reference = base.sigma.clone();
-    let nominal_rows = base.rows.clone();
-    let mut best = base.clone();
-    let n_rows: usize = base.rows.iter().map(|r| r.rows.len()).sum();
-    let recs: Vec<&Recording> = runs.iter().map(|r| &r.0).collect();
-    let clip = detect_clip(model0, &recs);
-    let mut alternatives: Vec<(usize, Option<Clip>)> = (1..=MAX_DELAY).map(|d| (d, None)).collect();
-    if clip.is_some() {
-        alternatives.push((0, clip));
-    }
-    let mut best_cv = held_out_score(&best, &cands);
-    let mut alternative_cv = (f64::NAN, f64::NAN);
-    for (d, c) in alternatives {
-        let mut h = select_linear(&cands, build(d, c), th);
-        h.delay = d;
-        h.clip = c;
-        // Compare per row (a delay drops a few lines), each hypothesis with
-        // its own noise levels: with the reference of another, effects that
-        // hypothesis chose to absorb a misfit would set the scale. It must
-        // also predict runs held out of its fit better.
-        let gain = (best.log_var_per_row - h.log_var_per_row) * n_rows as f64;
-        let cv = held_out_score(&h, &cands);
-        if gain > th.min_delta_chi2 * 2.0 && cv < best_cv {
-            alternative_cv = (best_cv * n_rows as f64, cv * n_rows as f64);
-            best = h;
-            best_cv = cv;
-        }
-    }
-    base.delay = 0;
-    let nominal = {
-        let ncol: usize = cands.iter().map(|c| c.columns()).sum();
-        let normals = select::normals(&nominal_rows, &reference, ncol);
-        let all: Vec<usize> = (0..nominal_rows.len()).collect();
-        Hypothesis {
-            delay: 0,
-            clip: None,
-            rows: nominal_rows,
-            chosen: vec![],
-            fit: select::fit(&normals, &[], &all).unwrap(),
-            sigma: reference,
-            log: vec![],
-            log_var_per_row: 0.0,
-        }
-    };
-    let mut found = Vec::new();
-    let mut names = Vec::new();
-    let h = &best;
-    let cols = select::columns(&cands, &h.chosen);
-    // Inflate by the Birge ratio when the residual is larger than the noise model says.
-    let dof = (h.fit.n as f64 - cols.len() as f64).max(1.0);
-    let birge = (h.fit.chi2 / dof).max(1.0);
-    let mut pos = 0;
-    for &ci in &h.chosen {
-        let c = &cands[ci];
-        let k = c.columns();
-        let idx: Vec<usize> = (pos..pos + k).collect();
-        let beta: Vec<f64> = idx.iter().map(|&i| h.fit.beta[i]).collect();
-        let sig: Vec<f64> = idx.iter().map(|&i| (h.fit.cov[(i, i)] * birge).sqrt()).collect();
-        let effect = c.effect(&beta, params.file.imu.at);
-        let mut unc = BTreeMap::new();
-        for (name, s) in parameter_names(&effect).into_iter().zip(&sig) {
-            let s = if name == "bias" { s.to_degrees() } else { *s };
-            unc.insert(name.clone(), s);
-            names.push(format!("{}.{name}", term_name(&effect)));
-        }
-        let step = h.log.iter().find(|s| s.candidate == ci);
-        found.push(Found {
-            effect,
-            uncertainty: unc,
-            z: select::z_of(&h.fit, &idx),
-            delta_chi2: step.map(|s| s.delta_chi2).unwrap_or(f64::NAN),
-            cv: step.map(|s| s.cv).unwrap_or((f64::NAN, f64::NAN)),
-            label: c.label.clone(),
-        });
-        pos += k;
-    }
-    if h.delay > 0 {
-        found.push(Found {
-            effect: Effect::EncoderDelay {
-                samples: h.delay as u32,
-            },
-            // A whole number of lines chosen by likelihood: no standard error.
-            uncertainty: BTreeMap::new(),
-            z: f64::NAN,
-            delta_chi2: ((base.log_var_per_row - h.log_var_per_row) * n_rows as f64).max(0.0),
-            cv: alternative_cv,
-            label: "encoder delay".into(),
-        });
-    }
-    if let Some(c) = h.clip {
-        found.push(Found {
-            effect: Effect::CurrentClip { i_max: c.i_max },
-            uncertainty: BTreeMap::from([(
-                "i_max".into(),
-                0.5 * adc_step(&runs[0].0.current[model0.free_joints()[0] - 1]),
-            )]),
-            z: f64::NAN,
-            delta_chi2: f64::NAN,
-            cv: alternative_cv,
-            label: "clipped current readings".into(),
-        });
-    }
-    // The physics checks again, on the residual with the effects found: an
-    // adequate explanation leaves every group at its noise.
-    let mut beta_full = vec![0.0; cands.iter().map(|c| c.columns()).sum()];
-    for (i, &col) in cols.iter().enumerate() {
-        beta_full[col] = h.fit.beta[i];
-    }
-    let free = model0.free_joints().to_vec();
-    let any_thrust = !thrusters.is_empty() && runs.iter().any(|(r, _)| r.thrust.iter().any(|f| *f != 0.0));
-    let adequacy = group_checks(&h.rows, &beta_full, &free, any_thrust, true);
-    let unconfirmed = if adequacy.iter().all(|c| c.pass) {
-        Vec::new()
-    } else {
-        std::mem::take(&mut found)
-    };
-    let k = h.fit.beta.len();
-    let correlation = (0..k)
-        .map(|i| {
-            (0..k)
-                .map(|j| h.fit.cov[(i, j)] / (h.fit.cov[(i, i)] * h.fit.cov[(j, j)]).sqrt())
-                .collect()
-        })
-        .collect();
-    Identification {
-        found,
-        unconfirmed,
-        adequacy,
-        hypothesis: best,
-        candidates: cands,
-        nominal,
-        correlation,
-        parameter_names: names,
-    }
-}
-
-impl Identification {
-    /// Every effect fitted: the named ones, or the unconfirmed ones when the
-    /// fit leaves a physics check failing.
-    pub fn fitted(&self) -> impl Iterator<Item = &Found> {
-        self.found.iter().chain(self.unconfirmed.iter())
-    }
-
-    /// The physics checks that still fail with the effects fitted.
-    pub fn failing(&self) -> Vec<&Check> {
-        self.adequacy.iter().filter(|c| !c.pass).collect()
-    }
 }
 
 /// The joint (viscous, Coulomb friction, torque constant) or link (inertia)
@@ -510,180 +244,6 @@ pub fn parameter_names(e: &Effect) -> Vec<String> {
 }
 
 const _: () = assert!(COMMAND_LINE > 10);
-
-/// A physics check: a row group's residual during the maneuver against its
-/// level at rest.
-#[derive(Debug, Clone, Serialize)]
-pub struct Check {
-    /// What is checked.
-    pub what: String,
-    /// Residual RMS of the rows during and after the maneuver.
-    pub moving: f64,
-    /// Residual RMS of the rows before it.
-    pub rest: f64,
-    /// The least level `rest` is taken as: a relative precision of the
-    /// balance's terms (matters only for recordings without sensor noise).
-    pub floor: f64,
-    /// moving / max(rest, floor).
-    pub ratio: f64,
-    /// The ratio above which the check fails.
-    pub limit: f64,
-    /// Whether it holds.
-    pub pass: bool,
-    /// Unit.
-    pub unit: String,
-    /// The verdict in words.
-    pub verdict: String,
-}
-
-/// Ratio of moving to rest residual above which a check fails, per row
-/// group. Encoder quantisation raises the moving level even on clean runs;
-/// the largest ratios seen on the clean runs of data/clean and of the
-/// independent simulator are about 6.0 (angular momentum), 2.9 (joint
-/// momentum), 1.8 (accelerometer), 1.1 (vision CM) and 1.0 (attitude).
-pub fn check_ratio(g: rows::Group) -> f64 {
-    match g {
-        rows::Group::Momentum(0) => 10.0,
-        rows::Group::Momentum(_) => 5.0,
-        rows::Group::Accel(_) => 3.0,
-        rows::Group::Vision(_) | rows::Group::Attitude => 2.0,
-    }
-}
-
-/// Relative precision of a balance's terms below which a residual is not
-/// told from quadrature and differencing error (recordings without sensor
-/// noise): on the independent simulator's noise-free runs the residuals in
-/// motion are 2e-5 (momentum), 4e-4 (accelerometer) and 5e-5 (attitude) of
-/// the terms' size, against 0 at rest.
-pub fn relative_floor(g: rows::Group) -> f64 {
-    match g {
-        rows::Group::Momentum(_) | rows::Group::Attitude => 2e-4,
-        rows::Group::Accel(_) => 1e-3,
-        rows::Group::Vision(_) => 0.0,
-    }
-}
-
-/// Conservation and consistency checks of the nominal model (`beta` zero)
-/// or of the model with effects (`beta` their parameters, `after`).
-pub fn group_checks(runs: &[RunRows], beta: &[f64], free: &[usize], any_thrust: bool, after: bool) -> Vec<Check> {
-    use rows::Group;
-    #[derive(Default)]
-    struct Acc {
-        moving: Vec<f64>,
-        rest: Vec<f64>,
-        scale: Vec<f64>,
-    }
-    let mut groups: BTreeMap<Group, Acc> = BTreeMap::new();
-    for r in runs {
-        // Where the current was imputed the joint's torque is unknown within
-        // the drive's range: those rows test the imputation, not the physics.
-        for row in r.rows.iter().filter(|row| !(after && row.imputed)) {
-            let e = row.y - row.x.iter().zip(beta).map(|(a, b)| a * b).sum::<f64>();
-            let g = groups.entry(row.group).or_default();
-            if row.t.1 < 0.0 {
-                g.rest.push(e);
-            } else {
-                g.moving.push(e);
-                g.scale.push(row.scale);
-            }
-        }
-    }
-    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
-    let mut out = Vec::new();
-    for (g, acc) in groups {
-        if acc.rest.len() < 3 || acc.moving.len() < 3 {
-            continue;
-        }
-        let (m, r, floor) = (rms(&acc.moving), rms(&acc.rest), relative_floor(g) * rms(&acc.scale));
-        let ratio = m / r.max(floor).max(1e-300);
-        let limit = check_ratio(g);
-        let bad = ratio > limit;
-        let mut verdict: String = match g {
-            Group::Momentum(0) if bad => format!("the angular momentum about the CM is not conserved{}: an external torque acts (drag, a thruster), or the base's inertia or rate is off; joint friction cannot do this", if any_thrust { " beyond the thrusters" } else { "" }),
-            Group::Momentum(0) => "the angular momentum about the CM is conserved within the noise".into(),
-            Group::Momentum(_) if bad => "the joint's momentum balance fails: a torque on the joint is missing or misread (friction, torque constant, current readings) or a link inertia is off".into(),
-            Group::Momentum(_) => "the joint's momentum balance holds within the noise".into(),
-            Group::Accel(_) if bad => "the accelerometer sees a force on the CM that the model lacks (drag), or the IMU is not where the parameters put it, or it reads wrong".into(),
-            Group::Accel(_) => "the accelerometer agrees with a CM free of unmodelled force".into(),
-            Group::Vision(_) if bad => "the CM seen by ARToolkit does not move in a straight line: an external force acts (drag, a tilted table)".into(),
-            Group::Vision(_) => "the CM seen by ARToolkit moves in a straight line: linear momentum is conserved".into(),
-            Group::Attitude if bad => "ARToolkit's attitude and the integrated gyro drift apart: a gyro bias, or a gyro that reads wrong".into(),
-            Group::Attitude => "ARToolkit's attitude and the integrated gyro agree".into(),
-        };
-        if after {
-            verdict = if bad {
-                format!("still fails with the effects fitted: {verdict}")
-            } else {
-                "holds with the effects fitted".into()
-            };
-        }
-        out.push(Check {
-            what: g.name(free),
-            moving: m,
-            rest: r,
-            floor,
-            ratio,
-            limit,
-            pass: !bad,
-            unit: g.unit().into(),
-            verdict,
-        });
-    }
-    out
-}
-
-/// Conservation and consistency checks of the nominal model.
-pub fn checks(nominal: &Hypothesis, free: &[usize], any_thrust: bool) -> Vec<Check> {
-    let ncol = nominal
-        .rows
-        .first()
-        .and_then(|r| r.rows.first())
-        .map(|r| r.x.len())
-        .unwrap_or(0);
-    group_checks(&nominal.rows, &vec![0.0; ncol], free, any_thrust, false)
-}
-
-/// Leave-one-run-out predictive score of a hypothesis, per row: for each
-/// run, the chosen effects fitted on the others, then the held-out run's
-/// Σ [(r/σ)² + ln σ²] (−2 ln L of a Gaussian up to a constant, each
-/// hypothesis with its own noise levels, so that hypotheses whose rows
-/// differ, as an encoder delay's or a clip's do, can be compared).
-fn held_out_score(h: &Hypothesis, cands: &[Candidate]) -> f64 {
-    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
-    let normals = select::normals(&h.rows, &h.sigma, ncol);
-    let cols = select::columns(cands, &h.chosen);
-    let runs = h.rows.len();
-    let (mut total, mut n) = (0.0, 0usize);
-    for r in 0..runs {
-        let others: Vec<usize> = (0..runs).filter(|&x| x != r).collect();
-        let Some(fit) = select::fit(&normals, &cols, &others) else {
-            return f64::INFINITY;
-        };
-        let nr = &normals[r];
-        let mut chi2 = nr.c;
-        for (i, &ci) in cols.iter().enumerate() {
-            chi2 -= 2.0 * fit.beta[i] * nr.h[ci];
-            for (j, &cj) in cols.iter().enumerate() {
-                chi2 += fit.beta[i] * nr.g[(ci, cj)] * fit.beta[j];
-            }
-        }
-        let log_var: f64 = h.rows[r]
-            .rows
-            .iter()
-            .map(|row| {
-                h.sigma
-                    .get(&(row.group, row.t.1 < 0.0))
-                    .copied()
-                    .unwrap_or(1.0)
-                    .powi(2)
-                    .ln()
-            })
-            .sum();
-        total += chi2 + log_var;
-        n += h.rows[r].rows.len();
-    }
-    total / n.max(1) as f64
-}
 
 /// Options of a diagnosis.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
@@ -783,7 +343,12 @@ pub fn diagnose_folder(
             .map(|f| format!("\n  skipped {}", f.1))
             .collect::<String>()
     );
-    let mut id = identify(&runs, &params, &experiment.thrusters, &opt.thresholds);
+    let mut id = identify(&Inputs {
+        runs: &runs,
+        params: &params,
+        experiment: &experiment,
+        thresholds: &opt.thresholds,
+    });
     let refinement = if opt.output_error {
         refine::refine(&runs, &params, &experiment, &id.found)
     } else {
@@ -792,14 +357,14 @@ pub fn diagnose_folder(
     if let Some(r) = &refinement {
         r.apply(&mut id.found);
     }
-    let free = runs[0].1.free_joints().to_vec();
     let any_thrust = runs.iter().any(|(r, _)| r.thrust.iter().any(|f| *f != 0.0)) && !experiment.thrusters.is_empty();
-    let checks = checks(&id.nominal, &free, any_thrust);
+    let checks = id.nominal_checks.clone();
+    let _ = any_thrust;
 
     // Held out: for each run, the chosen effects' parameters refitted without it.
     let h = &id.hypothesis;
     let ncol: usize = id.candidates.iter().map(|c| c.columns()).sum();
-    let normals = select::normals(&h.rows, &h.sigma, ncol);
+    let normals = h.normals(ncol);
     let cols = select::columns(&id.candidates, &h.chosen);
     let all: Vec<usize> = (0..runs.len()).collect();
     let comparisons: Vec<anyhow::Result<augment::RunComparison>> = (0..runs.len())

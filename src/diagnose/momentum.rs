@@ -846,8 +846,23 @@ pub fn cm_velocity(model: &Model, ext: &ExternalModel, p: &BasePath) -> Option<V
     let zero = (0.0, 0.0, Vec2::zeros(), Vec2::zeros());
     let forced = propagate(model, ext, t, &q, &p.thrust, &theta_ref, zero, true);
     let hom = ext.homogeneous();
-    let unit = |l: f64, v: Vec2| propagate(model, &hom, t, &q, &p.thrust, &theta_ref, (0.0, l, Vec2::zeros(), v), false);
-    let (rl, rx, ry) = (unit(1.0, Vec2::zeros()), unit(0.0, Vec2::new(1.0, 0.0)), unit(0.0, Vec2::new(0.0, 1.0)));
+    let unit = |l: f64, v: Vec2| {
+        propagate(
+            model,
+            &hom,
+            t,
+            &q,
+            &p.thrust,
+            &theta_ref,
+            (0.0, l, Vec2::zeros(), v),
+            false,
+        )
+    };
+    let (rl, rx, ry) = (
+        unit(1.0, Vec2::zeros()),
+        unit(0.0, Vec2::new(1.0, 0.0)),
+        unit(0.0, Vec2::new(0.0, 1.0)),
+    );
     let offs = origin_offsets(model, &q);
     // Unknowns θ0, L0, r0x, r0y, v0x, v0y; the ratios are the model's (1).
     let nt = difference_noise(&p.pose[2]).max(1e-7);
@@ -857,7 +872,14 @@ pub fn cm_velocity(model: &Model, ext: &ExternalModel, p: &BasePath) -> Option<V
         if !p.pose[2][i].is_finite() {
             continue;
         }
-        xs.push(vec![1.0 / nt, rl.theta[i] / nt, 0.0, 0.0, rx.theta[i] / nt, ry.theta[i] / nt]);
+        xs.push(vec![
+            1.0 / nt,
+            rl.theta[i] / nt,
+            0.0,
+            0.0,
+            rx.theta[i] / nt,
+            ry.theta[i] / nt,
+        ]);
         ys.push((p.pose[2][i] - forced.theta[i]) / nt);
         brk.push(xs.len() == 1);
         for c in 0..2 {

@@ -28,6 +28,10 @@ pub struct SensorNoise {
     pub accel: [f64; 2],
     /// Per free joint: the encoder's resolution (rad).
     pub encoder_lsb: Vec<f64>,
+    /// Per free joint: the encoder reading's error (rad), quantisation
+    /// included: at least the resolution's uniform error, more when the
+    /// readings scatter about a local fit during the motion.
+    pub encoder: Vec<f64>,
     /// Per free joint: the current reading's scatter (A).
     pub current: Vec<f64>,
 }
@@ -60,6 +64,11 @@ impl SensorNoise {
             gyro: scatter(&s.gyro),
             accel: [scatter(&s.accel[0]), scatter(&s.accel[1])],
             encoder_lsb: s.q.iter().map(|v| resolution(v)).collect(),
+            encoder: s
+                .q
+                .iter()
+                .map(|v| (resolution(v) / 12f64.sqrt()).max(local_quadratic_noise(v)))
+                .collect(),
             current: s.current.iter().map(|v| scatter(v)).collect(),
         }
     }
@@ -87,7 +96,10 @@ impl SensorNoise {
         }
         for (k, v) in o.q.iter_mut().enumerate() {
             let lsb = self.encoder_lsb[k];
-            if lsb > 0.0 {
+            let sd = self.encoder[k];
+            if sd > lsb / 12f64.sqrt() * 1.05 {
+                add(v, sd, rng);
+            } else if lsb > 0.0 {
                 for x in v.iter_mut().filter(|x| x.is_finite()) {
                     *x += lsb * (rng.uniform() - 0.5);
                 }
@@ -97,5 +109,47 @@ impl SensorNoise {
         let st = crate::signal::Stencil::new(&o.t, crate::signal::Differencing::Exact);
         o.qd = o.q.iter().map(|v| st.apply(v)).collect();
         o
+    }
+}
+
+/// The scatter of a series about a local quadratic through each seven
+/// consecutive readings, at the middle one: median absolute residual, as
+/// a Gaussian σ (÷ 0.6745), corrected for the fit's leverage there (1/3).
+/// The median ignores the few lines where the motion itself is not
+/// quadratic over 60 ms (a drive switching).
+pub fn local_quadratic_noise(v: &[f64]) -> f64 {
+    // Residual at the middle of a least-squares quadratic through 7 equally
+    // spaced points: a fixed linear combination of them.
+    const W: [f64; 7] = [2.0, -3.0, -6.0, 14.0, -6.0, -3.0, 2.0];
+    let norm = 21.0;
+    let mut r: Vec<f64> = v
+        .windows(7)
+        .filter(|w| w.iter().all(|x| x.is_finite()))
+        .map(|w| (w.iter().zip(W).map(|(x, c)| x * c).sum::<f64>() / norm).abs())
+        .collect();
+    if r.len() < 10 {
+        return 0.0;
+    }
+    r.sort_by(|a, b| a.total_cmp(b));
+    let med = r[r.len() / 2];
+    med / 0.6745 / (1.0f64 - 1.0 / 3.0).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn encoder_noise_is_read_through_smooth_motion() {
+        // A quadratic motion is fitted exactly: no noise.
+        let v: Vec<f64> = (0..200)
+            .map(|i| 0.5 * (i as f64 * 0.01).powi(2) + 0.3 * i as f64 * 0.01)
+            .collect();
+        assert!(local_quadratic_noise(&v) < 1e-12);
+        // White noise on it is measured.
+        let mut g = Rng::new(4);
+        let w: Vec<f64> = v.iter().map(|x| x + 1e-3 * g.normal()).collect();
+        let n = local_quadratic_noise(&w);
+        assert!((n / 1e-3 - 1.0).abs() < 0.15, "{n}");
     }
 }

@@ -23,14 +23,45 @@ use crate::math::{Vec2, perp, rotate};
 use crate::model::{BodyPoint, MAX_BODIES, Model, Workspace};
 use crate::recording::COMMAND_LINE;
 
-/// Lines per window of the momentum and accelerometer rows (~0.2 s).
-pub const WINDOW: usize = 20;
-/// Lines of each ramp of the windows' test function (even: see the quadrature).
-pub const RAMP: usize = 4;
-/// Smoothing of the Coulomb regressor tanh(q̇/ε) (rad/s): wider than the
-/// simulator's 0.01 rad/s, so that the noise of the differenced rate at rest
-/// does not make it flip.
-pub const COULOMB_EPS: f64 = 0.02;
+/// How the rows are built: the window of the weak form, and how the
+/// Coulomb friction's sign is read at low speed. The diagnosis builds the
+/// rows in the default form and refits its effects in others, so that an
+/// estimate that depends on these choices is seen to.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RowForm {
+    /// Lines per window of the momentum and accelerometer rows (~0.2 s; even).
+    pub window: usize,
+    /// Lines of each ramp of the windows' test function (even: see the quadrature).
+    pub ramp: usize,
+    /// Half-width (lines) of the local straight-line fit of each encoder
+    /// that reads the joint's speed for the friction's sign: a five-point
+    /// difference of a quantised encoder is 0 or ±1 count per step at low
+    /// speed, a longer fit is not.
+    pub sign_half_window: usize,
+    /// Speed (rad/s) below which the Coulomb friction's sign is not known:
+    /// there the friction is anywhere within ±f (stiction, settling, and a
+    /// smoothing width that the conventions leave open), and the row says so
+    /// by its variance instead of by a guessed value.
+    pub band: f64,
+    /// Use the model's CM velocity for the drag (true), or one straight line
+    /// through the camera's CM per run (the approximate form).
+    pub model_cm_velocity: bool,
+}
+
+impl Default for RowForm {
+    fn default() -> Self {
+        RowForm {
+            window: 20,
+            ramp: 4,
+            sign_half_window: 6,
+            band: 0.06,
+            model_cm_velocity: true,
+        }
+    }
+}
+
+/// A step longer than this many times the median makes a window unusable.
+pub const STALL_FACTOR: f64 = 2.5;
 
 /// The row groups, each with its own noise level.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
@@ -85,6 +116,12 @@ pub struct Row {
     pub scale: f64,
     /// The row's window holds an imputed current (a momentum row only).
     pub imputed: bool,
+    /// Variance the row has beyond its group's noise, known in advance: a
+    /// censored (clipped) current's torque, uniform within its interval.
+    pub extra_var: f64,
+    /// Parts of the row known only to within ±β_col·w (uniform): the
+    /// Coulomb friction inside the low-speed band, (column, w).
+    pub unknown: Vec<(usize, f64)>,
 }
 
 /// All rows of one run.
@@ -121,6 +158,10 @@ pub struct RunSignals {
     /// clipped reading replaced by the drive's saturated current): the
     /// torque there is a model's guess, not a measurement.
     pub imputed: Vec<Vec<bool>>,
+    /// Per free joint and line, the half-width (A) of the interval a
+    /// censored current reading is known to lie in (0: a measurement);
+    /// `current` holds the interval's middle there.
+    pub censor: Vec<Vec<f64>>,
     /// The system CM's velocity (Table frame) per line as the model with
     /// the current estimates of the external forces implies it
     /// ([`super::momentum::cm_velocity`]); `None`: a straight line through
@@ -129,7 +170,7 @@ pub struct RunSignals {
 }
 
 /// Build the rows of one run for the candidate list.
-pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidate]) -> RunRows {
+pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidate], form: &RowForm) -> RunRows {
     let n = s.q.len();
     let nb = n + 1;
     let len = s.t.len();
@@ -249,7 +290,10 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
         // Puck drag with c = 1: F_p = −v_p at each puck.
         let mut g = model.zero_force();
         let mut ft = Vec2::zeros();
-        let vc = s.v_cm.as_ref().map_or(v_drift + vthr_pre[i], |v| v[i]);
+        let vc = match (&s.v_cm, form.model_cm_velocity) {
+            (Some(v), true) => v[i],
+            _ => v_drift + vthr_pre[i],
+        };
         for pk in &pucks {
             let v = vc + rotate(th, ws.velocity(model, pk));
             ft -= v;
@@ -285,14 +329,30 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
     // over even numbers of intervals: the ramps and the flat part each span
     // an even count, so the kinks of φ fall on nodes.
     let mut a = 0;
-    while a + WINDOW < len {
-        let b = a + WINDOW;
-        let valid = (a..=b).all(|i| ok[i]);
+    // The joints' speed for the friction's sign: a local straight line
+    // through each encoder, and where it is too slow to tell.
+    let slow: Vec<Vec<f64>> =
+        s.q.iter()
+            .map(|q| local_slope(&s.t, q, form.sign_half_window))
+            .collect();
+    let (window, ramp) = (form.window.max(4) & !1, form.ramp.max(2) & !1);
+    // A logger stall far beyond the cycle (samples2 has 15–60 ms ones) makes
+    // the quadrature and the five-point rates across it unreliable during
+    // fast motion: such windows are left out.
+    let median_dt = {
+        let mut d: Vec<f64> = s.t.windows(2).map(|w| w[1] - w[0]).filter(|x| *x > 0.0).collect();
+        d.sort_by(|a, b| a.total_cmp(b));
+        d.get(d.len() / 2).copied().unwrap_or(0.01)
+    };
+    while a + window < len {
+        let b = a + window;
+        let stalled = (a..b).any(|i| s.t[i + 1] - s.t[i] > STALL_FACTOR * median_dt);
+        let valid = !stalled && (a..=b).all(|i| ok[i]);
         // The drives switch on at line 101: the current jumps there and no
         // quadrature across the jump is right.
         let straddles = a < cmd && b >= cmd;
         if valid && !straddles {
-            let (up, down) = (a + RAMP, b - RAMP);
+            let (up, down) = (a + ramp, b - ramp);
             let t_up = s.t[up] - s.t[a];
             let t_down = s.t[b] - s.t[down];
             let phi_at = |i: usize| -> f64 {
@@ -339,13 +399,24 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
                 // (angular momentum stays near zero), so its scale is theirs.
                 let scale = abs_dphi_int(&|i| p_abs[i][m]) + phi_int(&|i| known(i).abs());
                 let mut x = vec![0.0; ncol];
+                let mut unknown = Vec::new();
                 for (ci, c) in cands.iter().enumerate() {
                     let col = offs[ci];
                     match c.kind {
                         // ∫φ(−q̇) = ∫φ'q: the encoder angle itself, no differencing.
                         Kind::JointViscous(k) if m == k + 1 => x[col] = dphi_int(&|i| s.q[k][i]),
+                        // −f sgn(q̇) where the speed is known to be clear of
+                        // zero; inside the band, anywhere within ±f.
                         Kind::JointCoulomb(k) if m == k + 1 => {
-                            x[col] = phi_int(&|i| -(s.qd[k][i] / COULOMB_EPS).tanh())
+                            let sgn = |i: usize| {
+                                let v = slow[k][i];
+                                if v.abs() > form.band { -v.signum() } else { 0.0 }
+                            };
+                            x[col] = phi_int(&sgn);
+                            let inside = phi_int(&|i| if slow[k][i].abs() > form.band { 0.0 } else { 1.0 });
+                            if inside > 0.0 {
+                                unknown.push((col, inside));
+                            }
                         }
                         Kind::TorqueConstant(k) if m == k + 1 => x[col] = phi_int(&|i| s.current[k][i]),
                         Kind::PuckDrag => x[col] = phi_int(&|i| q_drag[i][m]),
@@ -356,6 +427,13 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
                         _ => {}
                     }
                 }
+                // A censored current: its torque lies within ±k_τ h of the middle.
+                let extra_var = if m >= 1 {
+                    let h = phi_int(&|i| model.drives()[m - 1].torque_constant * s.censor[m - 1][i]);
+                    h * h / 3.0
+                } else {
+                    0.0
+                };
                 rows.push(Row {
                     imputed: m >= 1 && (a..=b).any(|i| s.imputed[m - 1][i]),
                     group: Group::Momentum(m),
@@ -363,6 +441,8 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
                     y,
                     x,
                     scale,
+                    extra_var,
+                    unknown,
                 });
             }
             // Accelerometer rows (Table frame): f = F/M + d/dt(T₀ρ̇_IMU), gravity cancels.
@@ -396,6 +476,8 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
                     x,
                     scale,
                     imputed: false,
+                    extra_var: 0.0,
+                    unknown: Vec::new(),
                 });
             }
         }
@@ -446,6 +528,8 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
                 x,
                 scale: 0.0,
                 imputed: false,
+                extra_var: 0.0,
+                unknown: Vec::new(),
             });
         }
     }
@@ -464,6 +548,8 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
             x,
             scale: gyro_int[i].abs(),
             imputed: false,
+            extra_var: 0.0,
+            unknown: Vec::new(),
         });
     }
     project_nuisance(&mut rows);
@@ -514,4 +600,29 @@ fn project_nuisance(rows: &mut [Row]) {
             }
         }
     }
+}
+
+/// The slope of a local straight line through `v` at each line (±`half`
+/// lines, unweighted, on the actual time stamps): a joint's speed read well
+/// below one encoder count per line. NaN where fewer than three finite
+/// values are near.
+pub fn local_slope(t: &[f64], v: &[f64], half: usize) -> Vec<f64> {
+    let n = v.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(half), (i + half + 1).min(n));
+            let pts: Vec<(f64, f64)> = (a..b).filter(|&k| v[k].is_finite()).map(|k| (t[k], v[k])).collect();
+            if pts.len() < 3 {
+                return f64::NAN;
+            }
+            let m = pts.len() as f64;
+            let mt = pts.iter().map(|p| p.0).sum::<f64>() / m;
+            let mv = pts.iter().map(|p| p.1).sum::<f64>() / m;
+            let stt: f64 = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
+            if stt <= 0.0 {
+                return f64::NAN;
+            }
+            pts.iter().map(|p| (p.0 - mt) * (p.1 - mv)).sum::<f64>() / stt
+        })
+        .collect()
 }

@@ -47,21 +47,40 @@ impl Default for Thresholds {
     }
 }
 
-/// Noise levels per key: the RMS of the residuals. (A median-based scale
-/// would ignore the heavy tails the rows have where the drives switch, and
-/// make every small misfit look significant.)
+/// A row's variance beyond its group's noise: the known part (a censored
+/// current) and the parts known only within ±β·w (the Coulomb friction in
+/// its low-speed band), uniform, with β from `hint`.
+pub fn row_extra_variance(row: &super::rows::Row, hint: &[f64]) -> f64 {
+    row.extra_var
+        + row
+            .unknown
+            .iter()
+            .map(|&(c, w)| {
+                let b = hint.get(c).copied().unwrap_or(0.0);
+                (b * w).powi(2) / 3.0
+            })
+            .sum::<f64>()
+}
+
+/// Noise levels per key: the RMS of the residuals, less each row's known
+/// extra variance. (A median-based scale would ignore the heavy tails the
+/// rows have where the drives switch, and make every small misfit look
+/// significant.)
 pub fn noise_levels(runs: &[RunRows], beta: &[f64]) -> BTreeMap<NoiseKey, f64> {
-    let mut res: BTreeMap<NoiseKey, Vec<f64>> = BTreeMap::new();
+    let mut res: BTreeMap<NoiseKey, (f64, f64, usize)> = BTreeMap::new();
     for r in runs {
         for row in &r.rows {
             let e = row.y - row.x.iter().zip(beta).map(|(a, b)| a * b).sum::<f64>();
-            res.entry((row.group, row.t.1 < 0.0)).or_default().push(e);
+            let a = res.entry((row.group, row.t.1 < 0.0)).or_default();
+            a.0 += e * e;
+            a.1 += row_extra_variance(row, beta);
+            a.2 += 1;
         }
     }
     res.into_iter()
-        .map(|(k, v)| {
-            let rms = (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
-            (k, rms.max(1e-300))
+        .map(|(k, (ss, extra, n))| {
+            let v = ((ss - extra) / n as f64).max(0.1 * ss / n as f64);
+            (k, v.sqrt().max(1e-300))
         })
         .collect()
 }
@@ -70,24 +89,24 @@ pub fn noise_levels(runs: &[RunRows], beta: &[f64]) -> BTreeMap<NoiseKey, f64> {
 /// the rows of key k under `beta`: −2 ln L per row of a Gaussian model
 /// whose levels are estimated, up to a constant.
 pub fn log_variance_per_row(runs: &[RunRows], beta: &[f64]) -> f64 {
-    let mut acc: BTreeMap<NoiseKey, (f64, usize)> = BTreeMap::new();
+    let lv = noise_levels(runs, beta);
+    let mut n_by: BTreeMap<NoiseKey, usize> = BTreeMap::new();
     for r in runs {
         for row in &r.rows {
-            let e = row.y - row.x.iter().zip(beta).map(|(a, b)| a * b).sum::<f64>();
-            let a = acc.entry((row.group, row.t.1 < 0.0)).or_default();
-            a.0 += e * e;
-            a.1 += 1;
+            *n_by.entry((row.group, row.t.1 < 0.0)).or_default() += 1;
         }
     }
-    let n: usize = acc.values().map(|a| a.1).sum();
-    acc.values()
-        .map(|(ss, k)| *k as f64 * (ss / *k as f64).max(1e-300).ln())
+    let n: usize = n_by.values().sum();
+    n_by.iter()
+        .map(|(k, c)| *c as f64 * lv.get(k).copied().unwrap_or(1.0).powi(2).max(1e-300).ln())
         .sum::<f64>()
         / n.max(1) as f64
 }
 
-/// Sufficient statistics per run with the given noise levels.
-pub fn normals(runs: &[RunRows], sigma: &BTreeMap<NoiseKey, f64>, ncol: usize) -> Vec<Normal> {
+/// Sufficient statistics per run with the given noise levels; each row is
+/// weighted by 1/(σ² + its extra variance), the extra variance of the
+/// Coulomb band taken at the parameters `hint` (zeros: none).
+pub fn normals(runs: &[RunRows], sigma: &BTreeMap<NoiseKey, f64>, ncol: usize, hint: &[f64]) -> Vec<Normal> {
     runs.iter()
         .map(|r| {
             let mut g = DMatrix::zeros(ncol, ncol);
@@ -95,7 +114,7 @@ pub fn normals(runs: &[RunRows], sigma: &BTreeMap<NoiseKey, f64>, ncol: usize) -
             let mut c = 0.0;
             for row in &r.rows {
                 let s = sigma.get(&(row.group, row.t.1 < 0.0)).copied().unwrap_or(1.0);
-                let w = 1.0 / (s * s);
+                let w = 1.0 / (s * s + row_extra_variance(row, hint));
                 let x = DVector::from_column_slice(&row.x);
                 g += w * &x * x.transpose();
                 h += w * row.y * &x;

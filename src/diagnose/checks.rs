@@ -1,0 +1,242 @@
+//! The physics checks, in absolute terms: every row group's residual
+//! against the noise its sensors put into it ([`super::noise`]), before the
+//! maneuver and during it, separately. A check that compared the residual
+//! in motion with the residual at rest would pass an effect that acts all
+//! the time (a tether, a tilt, a wrong thrust), because it is present in
+//! both; against the sensors' noise it cannot hide.
+
+use super::noise::SensorNoise;
+use super::rows::{Group, RunRows, RunSignals};
+use super::select::{NoiseKey, row_extra_variance};
+use crate::rng::Rng;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// A physics check of one row group.
+#[derive(Debug, Clone, Serialize)]
+pub struct Check {
+    /// What is checked.
+    pub what: String,
+    /// Residual RMS of the rows during and after the maneuver.
+    pub moving: f64,
+    /// Residual RMS of the rows before it.
+    pub rest: f64,
+    /// The noise the sensors put into the rows during and after the maneuver.
+    pub noise_moving: f64,
+    /// The noise the sensors put into the rows before it.
+    pub noise_rest: f64,
+    /// The least level the noise is taken as: a relative precision of the
+    /// balance's terms (matters only for recordings without sensor noise).
+    pub floor: f64,
+    /// The larger of moving/noise and rest/noise.
+    pub ratio: f64,
+    /// The ratio above which the check fails.
+    pub limit: f64,
+    /// Whether it holds.
+    pub pass: bool,
+    /// Unit.
+    pub unit: String,
+    /// The verdict in words.
+    pub verdict: String,
+}
+
+/// Residual over predicted noise above which a check fails. The noise is
+/// predicted, not fitted, so a right model scatters about 1: on the clean
+/// runs of spacearm's simulator and of the two independent ones the largest
+/// ratios are in BENCHMARKS.md; the limit leaves room for the rows' heavy
+/// tails where the drives switch.
+pub const ADEQUACY_LIMIT: f64 = 1.6;
+
+/// Relative precision of a balance's terms below which a residual is not
+/// told from quadrature and differencing error (recordings without sensor
+/// noise): on the independent simulator's noise-free runs the residuals in
+/// motion are 2e-5 (momentum), 4e-4 (accelerometer) and 5e-5 (attitude) of
+/// the terms' size, against 0 at rest.
+pub fn relative_floor(g: Group) -> f64 {
+    match g {
+        Group::Momentum(_) | Group::Attitude => 2e-4,
+        Group::Accel(_) => 1e-3,
+        Group::Vision(_) => 0.0,
+    }
+}
+
+/// Replicas of the sensor noise drawn to predict each row's noise.
+pub const NOISE_REPLICAS: usize = 3;
+
+/// The noise the sensors put into each row group (RMS per key): the rows
+/// rebuilt from the signals with fresh noise of each channel's measured
+/// level, minus the rows themselves. `build` turns signals into rows.
+pub fn predicted_noise(
+    signals: &[RunSignals],
+    noise: &[SensorNoise],
+    build: &(dyn Fn(usize, &RunSignals) -> RunRows + Sync),
+    base: &[RunRows],
+    seed: u64,
+) -> BTreeMap<NoiseKey, f64> {
+    use rayon::prelude::*;
+    let per_run: Vec<BTreeMap<NoiseKey, (f64, usize)>> = (0..signals.len())
+        .into_par_iter()
+        .map(|r| {
+            let mut acc: BTreeMap<NoiseKey, (f64, usize)> = BTreeMap::new();
+            let mut rng = Rng::derive(seed, r as u64);
+            for _ in 0..NOISE_REPLICAS {
+                let s = noise[r].perturb(&signals[r], &mut rng);
+                let rows = build(r, &s);
+                // Rows line up one for one unless a perturbed value crosses a
+                // validity edge; match them by group and time.
+                let mut by: BTreeMap<(Group, u64, u64), f64> = BTreeMap::new();
+                for row in &base[r].rows {
+                    by.insert((row.group, row.t.0.to_bits(), row.t.1.to_bits()), row.y);
+                }
+                for row in &rows.rows {
+                    if let Some(y0) = by.get(&(row.group, row.t.0.to_bits(), row.t.1.to_bits())) {
+                        let a = acc.entry((row.group, row.t.1 < 0.0)).or_default();
+                        a.0 += (row.y - y0).powi(2);
+                        a.1 += 1;
+                    }
+                }
+            }
+            acc
+        })
+        .collect();
+    let mut total: BTreeMap<NoiseKey, (f64, usize)> = BTreeMap::new();
+    for m in per_run {
+        for (k, (s, n)) in m {
+            let a = total.entry(k).or_default();
+            a.0 += s;
+            a.1 += n;
+        }
+    }
+    total
+        .into_iter()
+        .map(|(k, (s, n))| (k, (s / n.max(1) as f64).sqrt()))
+        .collect()
+}
+
+/// Conservation and consistency checks of the rows under parameters
+/// `beta` (zero: the nominal model), against the predicted noise.
+/// `after`: the checks with the effects fitted.
+pub fn group_checks(
+    runs: &[RunRows],
+    beta: &[f64],
+    noise: &BTreeMap<NoiseKey, f64>,
+    free: &[usize],
+    any_thrust: bool,
+    after: bool,
+) -> Vec<Check> {
+    #[derive(Default)]
+    struct Acc {
+        moving: Vec<f64>,
+        rest: Vec<f64>,
+        extra_moving: f64,
+        extra_rest: f64,
+        scale: Vec<f64>,
+    }
+    let mut groups: BTreeMap<Group, Acc> = BTreeMap::new();
+    let debug = std::env::var_os("SPACEARM_DEBUG_CHECKS").is_some();
+    for r in runs {
+        for row in &r.rows {
+            let e = row.y - row.x.iter().zip(beta).map(|(a, b)| a * b).sum::<f64>();
+            let extra = row_extra_variance(row, beta);
+            if debug && after {
+                let nn = noise.get(&(row.group, row.t.1 < 0.0)).copied().unwrap_or(1.0);
+                if (e / nn).abs() > 5.0 {
+                    eprintln!(
+                        "outlier {} {:?} t {:.3}..{:.3} e/noise {:.1} extra {:.2e}",
+                        r.run,
+                        row.group,
+                        row.t.0,
+                        row.t.1,
+                        e / nn,
+                        extra.sqrt() / nn
+                    );
+                }
+            }
+            let g = groups.entry(row.group).or_default();
+            if row.t.1 < 0.0 {
+                g.rest.push(e);
+                g.extra_rest += extra;
+            } else {
+                g.moving.push(e);
+                g.extra_moving += extra;
+                g.scale.push(row.scale);
+            }
+        }
+    }
+    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
+    let mut out = Vec::new();
+    for (g, acc) in groups {
+        if acc.rest.len() < 3 || acc.moving.len() < 3 {
+            continue;
+        }
+        let floor = relative_floor(g) * rms(&acc.scale);
+        let n_m = noise.get(&(g, false)).copied().unwrap_or(0.0);
+        let n_r = noise.get(&(g, true)).copied().unwrap_or(0.0);
+        // The rows' own unknown parts (a censored current, friction in its
+        // band) are noise too.
+        let n_m = (n_m * n_m + acc.extra_moving / acc.moving.len() as f64)
+            .sqrt()
+            .max(floor)
+            .max(1e-300);
+        let n_r = (n_r * n_r + acc.extra_rest / acc.rest.len() as f64).sqrt().max(1e-300);
+        let (m, r) = (rms(&acc.moving), rms(&acc.rest));
+        if std::env::var_os("SPACEARM_DEBUG_CHECKS").is_some() {
+            let mut v: Vec<f64> = acc.moving.iter().map(|e| (e / n_m).abs()).collect();
+            v.sort_by(|a, b| a.total_cmp(b));
+            let q = |p: f64| v[((v.len() - 1) as f64 * p) as usize];
+            eprintln!(
+                "{:?} moving n={} q50={:.2} q90={:.2} q99={:.2} max={:.2} rms={:.2}",
+                g,
+                v.len(),
+                q(0.5),
+                q(0.9),
+                q(0.99),
+                q(1.0),
+                m / n_m
+            );
+        }
+        let ratio = (m / n_m).max(r / n_r);
+        let limit = ADEQUACY_LIMIT;
+        let bad = ratio > limit;
+        let always = r / n_r > limit;
+        let mut verdict: String = match g {
+            Group::Momentum(0) if bad => format!(
+                "the angular momentum about the CM is not conserved{}: an external torque acts (drag, a thruster, a tether), or the base's inertia or rate is off; joint friction cannot do this",
+                if any_thrust { " beyond the thrusters" } else { "" }
+            ),
+            Group::Momentum(0) => "the angular momentum about the CM is conserved within the noise".into(),
+            Group::Momentum(_) if bad => "the joint's momentum balance fails: a torque on the joint is missing or misread (friction, torque constant, current readings) or a link inertia is off".into(),
+            Group::Momentum(_) => "the joint's momentum balance holds within the noise".into(),
+            Group::Accel(_) if bad => "the accelerometer sees a force on the CM that the model lacks (drag, a thrust error), or the IMU is not where the parameters put it, or it reads wrong".into(),
+            Group::Accel(_) => "the accelerometer agrees with the model's forces on the CM".into(),
+            Group::Vision(_) if bad => "the CM seen by the camera does not move as the model's forces say: an external force acts (drag, a tilted table, a tether, a thrust error)".into(),
+            Group::Vision(_) => "the CM seen by the camera moves as the model's forces say".into(),
+            Group::Attitude if bad => "the camera's attitude and the integrated gyro drift apart: a gyro bias, or a gyro that reads wrong".into(),
+            Group::Attitude => "the camera's attitude and the integrated gyro agree".into(),
+        };
+        if bad && always {
+            verdict.push_str(" (already before the maneuver: it acts all the time)");
+        }
+        if after {
+            verdict = if bad {
+                format!("still fails with the effects fitted: {verdict}")
+            } else {
+                "holds with the effects fitted".into()
+            };
+        }
+        out.push(Check {
+            what: g.name(free),
+            moving: m,
+            rest: r,
+            noise_moving: n_m,
+            noise_rest: n_r,
+            floor,
+            ratio,
+            limit,
+            pass: !bad,
+            unit: g.unit().into(),
+            verdict,
+        });
+    }
+    out
+}

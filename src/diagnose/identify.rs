@@ -1,0 +1,551 @@
+//! From rows to named effects: the selection, the evidence, and the gate.
+//!
+//! 1. **Selection** (as before): forward selection by the drop in χ² over an
+//!    information criterion, physical signs, formal significance and
+//!    leave-one-run-out prediction, with the noise levels re-estimated from
+//!    the residuals; the encoder delay and the clip as whole alternatives.
+//!    The drag's regressors use the CM velocity that the model with the
+//!    current estimates of the external forces implies, so the selection is
+//!    repeated until those estimates settle.
+//! 2. **Evidence** ([`super::evidence`]): each chosen effect's uncertainty
+//!    from a jackknife over runs as well as from the fit, a model-form floor
+//!    from refits under other forms of the rows, the exact output-error
+//!    refit of the external effects, and the held-out runs' positions.
+//! 3. **The gate**: an effect is named only if it is significant with the
+//!    honest uncertainty, exceeds its model-form floor, survives the exact
+//!    refit of its companions and improves the held-out runs' positions.
+//!    Otherwise it is reported as ambiguous, with the alternatives.
+//! 4. **Adequacy** ([`super::checks`]): with the named effects every physics
+//!    check is back at its sensors' noise, or nothing is named and the
+//!    mismatch is reported as outside the vocabulary.
+
+use super::candidates::{Candidate, Kind, linear_candidates};
+use super::checks::{Check, group_checks, predicted_noise};
+use super::evidence::{self, Evidence, Gate};
+use super::momentum::{BasePath, ExternalModel};
+use super::noise::SensorNoise;
+use super::rows::{self, RowForm, RunRows, RunSignals};
+use super::select::{self, Fit, NoiseKey, Thresholds};
+use super::{Clip, MAX_DELAY, adc_step, detect_clip, parameter_names, signals, term_name};
+use crate::effects::Effect;
+use crate::model::Model;
+use crate::recording::{COMMAND_LINE, Recording};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// One hypothesis about the non-linear effects, with its fit.
+#[derive(Debug, Clone)]
+pub struct Hypothesis {
+    /// Encoder delay undone (lines).
+    pub delay: usize,
+    /// Clip undone.
+    pub clip: Option<Clip>,
+    /// Rows of each run.
+    pub rows: Vec<RunRows>,
+    /// Chosen linear candidates.
+    pub chosen: Vec<usize>,
+    /// The final fit.
+    pub fit: Fit,
+    /// Noise levels.
+    pub sigma: BTreeMap<NoiseKey, f64>,
+    /// Selection log.
+    pub log: Vec<select::Step>,
+    /// Σ over noise keys of n ln σ² per row, σ the RMS residual of the fit:
+    /// −2 ln L per row up to a constant, for comparing hypotheses whose
+    /// noise levels differ (a misread delay inflates every moving level).
+    pub log_var_per_row: f64,
+    /// Every column's estimate (zero where not chosen).
+    pub beta_full: Vec<f64>,
+}
+
+impl Hypothesis {
+    /// The normals of the rows with this hypothesis's noise levels.
+    pub fn normals(&self, ncol: usize) -> Vec<select::Normal> {
+        select::normals(&self.rows, &self.sigma, ncol, &self.beta_full)
+    }
+}
+
+fn full_beta(ncol: usize, cols: &[usize], beta: &[f64]) -> Vec<f64> {
+    let mut b = vec![0.0; ncol];
+    for (i, &c) in cols.iter().enumerate() {
+        b[c] = beta[i];
+    }
+    b
+}
+
+/// Run the linear selection with noise re-estimation, from two starting
+/// noise levels, and keep the likelier outcome (fewer parameters when
+/// equal, by the information criterion).
+///
+/// The selection and the noise levels feed each other: an effect left in
+/// the residual inflates its group's level and hides itself, and a wrong
+/// early choice can make itself look right by inflating the levels where
+/// it misfits. So it starts once from the levels the data show with every
+/// candidate fitted (strong simultaneous effects cannot hide each other)
+/// and once from the nominal model's levels (where near-degenerate
+/// combinations of candidates, such as torque constants and inertias
+/// scaled together, cannot set the scale).
+pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds) -> Hypothesis {
+    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
+    let all: Vec<usize> = (0..rows.len()).collect();
+    let zero = vec![0.0; ncol];
+    let nominal_sigma = select::noise_levels(&rows, &zero);
+    let mut full_sigma = nominal_sigma.clone();
+    let mut hint = zero.clone();
+    let every: Vec<usize> = (0..ncol).collect();
+    for _ in 0..2 {
+        let normals = select::normals(&rows, &full_sigma, ncol, &hint);
+        if let Some(f) = select::fit(&normals, &every, &all) {
+            full_sigma = select::noise_levels(&rows, &f.beta);
+            hint = f.beta.clone();
+        }
+    }
+    let n_rows: usize = rows.iter().map(|r| r.rows.len()).sum();
+    let score = |h: &Hypothesis| h.log_var_per_row * n_rows as f64 + h.fit.beta.len() as f64 * (n_rows as f64).ln();
+    let a = select_from(cands, &rows, th, full_sigma, hint);
+    let b = select_from(cands, &rows, th, nominal_sigma, zero);
+    let mut best = if score(&b) < score(&a) { b } else { a };
+    best.rows = rows;
+    best
+}
+
+fn select_from(
+    cands: &[Candidate],
+    rows: &[RunRows],
+    th: &Thresholds,
+    mut sigma: BTreeMap<NoiseKey, f64>,
+    mut hint: Vec<f64>,
+) -> Hypothesis {
+    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
+    let all: Vec<usize> = (0..rows.len()).collect();
+    let mut chosen: Vec<usize> = Vec::new();
+    let mut log = Vec::new();
+    for _ in 0..8 {
+        let normals = select::normals(rows, &sigma, ncol, &hint);
+        let (c, l) = select::forward(cands, &normals, th);
+        let cols = select::columns(cands, &c);
+        let f = select::fit(&normals, &cols, &all).expect("fit");
+        let beta_full = full_beta(ncol, &cols, &f.beta);
+        let new_sigma = select::noise_levels(rows, &beta_full);
+        let stable = c == chosen;
+        chosen = c;
+        log = l;
+        sigma = new_sigma;
+        hint = beta_full;
+        if stable {
+            break;
+        }
+    }
+    let normals = select::normals(rows, &sigma, ncol, &hint);
+    let cols = select::columns(cands, &chosen);
+    let fit = select::fit(&normals, &cols, &all).expect("fit");
+    let beta_full = full_beta(ncol, &cols, &fit.beta);
+    let log_var_per_row = select::log_variance_per_row(rows, &beta_full);
+    Hypothesis {
+        delay: 0,
+        clip: None,
+        rows: Vec::new(),
+        chosen,
+        fit,
+        sigma,
+        log,
+        log_var_per_row,
+        beta_full,
+    }
+}
+
+/// Leave-one-run-out predictive score of a hypothesis, per row: for each
+/// run, the chosen effects fitted on the others, then the held-out run's
+/// Σ [(r/σ)² + ln σ²] (−2 ln L of a Gaussian up to a constant, each
+/// hypothesis with its own noise levels, so that hypotheses whose rows
+/// differ, as an encoder delay's or a clip's do, can be compared).
+pub(crate) fn held_out_score(h: &Hypothesis, cands: &[Candidate]) -> f64 {
+    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
+    let normals = h.normals(ncol);
+    let cols = select::columns(cands, &h.chosen);
+    let runs = h.rows.len();
+    let (mut total, mut n) = (0.0, 0usize);
+    for r in 0..runs {
+        let others: Vec<usize> = (0..runs).filter(|&x| x != r).collect();
+        let Some(fit) = select::fit(&normals, &cols, &others) else {
+            return f64::INFINITY;
+        };
+        let nr = &normals[r];
+        let mut chi2 = nr.c;
+        for (i, &ci) in cols.iter().enumerate() {
+            chi2 -= 2.0 * fit.beta[i] * nr.h[ci];
+            for (j, &cj) in cols.iter().enumerate() {
+                chi2 += fit.beta[i] * nr.g[(ci, cj)] * fit.beta[j];
+            }
+        }
+        let log_var: f64 = h.rows[r]
+            .rows
+            .iter()
+            .map(|row| {
+                let s = h.sigma.get(&(row.group, row.t.1 < 0.0)).copied().unwrap_or(1.0);
+                (s * s + select::row_extra_variance(row, &h.beta_full)).max(1e-300).ln()
+            })
+            .sum();
+        total += chi2 + log_var;
+        n += h.rows[r].rows.len();
+    }
+    total / n.max(1) as f64
+}
+
+/// A named effect with its estimate.
+#[derive(Debug, Clone, Serialize)]
+pub struct Found {
+    /// The effect in the vocabulary.
+    pub effect: Effect,
+    /// One-sigma uncertainties, by parameter name: the honest ones
+    /// (jackknife over runs or fit, whichever is larger, and the model-form
+    /// floor, in quadrature).
+    pub uncertainty: BTreeMap<String, f64>,
+    /// Significance with that uncertainty (σ); NaN for the whole
+    /// alternatives (delay, clip), which are chosen by likelihood.
+    pub z: f64,
+    /// Drop in χ² when it entered.
+    pub delta_chi2: f64,
+    /// Held-out χ² before and after it entered.
+    pub cv: (f64, f64),
+    /// Description.
+    pub label: String,
+    /// The evidence behind it.
+    pub evidence: Evidence,
+}
+
+/// An effect the selection chose but the gate did not name.
+#[derive(Debug, Clone, Serialize)]
+pub struct Ambiguous {
+    /// The effect as fitted.
+    pub found: Found,
+    /// Why it is not named.
+    pub reasons: Vec<String>,
+    /// What else could explain the same residual.
+    pub alternatives: Vec<String>,
+}
+
+/// The result of the identification.
+#[derive(Debug, Clone)]
+pub struct Identification {
+    /// The effects named (empty when they leave a physics check failing).
+    pub found: Vec<Found>,
+    /// Effects the selection chose that the gate did not name.
+    pub ambiguous: Vec<Ambiguous>,
+    /// Effects the gate named that leave a physics check failing: the
+    /// mismatch is not (only) of the vocabulary, so they are not named.
+    pub unconfirmed: Vec<Found>,
+    /// The physics checks on the residual with the named effects.
+    pub adequacy: Vec<Check>,
+    /// The physics checks of the nominal model.
+    pub nominal_checks: Vec<Check>,
+    /// The chosen hypothesis (its fit is the named effects').
+    pub hypothesis: Hypothesis,
+    /// The candidates.
+    pub candidates: Vec<Candidate>,
+    /// The nominal hypothesis (no effect) for comparisons.
+    pub nominal: Hypothesis,
+    /// Correlations between the named effects' parameters.
+    pub correlation: Vec<Vec<f64>>,
+    /// Names of the correlated parameters.
+    pub parameter_names: Vec<String>,
+    /// The floors the report states: below these, an effect is not told
+    /// from the model-form error of these maneuvers.
+    pub floors: Vec<String>,
+    /// The sensors' noise per run.
+    pub sensor_noise: Vec<SensorNoise>,
+    /// The predicted noise of each row group.
+    pub row_noise: BTreeMap<NoiseKey, f64>,
+    /// The external model the drag regressors were built with.
+    pub external: ExternalModel,
+    /// The rows' signals per run (for the characterisation of a mismatch).
+    pub signals: Vec<RunSignals>,
+}
+
+impl Identification {
+    /// Every effect fitted: the named ones, or the unconfirmed ones when the
+    /// fit leaves a physics check failing.
+    pub fn fitted(&self) -> impl Iterator<Item = &Found> {
+        self.found.iter().chain(self.unconfirmed.iter())
+    }
+
+    /// The physics checks that still fail with the effects fitted.
+    pub fn failing(&self) -> Vec<&Check> {
+        self.adequacy.iter().filter(|c| !c.pass).collect()
+    }
+}
+
+/// The external model the linear candidates' estimates imply.
+fn external_of(cands: &[Candidate], chosen: &[usize], beta: &[f64], thrusters: &[u32]) -> ExternalModel {
+    let mut e = ExternalModel {
+        thrusters: thrusters.to_vec(),
+        ..Default::default()
+    };
+    let cols = select::columns(cands, chosen);
+    let mut pos = 0;
+    for &ci in chosen {
+        let c = &cands[ci];
+        match c.kind {
+            Kind::PuckDrag => e.drag = beta[pos].max(0.0),
+            Kind::TableTilt => e.tilt = crate::math::Vec2::new(beta[pos], beta[pos + 1]),
+            _ => {}
+        }
+        pos += c.columns();
+    }
+    let _ = cols;
+    e
+}
+
+/// Everything the identification reads from the runs.
+pub struct Inputs<'a> {
+    /// Runs with their models.
+    pub runs: &'a [(Recording, Model)],
+    /// The vehicle.
+    pub params: &'a crate::params::Params,
+    /// The experiment.
+    pub experiment: &'a crate::recording::Experiment,
+    /// Thresholds.
+    pub thresholds: &'a Thresholds,
+}
+
+/// Identify the effects in a set of runs.
+pub fn identify(inp: &Inputs) -> Identification {
+    use rayon::prelude::*;
+    let (runs, params, th) = (inp.runs, inp.params, inp.thresholds);
+    let thrusters = &inp.experiment.thrusters;
+    let model0 = &runs[0].1;
+    let link_inertia: Vec<f64> = params.file.links.iter().map(|l| l.inertia).collect();
+    let cands = linear_candidates(model0, &link_inertia);
+    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
+    let paths: Vec<BasePath> = runs
+        .iter()
+        .map(|(r, m)| BasePath::from_recording(m, r, !thrusters.is_empty()))
+        .collect();
+    let recs: Vec<&Recording> = runs.iter().map(|r| &r.0).collect();
+    let clip = detect_clip(model0, &recs);
+    let mut ext = ExternalModel {
+        thrusters: thrusters.clone(),
+        ..Default::default()
+    };
+    let sig_with = |delay: usize, clip: Option<Clip>, v_cm: &[Option<Vec<crate::math::Vec2>>]| -> Vec<RunSignals> {
+        runs.par_iter()
+            .enumerate()
+            .map(|(k, (rec, m))| {
+                let mut s = signals(m, rec, delay, clip);
+                s.v_cm = v_cm[k].as_ref().map(|v| v[..s.t.len()].to_vec());
+                s
+            })
+            .collect()
+    };
+    let build_rows = |sigs: &[RunSignals], form: &RowForm| -> Vec<RunRows> {
+        sigs.par_iter()
+            .zip(runs.par_iter())
+            .map(|(s, (_, m))| rows::build(m, thrusters, s, &cands, form))
+            .collect()
+    };
+    let form = RowForm::default();
+    let mut best;
+    let mut base;
+    let mut alternative_cv = (f64::NAN, f64::NAN);
+    let mut v_cm: Vec<Option<Vec<crate::math::Vec2>>>;
+    let mut rounds = 0;
+    loop {
+        v_cm = runs
+            .par_iter()
+            .zip(paths.par_iter())
+            .map(|((_, m), p)| super::momentum::cm_velocity(m, &ext, p))
+            .collect();
+        base = select_linear(&cands, build_rows(&sig_with(0, None, &v_cm), &form), th);
+        best = base.clone();
+        let n_rows: usize = base.rows.iter().map(|r| r.rows.len()).sum();
+        let mut alternatives: Vec<(usize, Option<Clip>)> = (1..=MAX_DELAY).map(|d| (d, None)).collect();
+        if clip.is_some() {
+            alternatives.push((0, clip));
+        }
+        let mut best_cv = held_out_score(&best, &cands);
+        for (d, c) in alternatives {
+            let mut h = select_linear(&cands, build_rows(&sig_with(d, c, &v_cm), &form), th);
+            h.delay = d;
+            h.clip = c;
+            let gain = (best.log_var_per_row - h.log_var_per_row) * n_rows as f64;
+            let cv = held_out_score(&h, &cands);
+            if gain > th.min_delta_chi2 * 2.0 && cv < best_cv {
+                alternative_cv = (best_cv * n_rows as f64, cv * n_rows as f64);
+                best = h;
+                best_cv = cv;
+            }
+        }
+        let new_ext = external_of(&cands, &best.chosen, &best.fit.beta, thrusters);
+        rounds += 1;
+        let settled = (new_ext.drag - ext.drag).abs() <= 0.01 * new_ext.drag.max(0.05)
+            && (new_ext.tilt - ext.tilt).norm() <= 0.01 * new_ext.tilt.norm().max(1e-3);
+        ext = new_ext;
+        if settled || rounds >= 3 {
+            break;
+        }
+    }
+    let sigs = sig_with(best.delay, best.clip, &v_cm);
+
+    // ---------------------------------------------------------------- evidence and the gate
+    let build_ref = |s: &[RunSignals], f: &RowForm| build_rows(s, f);
+    let sig_ref = |d, c, v: &[Option<Vec<crate::math::Vec2>>]| sig_with(d, c, v);
+    let make_ctx = |h: &Hypothesis| -> Gate {
+        let ctx = evidence::Context {
+            runs,
+            params,
+            experiment: inp.experiment,
+            cands: &cands,
+            paths: &paths,
+            thrusters,
+            hypothesis: h,
+            signals: &sigs,
+            build: &build_ref,
+            sig_with: &sig_ref,
+            v_cm: &v_cm,
+            thresholds: th,
+        };
+        evidence::gate(&ctx)
+    };
+    let gate = make_ctx(&best);
+    // The named set refitted alone, and its evidence again.
+    let named: Vec<usize> = best.chosen.iter().copied().filter(|c| gate.named.contains(c)).collect();
+    let normals = best.normals(ncol);
+    let all: Vec<usize> = (0..runs.len()).collect();
+    let cols = select::columns(&cands, &named);
+    let fit = select::fit(&normals, &cols, &all).expect("fit");
+    best.beta_full = full_beta(ncol, &cols, &fit.beta);
+    best.fit = fit;
+    best.chosen = named;
+    let ev = if best.chosen.is_empty() {
+        BTreeMap::new()
+    } else {
+        let mut g = make_ctx(&best);
+        // Keep the first pass's position and exact-refit evidence where the
+        // refit has none (they are about the same effects).
+        for (k, e) in g.evidence.iter_mut() {
+            if let Some(old) = gate.evidence.get(k) {
+                if e.position.is_none() {
+                    e.position = old.position.clone();
+                }
+                if e.exact.is_none() {
+                    e.exact = old.exact.clone();
+                    e.survives_exact = old.survives_exact;
+                }
+            }
+        }
+        g.evidence
+    };
+    let mut found = Vec::new();
+    let mut names = Vec::new();
+    let mut pos = 0;
+    for &ci in &best.chosen {
+        let c = &cands[ci];
+        let k = c.columns();
+        let beta: Vec<f64> = (pos..pos + k).map(|i| best.fit.beta[i]).collect();
+        let effect = c.effect(&beta, params.file.imu.at);
+        let e = ev.get(&ci).cloned().unwrap_or_default();
+        let mut unc = BTreeMap::new();
+        for (name, s) in parameter_names(&effect).into_iter().zip(&e.sigma_honest) {
+            let s = if name == "bias" { s.to_degrees() } else { *s };
+            unc.insert(name.clone(), s);
+            names.push(format!("{}.{name}", term_name(&effect)));
+        }
+        let step = best.log.iter().find(|s| s.candidate == ci);
+        found.push(Found {
+            effect,
+            uncertainty: unc,
+            z: e.z_honest,
+            delta_chi2: step.map(|s| s.delta_chi2).unwrap_or(f64::NAN),
+            cv: step.map(|s| s.cv).unwrap_or((f64::NAN, f64::NAN)),
+            label: c.label.clone(),
+            evidence: e,
+        });
+        pos += k;
+    }
+    let n_rows: usize = best.rows.iter().map(|r| r.rows.len()).sum();
+    if best.delay > 0 {
+        found.push(Found {
+            effect: Effect::EncoderDelay {
+                samples: best.delay as u32,
+            },
+            // A whole number of lines chosen by likelihood: no standard error.
+            uncertainty: BTreeMap::new(),
+            z: f64::NAN,
+            delta_chi2: ((base.log_var_per_row - best.log_var_per_row) * n_rows as f64).max(0.0),
+            cv: alternative_cv,
+            label: "encoder delay".into(),
+            evidence: Evidence::default(),
+        });
+    }
+    if let Some(c) = best.clip {
+        found.push(Found {
+            effect: Effect::CurrentClip { i_max: c.i_max },
+            uncertainty: BTreeMap::from([(
+                "i_max".into(),
+                (c.i_max - c.threshold).max(0.5 * adc_step(&runs[0].0.current[model0.free_joints()[0] - 1])) / 3.0,
+            )]),
+            z: f64::NAN,
+            delta_chi2: f64::NAN,
+            cv: alternative_cv,
+            label: "clipped current readings".into(),
+            evidence: Evidence::default(),
+        });
+    }
+    let ambiguous: Vec<Ambiguous> = gate.ambiguous;
+
+    // ---------------------------------------------------------------- adequacy
+    let noise: Vec<SensorNoise> = sigs
+        .iter()
+        .map(|s| SensorNoise::measure(s, 0..COMMAND_LINE.saturating_sub(best.delay)))
+        .collect();
+    let bf = |r: usize, s: &RunSignals| rows::build(&runs[r].1, thrusters, s, &cands, &form);
+    let row_noise = predicted_noise(&sigs, &noise, &bf, &best.rows, 0x5eed);
+    let free = model0.free_joints().to_vec();
+    let any_thrust = !thrusters.is_empty() && runs.iter().any(|(r, _)| r.thrust.iter().any(|f| *f != 0.0));
+    let adequacy = group_checks(&best.rows, &best.beta_full, &row_noise, &free, any_thrust, true);
+    let nominal_checks = group_checks(&base.rows, &vec![0.0; ncol], &row_noise, &free, any_thrust, false);
+    let unconfirmed = if adequacy.iter().all(|c| c.pass) {
+        Vec::new()
+    } else {
+        std::mem::take(&mut found)
+    };
+    let k = best.fit.beta.len();
+    let correlation = (0..k)
+        .map(|i| {
+            (0..k)
+                .map(|j| best.fit.cov[(i, j)] / (best.fit.cov[(i, i)] * best.fit.cov[(j, j)]).sqrt())
+                .collect()
+        })
+        .collect();
+    let nominal = {
+        let normals = select::normals(&base.rows, &base.sigma, ncol, &vec![0.0; ncol]);
+        Hypothesis {
+            delay: 0,
+            clip: None,
+            rows: base.rows.clone(),
+            chosen: vec![],
+            fit: select::fit(&normals, &[], &all).expect("empty fit"),
+            sigma: base.sigma.clone(),
+            log: vec![],
+            log_var_per_row: 0.0,
+            beta_full: vec![0.0; ncol],
+        }
+    };
+    Identification {
+        found,
+        ambiguous,
+        unconfirmed,
+        adequacy,
+        nominal_checks,
+        hypothesis: best,
+        candidates: cands,
+        nominal,
+        correlation,
+        parameter_names: names,
+        floors: gate.floors,
+        sensor_noise: noise,
+        row_noise,
+        external: ext,
+        signals: sigs,
+    }
+}
