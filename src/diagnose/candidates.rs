@@ -26,6 +26,21 @@ pub enum Kind {
     GyroBias,
     /// The inertia of reduced body b differs by ΔI.
     Inertia(usize),
+    /// Every thruster delivers (1 + Δk) times the commanded force.
+    ThrustScale,
+    /// The mass of original link l differs by Δm (a numerical column:
+    /// the rows' change with the mass, [`super::numeric`]).
+    Mass(usize),
+    /// Free joint k's encoder reads the true angle minus α (numerical).
+    JointOffset(usize),
+}
+
+impl Kind {
+    /// Whether the candidate's columns are numerical derivatives of the
+    /// rows (a parameter the rows are not linear in).
+    pub fn numeric(&self) -> bool {
+        matches!(self, Kind::Mass(_) | Kind::JointOffset(_))
+    }
 }
 
 /// A candidate with its context.
@@ -56,7 +71,9 @@ impl Candidate {
     pub fn admissible(&self, beta: &[f64]) -> bool {
         match self.kind {
             Kind::JointViscous(_) | Kind::JointCoulomb(_) | Kind::PuckDrag => beta[0] > 0.0,
-            Kind::TorqueConstant(_) | Kind::Inertia(_) => self.nominal + beta[0] > 0.0,
+            Kind::TorqueConstant(_) | Kind::Inertia(_) | Kind::Mass(_) | Kind::ThrustScale => {
+                self.nominal + beta[0] > 0.0
+            }
             _ => true,
         }
     }
@@ -92,16 +109,28 @@ impl Candidate {
                 link: self.index.unwrap_or(0),
                 inertia: self.nominal + beta[0],
             },
+            Kind::ThrustScale => Effect::ThrustScale {
+                k: self.nominal + beta[0],
+            },
+            Kind::Mass(_) => Effect::MassError {
+                link: self.index.unwrap_or(0),
+                mass: self.nominal + beta[0],
+            },
+            Kind::JointOffset(_) => Effect::JointOffset {
+                joint: self.index.unwrap_or(1),
+                angle: beta[0],
+            },
         }
     }
 }
 
-/// Every linear candidate for a model: per free joint viscous and Coulomb
-/// friction and a torque-constant error, puck drag, table tilt, the IMU
-/// offset, a gyro bias, and an inertia error per link that is a body of its
-/// own (links welded together by a locked joint share one body, and their
-/// inertias cannot be told apart; the body's first link is named).
-pub fn linear_candidates(model: &Model, link_inertia: &[f64]) -> Vec<Candidate> {
+/// Every candidate for a model: per free joint viscous and Coulomb
+/// friction, a torque-constant error and a zero offset, puck drag, table
+/// tilt, the IMU offset, a gyro bias, an inertia error per link that is a
+/// body of its own (links welded together by a locked joint share one body,
+/// and their inertias cannot be told apart; the body's first link is
+/// named), a mass error per link, and a thrust scale when thrusters fire.
+pub fn linear_candidates(model: &Model, link_inertia: &[f64], link_mass: &[f64], thrust: bool) -> Vec<Candidate> {
     let mut c = Vec::new();
     for (k, &j) in model.free_joints().iter().enumerate() {
         c.push(Candidate {
@@ -123,6 +152,15 @@ pub fn linear_candidates(model: &Model, link_inertia: &[f64]) -> Vec<Candidate> 
             id: "torque_constant",
             label: format!("torque constant of joint {j}"),
             nominal: model.drives()[k].torque_constant,
+            index: Some(j),
+        });
+    }
+    for (k, &j) in model.free_joints().iter().enumerate() {
+        c.push(Candidate {
+            kind: Kind::JointOffset(k),
+            id: "joint_offset",
+            label: format!("zero offset of joint {j}'s encoder"),
+            nominal: 0.0,
             index: Some(j),
         });
     }
@@ -171,6 +209,24 @@ pub fn linear_candidates(model: &Model, link_inertia: &[f64]) -> Vec<Candidate> 
                 index: Some(first),
             });
         }
+    }
+    for (l, &m) in link_mass.iter().enumerate() {
+        c.push(Candidate {
+            kind: Kind::Mass(l),
+            id: "mass_error",
+            label: format!("mass of link {l}"),
+            nominal: m,
+            index: Some(l),
+        });
+    }
+    if thrust {
+        c.push(Candidate {
+            kind: Kind::ThrustScale,
+            id: "thrust_scale",
+            label: "thrust delivered over commanded".into(),
+            nominal: 1.0,
+            index: None,
+        });
     }
     c
 }

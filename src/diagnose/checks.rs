@@ -178,7 +178,10 @@ pub fn group_checks(
             .sqrt()
             .max(floor)
             .max(1e-300);
-        let n_r = (n_r * n_r + acc.extra_rest / acc.rest.len() as f64).sqrt().max(1e-300);
+        let n_r = (n_r * n_r + acc.extra_rest / acc.rest.len() as f64)
+            .sqrt()
+            .max(floor)
+            .max(1e-300);
         let (m, r) = (rms(&acc.moving), rms(&acc.rest));
         if std::env::var_os("SPACEARM_DEBUG_CHECKS").is_some() {
             let mut v: Vec<f64> = acc.moving.iter().map(|e| (e / n_m).abs()).collect();

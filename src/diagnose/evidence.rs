@@ -285,6 +285,9 @@ fn unit_of(c: &Candidate) -> &'static str {
         Kind::ImuOffset => "m",
         Kind::GyroBias => "rad/s",
         Kind::Inertia(_) => "kg m²",
+        Kind::ThrustScale => "",
+        Kind::Mass(_) => "kg",
+        Kind::JointOffset(_) => "rad",
     }
 }
 
@@ -319,6 +322,7 @@ pub fn gate(ctx: &Context) -> Gate {
     let ext_of = |ci: usize| match cands[ci].kind {
         Kind::PuckDrag => Some(ExtParam::Drag),
         Kind::TableTilt => Some(ExtParam::Tilt),
+        Kind::ThrustScale => Some(ExtParam::ThrustScale),
         _ => None,
     };
     let ext_set: Vec<(usize, ExtParam)> = h.chosen.iter().filter_map(|&ci| ext_of(ci).map(|p| (ci, p))).collect();

@@ -288,6 +288,7 @@ fn external_of(cands: &[Candidate], chosen: &[usize], beta: &[f64], thrusters: &
         match c.kind {
             Kind::PuckDrag => e.drag = beta[pos].max(0.0),
             Kind::TableTilt => e.tilt = crate::math::Vec2::new(beta[pos], beta[pos + 1]),
+            Kind::ThrustScale => e.thrust_scale = (1.0 + beta[pos]).max(0.0),
             _ => {}
         }
         pos += c.columns();
@@ -315,7 +316,10 @@ pub fn identify(inp: &Inputs) -> Identification {
     let thrusters = &inp.experiment.thrusters;
     let model0 = &runs[0].1;
     let link_inertia: Vec<f64> = params.file.links.iter().map(|l| l.inertia).collect();
-    let cands = linear_candidates(model0, &link_inertia);
+    let link_mass: Vec<f64> = params.file.links.iter().map(|l| l.mass).collect();
+    let thrust_present = !thrusters.is_empty() && runs.iter().any(|(r, _)| r.thrust.iter().any(|f| *f != 0.0));
+    let cands = linear_candidates(model0, &link_inertia, &link_mass, thrust_present);
+    let steps = super::numeric::Steps::new(&cands, runs, params, inp.experiment);
     let ncol: usize = cands.iter().map(|c| c.columns()).sum();
     let paths: Vec<BasePath> = runs
         .iter()
@@ -340,7 +344,12 @@ pub fn identify(inp: &Inputs) -> Identification {
     let build_rows = |sigs: &[RunSignals], form: &RowForm| -> Vec<RunRows> {
         sigs.par_iter()
             .zip(runs.par_iter())
-            .map(|(s, (_, m))| rows::build(m, thrusters, s, &cands, form))
+            .enumerate()
+            .map(|(k, (s, (_, m)))| {
+                let mut r = rows::build(m, thrusters, s, &cands, form);
+                super::numeric::fill(&mut r, k, m, thrusters, s, &cands, form, &steps);
+                r
+            })
             .collect()
     };
     let form = RowForm::default();
@@ -499,6 +508,7 @@ pub fn identify(inp: &Inputs) -> Identification {
         .map(|s| SensorNoise::measure(s, 0..COMMAND_LINE.saturating_sub(best.delay)))
         .collect();
     let bf = |r: usize, s: &RunSignals| rows::build(&runs[r].1, thrusters, s, &cands, &form);
+    // (the numerical columns do not change a row's y, so the noise needs none)
     let row_noise = predicted_noise(&sigs, &noise, &bf, &best.rows, 0x5eed);
     let free = model0.free_joints().to_vec();
     let any_thrust = !thrusters.is_empty() && runs.iter().any(|(r, _)| r.thrust.iter().any(|f| *f != 0.0));

@@ -32,6 +32,7 @@ pub mod linfit;
 pub mod locate;
 pub mod momentum;
 pub mod noise;
+pub mod numeric;
 pub mod refine;
 pub mod report;
 pub mod rows;
@@ -149,11 +150,12 @@ pub(crate) fn adc_step(v: &[f64]) -> f64 {
 }
 
 /// ADC counts of the band searched for a clipped plateau.
-pub const CLIP_BAND_COUNTS: f64 = 4.0;
+pub const CLIP_BAND_COUNTS: f64 = 2.0;
 
 /// Clipped current readings: a pile-up of readings in a band a few ADC
-/// counts wide at the largest magnitude, several times denser than the band
-/// just below it, clearly below the controller's current limit, and in at
+/// counts wide at the largest magnitude, at least twice as dense as the
+/// band just below it (a proposal only: the clip must then win as a whole
+/// alternative, by likelihood and on held-out runs), clearly below the controller's current limit, and in at
 /// least half the runs (a clip is a property of the sensor). The band's
 /// width follows the jitter the readings show there.
 pub fn detect_clip(model: &Model, recs: &[&Recording]) -> Option<Clip> {
@@ -175,7 +177,7 @@ pub fn detect_clip(model: &Model, recs: &[&Recording]) -> Option<Clip> {
             let top: Vec<f64> = cur.iter().copied().filter(|c| *c >= m - band).collect();
             let below = cur.iter().filter(|c| **c >= m - 2.0 * band && **c < m - band).count();
             let limit = model.drives()[k].current_limit;
-            if top.len() >= 6 && top.len() >= 3 * below.max(1) && m < limit - 3.0 * lsb && m > 8.0 * lsb {
+            if top.len() >= 6 && top.len() >= 2 * below.max(1) && m < limit - 3.0 * lsb && m > 8.0 * lsb {
                 let mean = top.iter().sum::<f64>() / top.len() as f64;
                 let sd = (top.iter().map(|c| (c - mean).powi(2)).sum::<f64>() / top.len() as f64).sqrt();
                 levels.push(mean);

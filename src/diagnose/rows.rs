@@ -420,6 +420,7 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
                         }
                         Kind::TorqueConstant(k) if m == k + 1 => x[col] = phi_int(&|i| s.current[k][i]),
                         Kind::PuckDrag => x[col] = phi_int(&|i| q_drag[i][m]),
+                        Kind::ThrustScale => x[col] = phi_int(&|i| q_thr[i][m]),
                         // p_true = p_nom + ΔI [m ≤ body] ω_body.
                         Kind::Inertia(body) if m <= body => x[col] = dphi_int(&|i| omega[i][body]),
                         // θ̇ read low by β: p_nom = p − βH_m0 and ∂T/∂q_nom = ∂T/∂q − β ∂(∂T/∂q)/∂θ̇.
@@ -460,6 +461,7 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
                     let col = offs[ci];
                     match cand.kind {
                         Kind::PuckDrag => x[col] = -phi_int(&|i| comp(f_drag[i])) / m_total,
+                        Kind::ThrustScale => x[col] = -phi_int(&|i| comp(f_thr[i])) / m_total,
                         Kind::ImuOffset => {
                             for (e, dir) in [Vec2::new(0.0, 1.0), Vec2::new(-1.0, 0.0)].into_iter().enumerate() {
                                 x[col + e] = dphi_int(&|i| comp(rotate(theta[i], dir) * s.gyro[i]));
@@ -517,6 +519,7 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
                 let col = offs[ci];
                 match cand.kind {
                     Kind::PuckDrag => x[col] = comp(ddrag[i]),
+                    Kind::ThrustScale => x[col] = comp(dthr[i]),
                     Kind::TableTilt => x[col + c] = 0.5 * (s.t[i] - s.t[0]).powi(2),
                     _ => {}
                 }
