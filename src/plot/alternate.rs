@@ -17,8 +17,8 @@ fn numbers(kind: ExperimentKind) -> Option<[&'static str; 3]> {
     }
 }
 
-/// Recorded series, split into recorded (blue) and filled (grey) parts.
-fn recorded(r: &RunIntegration, v: &[f64], filled: &[bool]) -> Vec<Series> {
+/// Recorded series of run `k`, split into recorded (blue) and filled (grey) parts.
+fn recorded(k: usize, r: &RunIntegration, v: &[f64], filled: &[bool]) -> Vec<Series> {
     let real: Vec<(f64, f64)> =
         r.t.iter()
             .zip(v)
@@ -36,15 +36,18 @@ fn recorded(r: &RunIntegration, v: &[f64], filled: &[bool]) -> Vec<Series> {
         Series {
             points: real,
             style: Style::Observed,
+            run: Some(k),
         },
         Series {
             points: gap,
             style: Style::Filled,
+            run: Some(k),
         },
     ]
 }
 
 fn integrated(
+    k: usize,
     r: &RunIntegration,
     choice: Choice,
     pick: impl Fn(&crate::integrate::Trajectory) -> &Vec<f64>,
@@ -54,6 +57,7 @@ fn integrated(
     Some(Series {
         points: r.t[tr.first..].iter().copied().zip(pick(tr).iter().copied()).collect(),
         style: Style::Calculated,
+        run: Some(k),
     })
 }
 
@@ -73,11 +77,17 @@ pub fn figures(f: &FolderIntegration) -> Vec<Numbered> {
         )
     });
     let free = f.runs.first().map(|r| r.free_joints.clone()).unwrap_or_default();
-    let legend = |c: Choice| {
-        vec![
+    let names: Vec<String> = f.runs.iter().map(|r| r.name.clone()).collect();
+    let dropouts = f.runs.iter().any(|r| r.filled.iter().any(|x| *x));
+    let legend = |c: Choice, vision: bool| {
+        let mut l = vec![
             (Style::Observed, "experiment".to_string()),
             (Style::Calculated, format!("integrated ({})", c.name())),
-        ]
+        ];
+        if vision && dropouts {
+            l.push((Style::Filled, "vision dropout, filled".to_string()));
+        }
+        l
     };
     let mut out = Vec::new();
     for c in choices {
@@ -92,19 +102,19 @@ pub fn figures(f: &FolderIntegration) -> Vec<Numbered> {
         let mut px = Vec::new();
         let mut py = Vec::new();
         let mut po = Vec::new();
-        for r in &f.runs {
-            px.extend(recorded(r, &mm(&r.base_filled[0]), &r.filled));
-            py.extend(recorded(r, &mm(&r.base_filled[1]), &r.filled));
-            po.extend(recorded(r, &r.base_filled[2], &r.filled));
-            if let Some(mut s) = integrated(r, c, |t| &t.base[0]) {
+        for (k, r) in f.runs.iter().enumerate() {
+            px.extend(recorded(k, r, &mm(&r.base_filled[0]), &r.filled));
+            py.extend(recorded(k, r, &mm(&r.base_filled[1]), &r.filled));
+            po.extend(recorded(k, r, &r.base_filled[2], &r.filled));
+            if let Some(mut s) = integrated(k, r, c, |t| &t.base[0]) {
                 s.points.iter_mut().for_each(|p| p.1 *= 1e3);
                 px.push(s);
             }
-            if let Some(mut s) = integrated(r, c, |t| &t.base[1]) {
+            if let Some(mut s) = integrated(k, r, c, |t| &t.base[1]) {
                 s.points.iter_mut().for_each(|p| p.1 *= 1e3);
                 py.push(s);
             }
-            if let Some(s) = integrated(r, c, |t| &t.base[2]) {
+            if let Some(s) = integrated(k, r, c, |t| &t.base[2]) {
                 po.push(s);
             }
         }
@@ -116,11 +126,12 @@ pub fn figures(f: &FolderIntegration) -> Vec<Numbered> {
                     Panel { title: "base x-position (Table frame)".into(), y_label: "mm".into(), series: px, y_range: None },
                     Panel { title: "base y-position (Table frame)".into(), y_label: "mm".into(), series: py, y_range: None },
                 ],
-                legend: legend(c),
+                legend: legend(c, true),
                 x_range: x,
+                runs: names.clone(),
             },
             thesis: tag(0),
-            caption: format!("{label} inertial position of the base (link 0 origin), ARToolkit against the integrated equations of motion with {} torques; dropouts filled linearly in grey.", c.name()),
+            caption: format!("{label} inertial position of the base (link 0 origin), ARToolkit against the integrated equations of motion with {} torques; vision dropouts filled linearly (grey, marked).", c.name()),
         });
         out.push(Numbered {
             figure: Figure {
@@ -132,8 +143,9 @@ pub fn figures(f: &FolderIntegration) -> Vec<Numbered> {
                     series: po,
                     y_range: None,
                 }],
-                legend: legend(c),
+                legend: legend(c, true),
                 x_range: x,
+                runs: names.clone(),
             },
             thesis: tag(1),
             caption: format!(
@@ -146,12 +158,13 @@ pub fn figures(f: &FolderIntegration) -> Vec<Numbered> {
             .enumerate()
             .map(|(k, j)| {
                 let mut series = Vec::new();
-                for r in &f.runs {
+                for (n, r) in f.runs.iter().enumerate() {
                     series.push(Series {
                         points: r.t.iter().copied().zip(r.q[k].iter().copied()).collect(),
                         style: Style::Observed,
+                        run: Some(n),
                     });
-                    if let Some(s) = integrated(r, c, |t| &t.q[k]) {
+                    if let Some(s) = integrated(n, r, c, |t| &t.q[k]) {
                         series.push(s);
                     }
                 }
@@ -168,8 +181,9 @@ pub fn figures(f: &FolderIntegration) -> Vec<Numbered> {
                 stem: format!("joint_position_{}", c.name()),
                 title: format!("{label} joint positions ({} torques)", c.name()),
                 panels,
-                legend: legend(c),
+                legend: legend(c, false),
                 x_range: x,
+                runs: names.clone(),
             },
             thesis: tag(2),
             caption: format!(

@@ -53,15 +53,17 @@ fn legend() -> Vec<(Style, String)> {
 
 fn channel_panel(runs: &[RunAnalysis], id: &str, title: &str, unit: &str, y_range: Option<(f64, f64)>) -> Panel {
     let mut series = Vec::new();
-    for r in runs {
+    for (k, r) in runs.iter().enumerate() {
         if let Some(c) = r.channels.iter().find(|c| c.id == id) {
             series.push(Series {
                 points: r.t.iter().copied().zip(c.observed.iter().copied()).collect(),
                 style: Style::Observed,
+                run: Some(k),
             });
             series.push(Series {
                 points: r.t.iter().copied().zip(c.calculated.iter().copied()).collect(),
                 style: Style::Calculated,
+                run: Some(k),
             });
         }
     }
@@ -98,6 +100,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
     let num = |k: usize| nums.map(|n| n[k].to_string()).unwrap_or_default();
     let x = x_range(runs);
     let free = runs.first().map(|r| r.free_joints.clone()).unwrap_or_default();
+    let names: Vec<String> = runs.iter().map(|r| r.name.clone()).collect();
     let mut out = Vec::new();
 
     // Joint motions.
@@ -108,9 +111,11 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
             y_label: "rad".into(),
             series: runs
                 .iter()
-                .map(|r| Series {
+                .enumerate()
+                .map(|(k, r)| Series {
                     points: r.t.iter().copied().zip(r.q[j - 1].iter().copied()).collect(),
                     style: Style::Observed,
+                    run: Some(k),
                 })
                 .collect(),
             y_range: None,
@@ -123,6 +128,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
             panels,
             legend: vec![(Style::Observed, "encoder".into())],
             x_range: x,
+            runs: names.clone(),
         },
         thesis: num(0),
         caption: format!("{label} joint motions: encoder angles of every run."),
@@ -139,6 +145,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
             ],
             legend: legend(),
             x_range: x,
+            runs: names.clone(),
         },
         thesis: num(1),
         caption: format!("{label} system CM acceleration, observed (accelerometer minus ⁰ρ̈ of the IMU) against calculated (external force / M)."),
@@ -150,6 +157,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
             panels: vec![channel_panel(runs, "cm_x", "x-acceleration of the system CM, close-up", "m/s²", Some(closeup_range(runs)))],
             legend: legend(),
             x_range: x,
+            runs: names.clone(),
         },
         thesis: if fa.experiment.kind == ExperimentKind::Thruster { "4.12(b)".into() } else { String::new() },
         caption: if fa.experiment.thrusters.is_empty() {
@@ -167,12 +175,13 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
             panels: vec![channel_panel(
                 runs,
                 "theta_dd",
-                "base angular acceleration d²θ/dt²",
+                "base angular acceleration θ̈",
                 "rad/s²",
                 None,
             )],
             legend: legend(),
             x_range: x,
+            runs: names.clone(),
         },
         thesis: num(2),
         caption: format!(
@@ -187,7 +196,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
             channel_panel(
                 runs,
                 &format!("q{j}_dd"),
-                &format!("angular acceleration of joint {j}"),
+                &format!("angular acceleration of joint {j}, q̈{j}"),
                 "rad/s²",
                 None,
             )
@@ -200,6 +209,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
             panels,
             legend: legend(),
             x_range: x,
+            runs: names.clone(),
         },
         thesis: num(3),
         caption: format!(

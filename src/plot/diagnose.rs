@@ -53,12 +53,13 @@ pub fn figures(d: &Diagnosis) -> Vec<Numbered> {
             a.1.max(*c.nominal.t.last().unwrap_or(&0.0)),
         )
     });
+    let names: Vec<String> = d.comparisons.iter().map(|c| c.nominal.name.clone()).collect();
     let diff = |t: &[f64], a: &[f64], b: &[f64]| -> Vec<(f64, f64)> {
         t.iter().zip(a.iter().zip(b)).map(|(t, (a, b))| (*t, a - b)).collect()
     };
     for b in improved(&d.accelerations) {
         let (mut over, mut resid) = (Vec::new(), Vec::new());
-        for c in &d.comparisons {
+        for (k, c) in d.comparisons.iter().enumerate() {
             let (Some(n), Some(a)) = (
                 c.nominal.channels.iter().find(|k| k.id == b.channel),
                 c.augmented.channels.iter().find(|k| k.id == b.channel),
@@ -69,22 +70,27 @@ pub fn figures(d: &Diagnosis) -> Vec<Numbered> {
             over.push(Series {
                 points: tn.iter().copied().zip(n.observed.iter().copied()).collect(),
                 style: Style::Observed,
+                run: Some(k),
             });
             over.push(Series {
                 points: tn.iter().copied().zip(n.calculated.iter().copied()).collect(),
                 style: Style::Calculated,
+                run: Some(k),
             });
             over.push(Series {
                 points: ta.iter().copied().zip(a.calculated.iter().copied()).collect(),
                 style: Style::Augmented,
+                run: Some(k),
             });
             resid.push(Series {
                 points: diff(tn, &n.observed, &n.calculated),
                 style: Style::Calculated,
+                run: Some(k),
             });
             resid.push(Series {
                 points: diff(ta, &a.observed, &a.calculated),
                 style: Style::Augmented,
+                run: Some(k),
             });
         }
         let label = d.comparisons[0]
@@ -114,6 +120,7 @@ pub fn figures(d: &Diagnosis) -> Vec<Numbered> {
                 ],
                 legend: legend(),
                 x_range: x,
+                runs: names.clone(),
             },
             thesis: String::new(),
             caption: format!(
@@ -124,7 +131,7 @@ pub fn figures(d: &Diagnosis) -> Vec<Numbered> {
     }
     for b in improved(&d.positions).into_iter().take(3) {
         let (mut over, mut resid) = (Vec::new(), Vec::new());
-        for c in &d.comparisons {
+        for (run, c) in d.comparisons.iter().enumerate() {
             let Some(p) = &c.positions else { continue };
             let Some(k) = p.names.iter().position(|n| *n == b.channel) else {
                 continue;
@@ -132,22 +139,27 @@ pub fn figures(d: &Diagnosis) -> Vec<Numbered> {
             over.push(Series {
                 points: p.t.iter().copied().zip(p.recorded[k].iter().copied()).collect(),
                 style: Style::Observed,
+                run: Some(run),
             });
             over.push(Series {
                 points: p.t.iter().copied().zip(p.nominal[k].iter().copied()).collect(),
                 style: Style::Calculated,
+                run: Some(run),
             });
             over.push(Series {
                 points: p.t.iter().copied().zip(p.augmented[k].iter().copied()).collect(),
                 style: Style::Augmented,
+                run: Some(run),
             });
             resid.push(Series {
                 points: diff(&p.t, &p.recorded[k], &p.nominal[k]),
                 style: Style::Calculated,
+                run: Some(run),
             });
             resid.push(Series {
                 points: diff(&p.t, &p.recorded[k], &p.augmented[k]),
                 style: Style::Augmented,
+                run: Some(run),
             });
         }
         let name = position_name(&b.channel);
@@ -165,6 +177,7 @@ pub fn figures(d: &Diagnosis) -> Vec<Numbered> {
                     (Style::Augmented, "with the effects".into()),
                 ],
                 x_range: (0.0, x.1),
+                runs: names.clone(),
             },
             thesis: String::new(),
             caption: format!(

@@ -9,6 +9,7 @@ pub mod alternate;
 pub mod chapter4;
 pub mod diagnose;
 pub mod sweep;
+pub mod text;
 
 use anyhow::Context;
 use plotters::coord::Shift;
@@ -43,6 +44,10 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Style.
     pub style: Style,
+    /// The run it belongs to (an index into [`Figure::runs`]): its shade of
+    /// the style's hue, light for the first run to dark for the last. None
+    /// for the style's one colour.
+    pub run: Option<usize>,
 }
 
 /// One panel of a figure.
@@ -71,6 +76,9 @@ pub struct Figure {
     pub legend: Vec<(Style, String)>,
     /// x range (s).
     pub x_range: (f64, f64),
+    /// The runs overlaid, in the order of their shades (empty when the
+    /// series are not told apart by run).
+    pub runs: Vec<String>,
 }
 
 /// Output formats.
@@ -146,62 +154,126 @@ fn pieces(points: &[(f64, f64)], x: (f64, f64), yr: (f64, f64)) -> Vec<Vec<(f64,
     out
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -> anyhow::Result<()>
+/// Pixels between the top of a panel and its chart, for the caption.
+const CAPTION_HEIGHT: u32 = 34;
+
+/// How a legend entry's sample is drawn: a line of the style's colour, in
+/// the run shades when the figure has them, dashed for the calculated.
+fn legend_sample<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    style: Style,
+    runs: usize,
+    (x, y): (i32, i32),
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (_, dashed) = style_color(style, None, 0);
+    let n = if style == Style::Filled { 1 } else { runs.max(1) };
+    let color = |k: usize| {
+        style_color(
+            style,
+            if n > 1 {
+                Some(k * (runs - 1) / (n - 1).max(1))
+            } else {
+                None
+            },
+            runs,
+        )
+        .0
+    };
+    if style == Style::Filled {
+        area.draw(&PathElement::new(
+            vec![(x, y), (x + 36, y)],
+            color(0).stroke_width(FILLED_WIDTH),
+        ))?;
+        for k in [x + 6, x + 30] {
+            area.draw(&Circle::new((k, y), FILLED_MARK, color(0).filled()))?;
+        }
+        return Ok(());
+    }
+    if dashed {
+        for k in 0..3 {
+            let c = color(k * (n - 1) / 2);
+            area.draw(&PathElement::new(
+                vec![(x + k as i32 * 14, y), (x + k as i32 * 14 + 8, y)],
+                c.stroke_width(3),
+            ))?;
+        }
+    } else {
+        // One piece per shade, light to dark.
+        let w = 36.0 / n as f64;
+        for k in 0..n {
+            let x0 = x + (k as f64 * w).round() as i32;
+            let x1 = x + ((k + 1) as f64 * w).round() as i32;
+            area.draw(&PathElement::new(vec![(x0, y), (x1, y)], color(k).stroke_width(3)))?;
+        }
+    }
+    Ok(())
+}
+
+/// Stroke width and marker radius of a filled-in gap (a vision dropout).
+const FILLED_WIDTH: u32 = 3;
+const FILLED_MARK: i32 = 3;
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure, raster: bool) -> anyhow::Result<()>
 where
     DB::ErrorType: 'static,
 {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("drawing failed: {e:?}");
     root.fill(&WHITE).map_err(err)?;
     let (title_area, body) = root.split_vertically(TITLE_HEIGHT);
-    title_area
-        .draw(&Text::new(
-            fig.title.clone(),
-            (20, 12),
-            ("sans-serif", 26).into_font().color(&BLACK),
-        ))
-        .map_err(err)?;
-    // Legend in the title bar, right-aligned, each entry as wide as its text.
-    let legend_font = ("sans-serif", 20).into_font().color(&BLACK);
-    let widths: Vec<i32> = fig
-        .legend
+    text::draw(
+        &title_area,
+        &fig.title,
+        (20, 10),
+        26.0,
+        BLACK,
+        text::Align::Left,
+        raster,
+    )
+    .map_err(err)?;
+    // Legend in the title bar, right-aligned, each entry as wide as its
+    // text; then, when runs are told apart, which shade is which run.
+    let mut entries: Vec<(Option<Style>, String)> = fig.legend.iter().map(|(s, t)| (Some(*s), t.clone())).collect();
+    let runs = fig.runs.len();
+    if runs > 1 {
+        entries.push((
+            None,
+            format!("shade: {} light … {} dark", fig.runs[0], fig.runs[runs - 1]),
+        ));
+    }
+    let widths: Vec<i32> = entries
         .iter()
-        .map(|(_, text)| {
-            let w = title_area
-                .estimate_text_size(text, &legend_font)
-                .map(|s| s.0)
-                .unwrap_or(150);
-            44 + w as i32 + 36
-        })
+        .map(|(s, t)| text::width(t, 20.0).ceil() as i32 + if s.is_some() { 44 } else { 0 } + 30)
         .collect();
-    let mut lx = WIDTH as i32 - 20 - widths.iter().sum::<i32>() + 36;
-    for ((style, text), width) in fig.legend.iter().zip(&widths) {
-        let (color, dashed) = style_color(*style);
-        let y = 62;
-        if dashed {
-            for k in 0..3 {
-                title_area
-                    .draw(&PathElement::new(
-                        vec![(lx + k * 14, y), (lx + k * 14 + 8, y)],
-                        color.stroke_width(3),
-                    ))
-                    .map_err(err)?;
-            }
-        } else {
-            title_area
-                .draw(&PathElement::new(vec![(lx, y), (lx + 36, y)], color.stroke_width(3)))
-                .map_err(err)?;
+    let total: i32 = widths.iter().sum::<i32>() - 30;
+    let mut lx = (WIDTH as i32 - 20 - total).max(20);
+    let y = 62;
+    for ((style, label), width) in entries.iter().zip(&widths) {
+        let mut tx = lx;
+        if let Some(style) = style {
+            legend_sample(&title_area, *style, runs, (lx, y)).map_err(err)?;
+            tx += 44;
         }
-        title_area
-            .draw(&Text::new(text.clone(), (lx + 44, y - 10), legend_font.clone()))
-            .map_err(err)?;
+        text::draw(&title_area, label, (tx, y - 12), 20.0, BLACK, text::Align::Left, raster).map_err(err)?;
         lx += width;
     }
     let areas = body.split_evenly((fig.panels.len(), 1));
     for (panel, area) in fig.panels.iter().zip(areas) {
         let y = panel.y_range.unwrap_or_else(|| data_range(&panel.series));
+        let (caption, area) = area.split_vertically(CAPTION_HEIGHT);
+        let cx = caption.dim_in_pixel().0 as i32 / 2;
+        text::draw(
+            &caption,
+            &panel.title,
+            (cx, 8),
+            22.0,
+            BLACK,
+            text::Align::Center,
+            raster,
+        )
+        .map_err(err)?;
         let mut chart = ChartBuilder::on(&area)
-            .caption(panel.title.clone(), ("sans-serif", 22))
             .margin(10)
+            .margin_top(2)
             .x_label_area_size(48)
             .y_label_area_size(90)
             .build_cartesian_2d(fig.x_range.0..fig.x_range.1, y.0..y.1)
@@ -219,24 +291,37 @@ where
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(err)?;
-        // Observed first, then calculated on top, as in the thesis.
+        // Observed first, then calculated on top, as in the thesis; the
+        // filled-in gaps over the recording they interrupt.
         let mut order: Vec<&Series> = panel.series.iter().collect();
         order.sort_by_key(|s| match s.style {
             // The augmented model under the recording: where they agree the
             // thinner blue line stays visible on the wider green one.
-            Style::Filled => 0,
-            Style::Augmented => 1,
-            Style::Observed => 2,
+            Style::Augmented => 0,
+            Style::Observed => 1,
+            Style::Filled => 2,
             Style::Calculated => 3,
         });
         for s in order {
-            let (color, dashed) = style_color(s.style);
+            let (color, dashed) = style_color(s.style, s.run, runs);
             let width = match s.style {
-                Style::Filled => 1,
+                Style::Filled => FILLED_WIDTH,
                 Style::Augmented => 4,
                 _ => 2,
             };
             for piece in pieces(&s.points, fig.x_range, y) {
+                if s.style == Style::Filled {
+                    // A gap is a few lines: mark its filled points so it shows.
+                    // (The piece has one recorded neighbour each side.)
+                    let inner = if piece.len() > 2 {
+                        &piece[1..piece.len() - 1]
+                    } else {
+                        &piece[..]
+                    };
+                    chart
+                        .draw_series(inner.iter().map(|p| Circle::new(*p, FILLED_MARK, color.filled())))
+                        .map_err(err)?;
+                }
                 if dashed {
                     chart
                         .draw_series(DashedLineSeries::new(piece, 7, 5, color.stroke_width(width)))
@@ -263,12 +348,34 @@ fn tick_label(v: f64, decimals: usize) -> String {
     }
 }
 
-fn style_color(s: Style) -> (RGBAColor, bool) {
+/// The light and dark ends of each style's hue family (RGB).
+fn family(s: Style) -> ([u8; 3], [u8; 3]) {
     match s {
-        Style::Observed => (OBSERVED.mix(0.85), false),
-        Style::Calculated => (CALCULATED.mix(0.9), true),
-        Style::Augmented => (AUGMENTED.mix(0.9), false),
-        Style::Filled => (RGBColor(150, 150, 150).mix(0.9), false),
+        Style::Observed => ([140, 180, 245], [0, 35, 140]),
+        Style::Calculated => ([250, 150, 135], [135, 0, 0]),
+        Style::Augmented => ([140, 215, 155], [0, 95, 30]),
+        Style::Filled => ([90, 90, 90], [90, 90, 90]),
+    }
+}
+
+/// The colour of a style, and whether it is dashed: the style's one colour,
+/// or run `run` of `runs`' shade of its hue family (light to dark).
+pub fn style_color(s: Style, run: Option<usize>, runs: usize) -> (RGBAColor, bool) {
+    let dashed = s == Style::Calculated;
+    let one = match s {
+        Style::Observed => OBSERVED.mix(0.85),
+        Style::Calculated => CALCULATED.mix(0.9),
+        Style::Augmented => AUGMENTED.mix(0.9),
+        Style::Filled => RGBColor(90, 90, 90).mix(0.9),
+    };
+    match run {
+        Some(k) if runs > 1 && s != Style::Filled => {
+            let t = k.min(runs - 1) as f64 / (runs - 1) as f64;
+            let (lo, hi) = family(s);
+            let c = |i: usize| (lo[i] as f64 + t * (hi[i] as f64 - lo[i] as f64)).round() as u8;
+            (RGBColor(c(0), c(1), c(2)).mix(0.9), dashed)
+        }
+        _ => (one, dashed),
     }
 }
 
@@ -284,7 +391,7 @@ pub fn render(fig: &Figure, dir: &Path, formats: &[Format]) -> anyhow::Result<Ve
                 let mut svg = String::new();
                 {
                     let root = SVGBackend::with_string(&mut svg, (WIDTH, height)).into_drawing_area();
-                    draw(root, fig).with_context(|| format!("cannot draw {}", path.display()))?;
+                    draw(root, fig, false).with_context(|| format!("cannot draw {}", path.display()))?;
                 }
                 crate::io::atomic_write(&path, svg.as_bytes())
                     .with_context(|| format!("cannot write {}", path.display()))?;
@@ -294,7 +401,7 @@ pub fn render(fig: &Figure, dir: &Path, formats: &[Format]) -> anyhow::Result<Ve
                 let tmp = dir.join(format!(".{}.{}.tmp.png", fig.stem, std::process::id()));
                 {
                     let root = BitMapBackend::new(&tmp, (WIDTH, height)).into_drawing_area();
-                    draw(root, fig).with_context(|| format!("cannot draw {}", path.display()))?;
+                    draw(root, fig, true).with_context(|| format!("cannot draw {}", path.display()))?;
                 }
                 std::fs::rename(&tmp, &path).with_context(|| format!("cannot write {}", path.display()))?;
             }
@@ -302,4 +409,36 @@ pub fn render(fig: &Figure, dir: &Path, formats: &[Format]) -> anyhow::Result<Ve
         out.push(path);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs are told apart: each run its own shade, within the style's hue
+    /// (observed blue, calculated red), light to dark.
+    #[test]
+    fn runs_have_their_own_shades() {
+        let n = 10;
+        for style in [Style::Observed, Style::Calculated] {
+            let shades: Vec<RGBAColor> = (0..n).map(|k| style_color(style, Some(k), n).0).collect();
+            for w in shades.windows(2) {
+                assert_ne!(w[0].rgb(), w[1].rgb(), "{style:?}: two runs share a shade");
+            }
+            let lum = |c: &RGBAColor| {
+                let (r, g, b) = c.rgb();
+                r as u32 + g as u32 + b as u32
+            };
+            assert!(lum(&shades[0]) > lum(&shades[n - 1]), "{style:?}: first run lighter");
+            for c in &shades {
+                let (r, _, b) = c.rgb();
+                match style {
+                    Style::Observed => assert!(b > r, "observed stays blue"),
+                    _ => assert!(r > b, "calculated stays red"),
+                }
+            }
+        }
+        assert!(style_color(Style::Calculated, Some(3), n).1, "calculated is dashed");
+        assert_eq!(style_color(Style::Observed, None, 0).0.rgb(), OBSERVED.rgb());
+    }
 }

@@ -597,18 +597,22 @@ pub fn best_vs_nominal(
         top.push(Series {
             points: pts(&r.t, &r.observed_nominal),
             style: Style::Observed,
+            run: None,
         });
         top.push(Series {
             points: pts(&r.t, &r.calculated_nominal),
             style: Style::Calculated,
+            run: None,
         });
         bottom.push(Series {
             points: pts(&r.t, &r.observed_best),
             style: Style::Observed,
+            run: None,
         });
         bottom.push(Series {
             points: pts(&r.t, &r.calculated_best),
             style: Style::Augmented,
+            run: None,
         });
     }
     // One y range for both panels, so that they compare at a glance.
@@ -643,5 +647,6 @@ pub fn best_vs_nominal(
             (Style::Augmented, variant_legend.to_string()),
         ],
         x_range: if x.0.is_finite() { x } else { (0.0, 1.0) },
+        runs: Vec::new(),
     }
 }
