@@ -60,7 +60,7 @@ fn channels_of(stem: &str, fa: &FolderAnalysis) -> Vec<String> {
 /// One section per analysed folder. `rel` is the folder's path relative to the page.
 pub fn section(fa: &FolderAnalysis, figures: &[Numbered], rel: &str, id: &str) -> Section {
     let mut blocks = vec![Block::Paragraph(format!(
-        "{} run(s) of {} analysed{}; time is in seconds from line 101. Observed values are solid blue, calculated dashed red.",
+        "{} run(s) of {} analysed{}; time is in seconds from line 101. Observed values are solid blue, calculated dashed red, each run its own shade (light for the first run, dark for the last).",
         fa.runs.len(),
         fa.dir.display(),
         if fa.failures.is_empty() {
@@ -74,6 +74,36 @@ pub fn section(fa: &FolderAnalysis, figures: &[Numbered], rel: &str, id: &str) -
         ("summary (CSV)".into(), format!("{rel}/summary.csv")),
         ("columns".into(), format!("{rel}/COLUMNS.md")),
     ]));
+    // The key numbers of every channel in one table, then the figures.
+    let mut rows: Vec<Vec<String>> = Vec::new();
+    for f in figures {
+        for c in channels_of(&f.figure.stem, fa) {
+            if let Some(r) = key_numbers(&fa.stats, &c)
+                && !rows.contains(&r)
+            {
+                rows.push(r);
+            }
+        }
+    }
+    if !rows.is_empty() {
+        blocks.push(Block::Table {
+            header: [
+                "channel",
+                "RMS obs",
+                "RMS calc",
+                "RMS diff",
+                "RMS diff (quiet)",
+                "corr",
+                "slope",
+                "peak obs",
+                "peak calc",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows,
+        });
+        blocks.push(Block::Paragraph("Medians over the runs. The quiet RMS difference (before the maneuver) is the sensor-noise level; a slope of 1 means the model has the right size.".into()));
+    }
     for f in figures {
         let number = if f.thesis.is_empty() {
             String::new()
@@ -85,29 +115,6 @@ pub fn section(fa: &FolderAnalysis, figures: &[Numbered], rel: &str, id: &str) -
             caption: format!("{number}{}", f.caption),
             links: vec![("SVG".into(), format!("{rel}/{}.svg", f.figure.stem))],
         });
-        let rows: Vec<Vec<String>> = channels_of(&f.figure.stem, fa)
-            .iter()
-            .filter_map(|c| key_numbers(&fa.stats, c))
-            .collect();
-        if !rows.is_empty() {
-            blocks.push(Block::Table {
-                header: [
-                    "channel",
-                    "RMS obs",
-                    "RMS calc",
-                    "RMS diff",
-                    "RMS diff (quiet)",
-                    "corr",
-                    "slope",
-                    "peak obs",
-                    "peak calc",
-                ]
-                .map(String::from)
-                .to_vec(),
-                rows,
-            });
-            blocks.push(Block::Paragraph("Medians over the runs. The quiet RMS difference (before the maneuver) is the sensor-noise level; a slope of 1 means the model has the right size.".into()));
-        }
     }
     Section {
         id: id.into(),
