@@ -7,6 +7,7 @@
 //!
 //! The pipeline, module by module (see ARCHITECTURE.md):
 //!
+//! * [`bundled`]: the recordings and parameter files built into the binary;
 //! * [`params`]: vehicle parameter files (TOML), validated;
 //! * [`model`]: the chapter-3 model: barycentric vectors, H⁺, C⁺, J⁺,
 //!   forward and inverse dynamics, for any planar chain;
@@ -25,6 +26,7 @@
 
 pub mod analysis;
 pub mod audit;
+pub mod bundled;
 pub mod diagnose;
 pub mod effects;
 pub mod integrate;

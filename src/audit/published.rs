@@ -139,7 +139,7 @@ impl Published {
     pub fn load(path: &Path) -> anyhow::Result<Published> {
         crate::io::register_input(path);
         use anyhow::Context;
-        let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
+        let text = crate::bundled::read_to_string(path).with_context(|| format!("{}: cannot read", path.display()))?;
         toml::from_str(&text).with_context(|| format!("{}: not a valid published-tables file", path.display()))
     }
 }

@@ -71,9 +71,20 @@ pub fn resolve(path: &Path) -> PathBuf {
     cur
 }
 
+/// The files built into the binary (`bundled:/…`) are read-only.
+fn refuse_built_in(path: &Path) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        !crate::bundled::is_bundled(path),
+        "{}: names the files built into spacearm, which cannot be written; give a folder or file on disk",
+        path.display()
+    );
+    Ok(())
+}
+
 /// An output folder must not equal, contain, or lie inside any input
 /// folder, nor equal or contain any input file.
 pub fn check_output_dir(dest: &Path) -> anyhow::Result<()> {
+    refuse_built_in(dest)?;
     let d = resolve(dest);
     let v = INPUTS.lock().unwrap_or_else(|e| e.into_inner()).clone();
     for i in &v {
@@ -105,6 +116,7 @@ pub fn check_output_dir(dest: &Path) -> anyhow::Result<()> {
 
 /// An output file must not be an input file, nor lie inside an input folder.
 pub fn check_output_file(path: &Path) -> anyhow::Result<()> {
+    refuse_built_in(path)?;
     let p = resolve(path);
     let v = INPUTS.lock().unwrap_or_else(|e| e.into_inner()).clone();
     for i in &v {

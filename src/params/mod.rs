@@ -87,7 +87,7 @@ impl Params {
     /// parse and validate.
     pub fn load_with_overrides(path: &Path, overrides: &[(String, toml::Value)]) -> Result<Params, ParamsError> {
         crate::io::register_input(path);
-        let text = std::fs::read_to_string(path).map_err(|source| ParamsError::Io {
+        let text = crate::bundled::read_to_string(path).map_err(|source| ParamsError::Io {
             path: path.to_path_buf(),
             source,
         })?;

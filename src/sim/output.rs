@@ -142,8 +142,16 @@ pub fn write_folder(
             let p = tmp.join(&r.truth.file);
             crate::io::atomic_write(&p, text.as_bytes()).with_context(|| format!("cannot write {}", p.display()))?;
         }
-        let params_rel = relative_path(out, params_path);
-        let scenario_rel = relative_path(out, scenario_path);
+        // A built-in file (bundled:/params/abv.toml) is named as it is.
+        let rel = |p: &Path| {
+            if crate::bundled::is_bundled(p) {
+                p.to_path_buf()
+            } else {
+                relative_path(out, p)
+            }
+        };
+        let params_rel = rel(params_path);
+        let scenario_rel = rel(scenario_path);
         let t = truth(
             cfg,
             runs,

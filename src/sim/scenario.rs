@@ -125,8 +125,8 @@ impl Scenario {
     pub fn load(path: &Path) -> anyhow::Result<Scenario> {
         crate::io::register_input(path);
         use anyhow::Context;
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("{}: cannot read scenario file", path.display()))?;
+        let text = crate::bundled::read_to_string(path)
+            .with_context(|| format!("{}: cannot read scenario file", path.display()))?;
         let s: Scenario =
             toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().trim_end()))?;
         s.check().map_err(|m| anyhow::anyhow!("{}: {m}", path.display()))?;

@@ -335,7 +335,7 @@ impl VariantsFile {
     /// Read and parse a variants file (syntax and structure only).
     pub fn load(path: &Path) -> Result<VariantsFile, SweepError> {
         crate::io::register_input(path);
-        let text = std::fs::read_to_string(path).map_err(|error| SweepError::Io {
+        let text = crate::bundled::read_to_string(path).map_err(|error| SweepError::Io {
             path: path.to_path_buf(),
             error,
         })?;
