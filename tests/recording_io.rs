@@ -601,8 +601,9 @@ fn read_runs_reports_a_broken_run_and_keeps_the_good_ones_in_order() {
     let d = dir.path();
     let mut ls = lines(105);
     for (k, name) in ["run01.txt", "run02.txt", "run04.txt"].iter().enumerate() {
-        // Distinct first time stamps, to check the order.
-        ls[0] = line(90.0 + k as f64);
+        // Distinct first time stamps, to check the order (a step of about
+        // two cycles to the second line: a gap of seconds would be an error).
+        ls[0] = line(99.99 + 0.001 * k as f64);
         touch(&d.join(name), &join(&ls));
     }
     touch(&d.join("run03.txt"), &join(&lines(50)));
@@ -614,7 +615,10 @@ fn read_runs_reports_a_broken_run_and_keeps_the_good_ones_in_order() {
         .map(|r| r.source.file_name().unwrap().to_str().unwrap().to_string())
         .collect();
     assert_eq!(names, ["run01.txt", "run02.txt", "run04.txt"]);
-    assert_eq!(got.runs.iter().map(|r| r.t[0]).collect::<Vec<_>>(), [90.0, 91.0, 92.0]);
+    assert_eq!(
+        got.runs.iter().map(|r| r.t[0]).collect::<Vec<_>>(),
+        [0.0, 1.0, 2.0].map(|k: f64| 99.99 + 0.001 * k)
+    );
     assert_eq!(got.failures.len(), 1);
     assert_eq!(got.failures[0].0, d.join("run03.txt"));
     assert!(matches!(got.failures[0].1, RecordingError::TooShort { lines: 50, .. }));
@@ -714,7 +718,23 @@ fn flags_override_the_file() {
     let e = resolve_in(dir.path(), &o).unwrap();
     assert_eq!(e.kind, ExperimentKind::Thruster);
     assert_eq!(e.params_path, PathBuf::from("other.toml"));
-    assert_eq!(e.thrusters, vec![5], "the file's key still overrides the new preset");
+    // A flag naming another experiment replaces the file's description of
+    // its own (issue 13: a 1-DOF folder's `thrusters = []` and brace kept
+    // under --experiment thruster gave a 1-DOF analysis titled "thruster").
+    assert_eq!(e.thrusters, vec![3], "the thruster preset's, not the 1dof file's");
+    assert!(
+        e.warnings
+            .iter()
+            .any(|w| w.contains("replaces") && w.contains("experiment.toml")),
+        "{:?}",
+        e.warnings
+    );
+    // The same experiment as the file's: the file's keys still refine its preset.
+    let same = ExperimentOverrides {
+        experiment: Some(ExperimentKind::OneDof),
+        ..Default::default()
+    };
+    assert_eq!(resolve_in(dir.path(), &same).unwrap().thrusters, vec![5]);
     assert_eq!(e.locks.len(), 1);
     assert_eq!(e.locks[0].joint, 1);
     // The experiment flag alone selects the preset over the file's kind.

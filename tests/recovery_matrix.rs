@@ -74,6 +74,7 @@ fn identify_case(c: &Case, scenario: &Scenario) -> Identification {
         locks,
         columns: ColumnMap::data_txt(),
         inferred: None,
+        warnings: Vec::new(),
     };
     let pairs: Vec<(Recording, spacearm::model::Model)> = runs
         .into_iter()

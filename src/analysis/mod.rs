@@ -172,14 +172,48 @@ pub enum AnalysisError {
     /// Model assembly failed.
     #[error(transparent)]
     Model(#[from] crate::model::ModelError),
+    /// The filter window is longer than the run: every filtered value would
+    /// be blank (or, for the thesis's causal filter, mostly its start-up).
+    #[error(
+        "{path}: the filter window of {window} samples is longer than the run's {lines} lines, so no filtered value would be left to compare; expected a window of at most {lines} samples (the default is {DEFAULT_WINDOW}, about 52 ms)"
+    )]
+    WindowTooLong {
+        /// File.
+        path: String,
+        /// The window (samples).
+        window: usize,
+        /// Lines in the run.
+        lines: usize,
+    },
+    /// A channel has no sample where both the observed and the calculated
+    /// value exist: its statistics would be made up.
+    #[error(
+        "{path}: no line of the run has both an observed and a calculated value of {channel} (after differencing and the {filter} filter of {window} samples); nothing can be compared"
+    )]
+    NothingCompared {
+        /// File.
+        path: String,
+        /// Channel id.
+        channel: String,
+        /// Filter kind.
+        filter: String,
+        /// Filter window.
+        window: usize,
+    },
+    /// The run does not fit its experiment (a locked joint moves, or no
+    /// thrust is recorded in a thruster experiment).
+    #[error(transparent)]
+    Experiment(#[from] crate::recording::RunMismatch),
 }
 
-/// The model of one run: the experiment's locks at this run's angles.
+/// The model of one run: the experiment's locks at this run's angles,
+/// once the run is checked against its experiment ([`Experiment::check_run`]).
 pub fn run_model(
     params: &Params,
     experiment: &Experiment,
     rec: &Recording,
 ) -> Result<(Model, Vec<(usize, f64)>), AnalysisError> {
+    experiment.check_run(rec)?;
     let locks = experiment.lock_angles(rec);
     let assembly = Assembly {
         locks: locks.iter().map(|&(joint, angle, _)| Lock { joint, angle }).collect(),
@@ -292,6 +326,13 @@ pub fn analyze_run_with(
     let mut notes = Vec::new();
     let n = model.n_joints();
     let len = rec.len();
+    if opt.filter.kind != FilterKind::None && opt.filter.window > len {
+        return Err(AnalysisError::WindowTooLong {
+            path: rec.source.display().to_string(),
+            window: opt.filter.window,
+            lines: len,
+        });
+    }
     let t = rec.realigned_time();
     let st = Stencil::new(&rec.t, opt.differencing);
     let free: Vec<usize> = model.free_joints().to_vec();
@@ -419,6 +460,19 @@ pub fn analyze_run_with(
             unit: "rad/s²".into(),
             observed: std::mem::take(&mut obs[3 + k]),
             calculated: std::mem::take(&mut calc[3 + k]),
+        });
+    }
+    if let Some(c) = channels.iter().find(|c| {
+        !c.observed
+            .iter()
+            .zip(&c.calculated)
+            .any(|(o, k)| o.is_finite() && k.is_finite())
+    }) {
+        return Err(AnalysisError::NothingCompared {
+            path: rec.source.display().to_string(),
+            channel: c.id.clone(),
+            filter: format!("{:?}", opt.filter.kind).to_lowercase(),
+            window: opt.filter.window,
         });
     }
     let q_dot = if by_derivative {

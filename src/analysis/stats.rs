@@ -69,7 +69,8 @@ pub fn channel_stats(run: &str, t: &[f64], ch: &Channel) -> ChannelStats {
             pc = (c, t[i]);
         }
     }
-    let nf = n.max(1) as f64;
+    // With no sample compared there is no statistic: NaN, never a made-up 0.
+    let nf = if n == 0 { f64::NAN } else { n as f64 };
     let (mo, mc) = (mo / nf, mc / nf);
     let (mut cov, mut vo, mut vc) = (0.0, 0.0, 0.0);
     for i in 0..t.len() {

@@ -26,6 +26,18 @@
 //! frames agree); optional `sign` (+1 or −1, default +1) for any quantity
 //! but `time`; and `joint` (1..N) for the three joint quantities.
 //!
+//! Plausibility limits ([`limits`](super::limits)): each quantity has a
+//! default bound on |value| (16 g for an acceleration, 50 A for a current,
+//! …); `limit = 5000` in a `[[column]]` sets that column's own bound, in
+//! its unit, and `limit = inf` switches it off. A `[limits]` table sets the
+//! time-step rule:
+//!
+//! ```toml
+//! [limits]
+//! max_step_s = 1.0         # no time step longer than this (s); default 1
+//! max_step_ratio = 100     # nor longer than this many median steps; default 100
+//! ```
+//!
 //! Every field from 1 to the largest index must be either mapped or ignored,
 //! and a line must have exactly that many fields. Every quantity must be
 //! mapped exactly once (joint quantities once per joint), except `thrust` and
@@ -39,7 +51,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::units::{Dimension, Scale, Unit};
+use super::limits::StepLimits;
+use super::quantity::ALL_QUANTITIES;
+pub use super::quantity::{Delimiter, Frame, Quantity};
+use super::units::{Scale, Unit};
 
 /// Errors from reading or checking a column map. Each names the file and,
 /// where it applies, the key.
@@ -77,179 +92,6 @@ pub enum ColumnMapError {
     },
 }
 
-/// How the fields of a line are separated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Delimiter {
-    /// Exactly one tab between fields (`Data.txt`).
-    Tab,
-    /// One comma between fields.
-    Comma,
-    /// One semicolon between fields.
-    Semicolon,
-    /// Any run of spaces and tabs.
-    Whitespace,
-}
-
-impl Delimiter {
-    /// The name used in a column map.
-    pub fn name(self) -> &'static str {
-        match self {
-            Delimiter::Tab => "tab",
-            Delimiter::Comma => "comma",
-            Delimiter::Semicolon => "semicolon",
-            Delimiter::Whitespace => "whitespace",
-        }
-    }
-
-    /// Look a delimiter up by its name.
-    pub fn from_name(name: &str) -> Option<Delimiter> {
-        [
-            Delimiter::Tab,
-            Delimiter::Comma,
-            Delimiter::Semicolon,
-            Delimiter::Whitespace,
-        ]
-        .into_iter()
-        .find(|d| d.name() == name)
-    }
-
-    /// The byte that separates fields (for `Whitespace`, the one the writer
-    /// uses).
-    pub fn byte(self) -> u8 {
-        match self {
-            Delimiter::Tab | Delimiter::Whitespace => b'\t',
-            Delimiter::Comma => b',',
-            Delimiter::Semicolon => b';',
-        }
-    }
-}
-
-/// What a column holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Quantity {
-    /// Time stamp.
-    Time,
-    /// Base (link 0 origin) x in the Table frame.
-    BaseX,
-    /// Base y in the Table frame.
-    BaseY,
-    /// Base attitude θ.
-    Theta,
-    /// Gyro rate (θ̇ in the link 0 frame).
-    GyroRate,
-    /// Accelerometer x.
-    AccelX,
-    /// Accelerometer y.
-    AccelY,
-    /// Total thruster force.
-    Thrust,
-    /// Joint angle q_k.
-    JointAngle,
-    /// Reported joint rate.
-    JointRate,
-    /// Motor current.
-    Current,
-}
-
-/// Every quantity, in `Recording` order.
-const ALL_QUANTITIES: [Quantity; 11] = [
-    Quantity::Time,
-    Quantity::BaseX,
-    Quantity::BaseY,
-    Quantity::Theta,
-    Quantity::GyroRate,
-    Quantity::AccelX,
-    Quantity::AccelY,
-    Quantity::Thrust,
-    Quantity::JointAngle,
-    Quantity::JointRate,
-    Quantity::Current,
-];
-
-impl Quantity {
-    /// The name used in a column map.
-    pub fn name(self) -> &'static str {
-        match self {
-            Quantity::Time => "time",
-            Quantity::BaseX => "base_x",
-            Quantity::BaseY => "base_y",
-            Quantity::Theta => "theta",
-            Quantity::GyroRate => "gyro_rate",
-            Quantity::AccelX => "accel_x",
-            Quantity::AccelY => "accel_y",
-            Quantity::Thrust => "thrust",
-            Quantity::JointAngle => "joint_angle",
-            Quantity::JointRate => "joint_rate",
-            Quantity::Current => "current",
-        }
-    }
-
-    /// Look a quantity up by its name.
-    pub fn from_name(name: &str) -> Option<Quantity> {
-        ALL_QUANTITIES.into_iter().find(|q| q.name() == name)
-    }
-
-    /// The quantity's physical dimension.
-    pub fn dimension(self) -> Dimension {
-        match self {
-            Quantity::Time => Dimension::Time,
-            Quantity::BaseX | Quantity::BaseY => Dimension::Length,
-            Quantity::Theta | Quantity::JointAngle => Dimension::Angle,
-            Quantity::GyroRate | Quantity::JointRate => Dimension::Rate,
-            Quantity::AccelX | Quantity::AccelY => Dimension::Acceleration,
-            Quantity::Thrust => Dimension::Force,
-            Quantity::Current => Dimension::Current,
-        }
-    }
-
-    /// True for the quantities that exist once per joint.
-    pub fn per_joint(self) -> bool {
-        matches!(self, Quantity::JointAngle | Quantity::JointRate | Quantity::Current)
-    }
-
-    /// True for the vision (ARToolkit) quantities, the only ones that may be
-    /// missing (a dropout blanks all three).
-    pub fn is_vision(self) -> bool {
-        matches!(self, Quantity::BaseX | Quantity::BaseY | Quantity::Theta)
-    }
-
-    /// True for the quantities that may be left out of a map (read as 0.0).
-    pub fn optional(self) -> bool {
-        matches!(self, Quantity::Thrust | Quantity::JointRate)
-    }
-
-    /// True when a `frame` key is meaningful for this quantity.
-    pub fn has_frame(self) -> bool {
-        matches!(self, Quantity::GyroRate | Quantity::AccelX | Quantity::AccelY)
-    }
-
-    /// True when the IMU frame's value is the negated link-0 value (IMU
-    /// y = −link 0 y, IMU z = −link 0 z).
-    pub fn imu_negates(self) -> bool {
-        matches!(self, Quantity::GyroRate | Quantity::AccelY)
-    }
-}
-
-/// The frame a vector component is written in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Frame {
-    /// Link 0's axes (z up): the conventions' frame for everything in a
-    /// [`Recording`](super::Recording).
-    Link0,
-    /// The IMU's axes: x along link 0 x, z into the floor.
-    Imu,
-}
-
-impl Frame {
-    /// The name used in a column map.
-    pub fn name(self) -> &'static str {
-        match self {
-            Frame::Link0 => "link0",
-            Frame::Imu => "imu",
-        }
-    }
-}
-
 /// One mapped field.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Column {
@@ -265,9 +107,37 @@ pub struct Column {
     pub sign: f64,
     /// 1-based joint for the per-joint quantities, `None` otherwise.
     pub joint: Option<usize>,
+    /// The map's bound on |value| for this column, in the column's own
+    /// unit (`limit`); `None` for the quantity's default
+    /// ([`limits::default_limit`](super::limits::default_limit)).
+    pub limit: Option<f64>,
 }
 
 impl Column {
+    /// The bound on |value| in SI units (infinite when there is none).
+    pub fn limit_si(&self) -> f64 {
+        match self.limit {
+            Some(l) => self.unit.scale().to_si(l).abs(),
+            None => super::limits::default_limit(self.quantity).unwrap_or(f64::INFINITY),
+        }
+    }
+
+    /// The bound on |value| in the column's own unit (infinite when none).
+    pub fn limit_raw(&self) -> f64 {
+        match self.limit {
+            Some(l) => l.abs(),
+            None => self.unit.scale().from_si(self.limit_si()).abs(),
+        }
+    }
+
+    /// The column's quantity in words: `current of joint 2`, `accel_x`.
+    pub fn describe(&self) -> String {
+        match self.joint {
+            Some(j) => format!("{} of joint {j}", self.quantity.name()),
+            None => self.quantity.name().to_string(),
+        }
+    }
+
     /// The conversion of this field's raw value to the SI value in the
     /// conventions' frame: unit, then frame flip, then sign.
     pub fn scale(&self) -> Scale {
@@ -294,6 +164,8 @@ pub struct ColumnMap {
     columns: Vec<Column>,
     /// Sorted.
     ignore: Vec<usize>,
+    /// The time-step rule (`[limits]`).
+    steps: StepLimits,
 }
 
 /// The file form of a column map (see the module documentation).
@@ -311,6 +183,18 @@ struct ColumnMapFile {
     ignore: Vec<usize>,
     #[serde(rename = "column", default)]
     columns: Vec<ColumnFile>,
+    #[serde(default)]
+    limits: Option<LimitsFile>,
+}
+
+/// The file form of `[limits]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LimitsFile {
+    #[serde(default)]
+    max_step_s: Option<f64>,
+    #[serde(default)]
+    max_step_ratio: Option<f64>,
 }
 
 /// The file form of one `[[column]]`.
@@ -326,6 +210,8 @@ struct ColumnFile {
     sign: Option<toml::Value>,
     #[serde(default)]
     joint: Option<usize>,
+    #[serde(default)]
+    limit: Option<f64>,
 }
 
 /// Largest number of joints a map may declare (a sanity bound).
@@ -346,6 +232,7 @@ impl ColumnMap {
             frame,
             sign: 1.0,
             joint,
+            limit: None,
         };
         let l0 = Frame::Link0;
         ColumnMap {
@@ -371,13 +258,14 @@ impl ColumnMap {
                 c(14, Current, Unit::A, l0, Some(2)),
             ],
             ignore: vec![],
+            steps: StepLimits::default(),
         }
     }
 
     /// Read and validate a column map file.
     pub fn load(path: &Path) -> Result<ColumnMap, ColumnMapError> {
         crate::io::register_input(path);
-        let text = std::fs::read_to_string(path).map_err(|source| ColumnMapError::Io {
+        let text = crate::bundled::read_to_string(path).map_err(|source| ColumnMapError::Io {
             path: path.to_path_buf(),
             source,
         })?;
@@ -426,6 +314,11 @@ impl ColumnMap {
     /// The ignored fields (1-based), increasing.
     pub fn ignored(&self) -> &[usize] {
         &self.ignore
+    }
+
+    /// The time-step rule.
+    pub fn step_limits(&self) -> StepLimits {
+        self.steps
     }
 
     /// The column that holds `quantity` (of `joint`, 1-based, for the
@@ -621,6 +514,28 @@ fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, ColumnMapError> 
                 format!("{what} is already mapped to another field"),
             ));
         }
+        let limit = match c.limit {
+            None => None,
+            Some(_) if quantity == Quantity::Time => {
+                return Err(err(
+                    key("limit"),
+                    format!("{}", c.limit.unwrap_or_default()),
+                    "time has no value limit; its steps are limited by [limits] max_step_s and max_step_ratio".into(),
+                ));
+            }
+            Some(l) if l > 0.0 => Some(l),
+            Some(l) => {
+                return Err(err(
+                    key("limit"),
+                    l.to_string(),
+                    format!(
+                        "expected a positive bound on |{}| in {} (or inf for none)",
+                        quantity.name(),
+                        unit.name()
+                    ),
+                ));
+            }
+        };
         columns.push(Column {
             index: c.index,
             quantity,
@@ -628,6 +543,7 @@ fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, ColumnMapError> 
             frame,
             sign,
             joint,
+            limit,
         });
     }
 
@@ -664,6 +580,32 @@ fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, ColumnMapError> 
             format!("field {gap} is neither a [[column]] nor ignored; add it to `ignore` if it is to be skipped"),
         ));
     }
+    let mut steps = StepLimits::default();
+    if let Some(l) = &f.limits {
+        let positive = |k: &str, v: f64, min: f64, what: &str| {
+            if v > min {
+                Ok(v)
+            } else {
+                Err(err(format!("limits.{k}"), v.to_string(), what.into()))
+            }
+        };
+        if let Some(v) = l.max_step_s {
+            steps.max_step = positive(
+                "max_step_s",
+                v,
+                0.0,
+                "expected a positive time step in s (or inf for none)",
+            )?;
+        }
+        if let Some(v) = l.max_step_ratio {
+            steps.max_ratio = positive(
+                "max_step_ratio",
+                v,
+                1.0,
+                "expected a number of median steps above 1 (or inf for none)",
+            )?;
+        }
+    }
     columns.sort_by_key(|c| c.index);
     ignore.sort_unstable();
     Ok(ColumnMap {
@@ -674,6 +616,7 @@ fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, ColumnMapError> 
         field_count,
         columns,
         ignore,
+        steps,
     })
 }
 

@@ -15,7 +15,15 @@
 //!
 //! Every key is optional. Resolution order, later wins: the preset of the
 //! experiment (conventions.md, "Experiments"), the file's keys, the
-//! command-line flags ([`ExperimentOverrides`]). With neither a file nor
+//! command-line flags ([`ExperimentOverrides`]). An `--experiment` that
+//! names another experiment than the file's `experiment` replaces the
+//! file's `thrusters` and `[[lock]]` too (they described the other one),
+//! with a warning. The experiment is then checked against a few of its
+//! runs: what cannot be true of a run (a locked joint that moves, a
+//! thruster experiment with no thrust recorded) makes that run fail
+//! ([`Experiment::check_run`]); what is merely suspicious (no joint moves,
+//! a free joint that never moves, thrust that no thruster accounts for) is
+//! a warning ([`Experiment::warnings`]). With neither a file nor
 //! flags saying what was done (the experiment, its thrusters or its locks),
 //! the experiment is inferred from the runs ([`infer_kind`]): thrust in
 //! field 8 makes it `thruster`, a joint 2 that never moves while joint 1
@@ -26,6 +34,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
+pub use super::consistency::{INFER_RUNS, MOVING_JOINT_RAD, STILL_JOINT_RAD, infer_kind};
 use super::Recording;
 use super::columns::{ColumnMap, ColumnMapError};
 
@@ -204,6 +213,10 @@ pub struct Experiment {
     /// When nothing said which experiment it is: the kind inferred from the
     /// runs, and why.
     pub inferred: Option<String>,
+    /// What the runs read to resolve it say against it, for the user: no
+    /// joint moves, a free joint that never moves, thrust recorded that no
+    /// thruster accounts for ([`Experiment::check_sample`]).
+    pub warnings: Vec<String>,
 }
 
 /// The file form of `experiment.toml`.
@@ -239,14 +252,17 @@ struct LockFile {
 /// anything of the experiment), apply the file's keys, then the overrides. Paths in
 /// the file are relative to the file; paths in the overrides and
 /// `default_params` are used as given. The parameter file is not read.
+/// A few runs are read (see [`INFER_RUNS`]) to infer the experiment and to
+/// check it against them ([`Experiment::warnings`]).
 pub fn resolve(
     dir: &Path,
     overrides: &ExperimentOverrides,
     default_params: &Path,
 ) -> Result<Experiment, ExperimentError> {
     let file_path = dir.join(EXPERIMENT_TOML);
-    let file = if file_path.is_file() {
-        let text = std::fs::read_to_string(&file_path).map_err(|source| ExperimentError::Io {
+    let file = if crate::bundled::is_file(&file_path) {
+        crate::io::register_input(&file_path);
+        let text = crate::bundled::read_to_string(&file_path).map_err(|source| ExperimentError::Io {
             path: file_path.clone(),
             source,
         })?;
@@ -260,7 +276,8 @@ pub fn resolve(
         || overrides.locks.is_some()
         || file.as_ref().is_some_and(said);
     let mut e = resolve_parsed(file.as_ref(), dir, &file_path, overrides, default_params)?;
-    if !given && let Some((kind, why)) = infer_kind(dir, &e.columns) {
+    let sample = super::consistency::sample_runs(dir, &e.columns);
+    if !given && let Some((kind, why)) = super::consistency::infer_from(&sample) {
         if kind != e.kind {
             let o = ExperimentOverrides {
                 experiment: Some(kind),
@@ -270,71 +287,9 @@ pub fn resolve(
         }
         e.inferred = Some(why);
     }
+    let more = e.check_sample(&sample);
+    e.warnings.extend(more);
     Ok(e)
-}
-
-/// Largest encoder excursion (rad) of a joint that counts as not moving:
-/// 0.5°, a few hundred counts of a 4096-count encoder geared down, far
-/// below the tens of degrees of a maneuver.
-pub const STILL_JOINT_RAD: f64 = 0.5 * std::f64::consts::PI / 180.0;
-
-/// Runs read to infer the experiment.
-const INFER_RUNS: usize = 3;
-
-/// Infer which preset experiment the runs of `dir` come from, with the
-/// reason in words: thrust recorded in any run → `thruster`; joint 2 still
-/// (within [`STILL_JOINT_RAD`]) in every run while joint 1 moves → `1dof`;
-/// otherwise `2dof`. `None` when no run can be read (the command's own
-/// reading then reports why).
-pub fn infer_kind(dir: &Path, columns: &ColumnMap) -> Option<(ExperimentKind, String)> {
-    let paths = super::list_runs(dir).ok()?;
-    let runs: Vec<Recording> = paths
-        .iter()
-        .filter_map(|p| super::read_run(p, columns).ok())
-        .take(INFER_RUNS)
-        .collect();
-    let first = runs.first()?;
-    let name = |r: &Recording| {
-        r.source
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default()
-    };
-    if let Some(r) = runs
-        .iter()
-        .find(|r| r.thrust.iter().any(|f| f.is_finite() && *f != 0.0))
-    {
-        return Some((
-            ExperimentKind::Thruster,
-            format!("the thrust field is non-zero in {}", name(r)),
-        ));
-    }
-    let range = |q: &[f64]| {
-        let (lo, hi) = q
-            .iter()
-            .filter(|x| x.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-        if hi >= lo { hi - lo } else { 0.0 }
-    };
-    if first.q.len() >= 2 {
-        let still = runs.iter().all(|r| range(&r.q[1]) <= STILL_JOINT_RAD);
-        let moves = runs.iter().any(|r| range(&r.q[0]) > 10.0 * STILL_JOINT_RAD);
-        if still && moves {
-            let worst = runs.iter().map(|r| range(&r.q[1])).fold(0.0, f64::max);
-            return Some((
-                ExperimentKind::OneDof,
-                format!(
-                    "joint 2 stays within {:.2}° in {} run(s) while joint 1 moves, and no thrust is recorded",
-                    worst.to_degrees(),
-                    runs.len()
-                ),
-            ));
-        }
-    }
-    Some((
-        ExperimentKind::TwoDof,
-        "the joints move and no thrust is recorded".to_string(),
-    ))
 }
 
 /// The typed content of an `experiment.toml` after checking its values.
@@ -490,17 +445,36 @@ fn resolve_parsed(
     let mut columns_path: Option<PathBuf> = None;
     let mut locks_from_file = false;
 
+    let mut warnings = Vec::new();
     if let Some(f) = file {
+        // `--experiment` naming another experiment than the file's replaces
+        // the file's description of what was done (its thrusters and locks
+        // belong to the other experiment); how to read the runs stays.
+        let replaced = match (o.experiment, f.kind) {
+            (Some(flag), Some(said)) if flag != said => {
+                if f.thrusters.is_some() || f.locks.is_some() {
+                    warnings.push(format!(
+                        "--experiment {} replaces {}'s experiment = \"{}\", so its `thrusters` and [[lock]] are not used (the {} preset's are)",
+                        flag.name(),
+                        file_path.display(),
+                        said.name(),
+                        flag.name()
+                    ));
+                }
+                true
+            }
+            _ => false,
+        };
         if let Some(p) = &f.params {
-            params_path = dir.join(p);
+            params_path = crate::bundled::join(dir, p);
         }
-        if let Some(t) = &f.thrusters {
+        if let Some(t) = f.thrusters.as_ref().filter(|_| !replaced) {
             thrusters = t.clone();
         }
         if let Some(c) = &f.columns {
-            columns_path = Some(dir.join(c));
+            columns_path = Some(crate::bundled::join(dir, c));
         }
-        if let Some(l) = &f.locks {
+        if let Some(l) = f.locks.as_ref().filter(|_| !replaced) {
             locks = l.clone();
             locks_from_file = true;
         }
@@ -572,6 +546,7 @@ fn resolve_parsed(
         locks,
         columns,
         inferred: None,
+        warnings,
     })
 }
 
@@ -598,7 +573,7 @@ impl Experiment {
         use anyhow::Context;
         let params = crate::params::Params::load(&self.params_path)
             .with_context(|| format!("{}: cannot load the vehicle parameters", dir.display()))?;
-        let source = if dir.join("experiment.toml").is_file() {
+        let source = if crate::bundled::is_file(&dir.join(EXPERIMENT_TOML)) {
             format!("{}", dir.join("experiment.toml").display())
         } else {
             "the command-line flags".to_string()

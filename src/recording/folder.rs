@@ -19,11 +19,21 @@ pub const DATA_TXT: &str = "Data.txt";
 /// Errors from listing a folder of runs.
 #[derive(Debug, thiserror::Error)]
 pub enum FolderError {
-    /// The folder does not exist or is not a directory.
+    /// The folder does not exist.
     #[error("{dir}: no such folder of runs")]
     NotFound {
         /// The folder.
         dir: PathBuf,
+    },
+    /// A file was given where a folder of runs is expected.
+    #[error(
+        "{dir}: is a file, not a folder of runs; give the folder that holds the runs ({parent}), each run a *.txt file or a subfolder holding a Data.txt"
+    )]
+    NotAFolder {
+        /// The path given.
+        dir: PathBuf,
+        /// The folder that holds it.
+        parent: String,
     },
     /// The folder could not be listed.
     #[error("{dir}: cannot list folder: {source}")]
@@ -63,39 +73,71 @@ fn excluded(name: &str) -> bool {
 }
 
 /// The run files of a folder, sorted by name (the file name, or the
-/// subfolder's name for a `Data.txt` in a subfolder).
+/// subfolder's name for a `Data.txt` in a subfolder). A symbolic link that
+/// points nowhere, named like a run (`*.txt`, or no extension, as a run's
+/// subfolder would be), is listed too, so that reading it fails and it is
+/// counted and reported as a bad run instead of vanishing. `dir` may be a
+/// built-in folder (`bundled:/data/2dof`, see [`crate::bundled`]).
 pub fn list_runs(dir: &Path) -> Result<Vec<PathBuf>, FolderError> {
     crate::io::register_input(dir);
-    if !dir.is_dir() {
-        return Err(FolderError::NotFound { dir: dir.to_path_buf() });
-    }
-    let io = |source| FolderError::Io {
-        dir: dir.to_path_buf(),
-        source,
+    let is_txt = |p: &Path| {
+        p.extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("txt"))
     };
     let mut found: Vec<(std::ffi::OsString, PathBuf)> = Vec::new();
-    for entry in std::fs::read_dir(dir).map_err(io)? {
-        let entry = entry.map_err(io)?;
-        let name = entry.file_name();
-        let Some(name_str) = name.to_str() else {
-            continue;
-        };
-        if excluded(name_str) {
-            continue;
-        }
-        let path = entry.path();
-        if path.is_file() {
-            let is_txt = path
-                .extension()
-                .and_then(|e| e.to_str())
-                .is_some_and(|e| e.eq_ignore_ascii_case("txt"));
-            if is_txt {
-                found.push((name, path));
+    if let Some(entries) = crate::bundled::entries(dir) {
+        for (name, sub) in entries {
+            if excluded(&name) {
+                continue;
             }
-        } else if path.is_dir() {
-            let data = path.join(DATA_TXT);
-            if data.is_file() {
-                found.push((name, data));
+            let path = dir.join(&name);
+            if !sub && is_txt(&path) {
+                found.push((name.into(), path));
+            } else if sub && crate::bundled::is_file(&path.join(DATA_TXT)) {
+                found.push((name.into(), path.join(DATA_TXT)));
+            }
+        }
+    } else {
+        if !crate::bundled::is_dir(dir) {
+            if crate::bundled::is_file(dir) {
+                let parent = match dir.parent() {
+                    Some(p) if !p.as_os_str().is_empty() => p.display().to_string(),
+                    _ => ".".to_string(),
+                };
+                return Err(FolderError::NotAFolder {
+                    dir: dir.to_path_buf(),
+                    parent,
+                });
+            }
+            return Err(FolderError::NotFound { dir: dir.to_path_buf() });
+        }
+        let io = |source| FolderError::Io {
+            dir: dir.to_path_buf(),
+            source,
+        };
+        for entry in std::fs::read_dir(dir).map_err(io)? {
+            let entry = entry.map_err(io)?;
+            let name = entry.file_name();
+            let Some(name_str) = name.to_str() else {
+                continue;
+            };
+            if excluded(name_str) {
+                continue;
+            }
+            let path = entry.path();
+            if path.is_file() {
+                if is_txt(&path) {
+                    found.push((name, path));
+                }
+            } else if path.is_dir() {
+                let data = path.join(DATA_TXT);
+                if data.is_file() {
+                    found.push((name, data));
+                }
+            } else if entry.file_type().is_ok_and(|t| t.is_symlink()) && (is_txt(&path) || path.extension().is_none()) {
+                // A link to nothing: a run that moved or was deleted.
+                found.push((name, path));
             }
         }
     }
@@ -130,6 +172,33 @@ pub fn read_runs(dir: &Path, map: &ColumnMap) -> Result<FolderRuns, FolderError>
     Ok(read_paths(&list_runs(dir)?, map))
 }
 
+/// The reasons of `failures` (file, "file: why"), one line each, except
+/// that runs failing for the same reason share one line:
+/// "run01.txt, run02.txt (2 runs): why".
+pub fn group_failures(failures: &[(PathBuf, String)]) -> Vec<String> {
+    // (runs, reason): a message that does not start with its run's path
+    // stands alone (no runs).
+    let mut groups: Vec<(Vec<String>, String)> = Vec::new();
+    for (p, e) in failures {
+        let name = p.display().to_string();
+        match e.strip_prefix(&format!("{name}: ")) {
+            Some(why) => match groups.iter_mut().find(|(ps, w)| !ps.is_empty() && w == why) {
+                Some(g) => g.0.push(name),
+                None => groups.push((vec![name], why.to_string())),
+            },
+            None => groups.push((Vec::new(), e.clone())),
+        }
+    }
+    groups
+        .into_iter()
+        .map(|(ps, why)| match ps.len() {
+            0 => why,
+            1 => format!("{}: {why}", ps[0]),
+            n => format!("{} ({n} runs): {why}", ps.join(", ")),
+        })
+        .collect()
+}
+
 /// The rule for runs of a folder that could not be used (`failures`: file
 /// and why): with `strict`, any is an error; otherwise they are skipped,
 /// unless no run (`good` = 0) is left. `done` says what failed
@@ -141,13 +210,7 @@ pub fn check_run_failures(
     strict: bool,
     done: &str,
 ) -> anyhow::Result<()> {
-    let list = || {
-        failures
-            .iter()
-            .map(|(_, e)| e.as_str())
-            .collect::<Vec<_>>()
-            .join("\n  ")
-    };
+    let list = || group_failures(failures).join("\n  ");
     if strict && !failures.is_empty() {
         anyhow::bail!(
             "{}: {} run(s) could not be {done} (--strict):\n  {}",

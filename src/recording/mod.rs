@@ -5,20 +5,29 @@
 //!
 //! * [`columns`]: [`ColumnMap`], the text layout of a logger (the
 //!   conventions' `Data.txt` built in, others from TOML);
+//! * [`quantity`]: what a column holds, and its frame;
 //! * [`units`]: the unit conversions, in one place;
+//! * [`limits`]: the plausible range of each quantity and of the time
+//!   steps, checked as a run is read;
 //! * [`reader`]: [`read_run`] / [`parse_run`], text → [`Recording`];
 //! * [`writer`]: [`write_run`] / [`format_data_txt`], [`Recording`] → text;
 //! * [`folder`]: [`list_runs`] / [`read_runs`], a folder of runs;
-//! * [`experiment`]: `experiment.toml`, presets and flags → [`Experiment`].
+//! * [`experiment`]: `experiment.toml`, presets and flags → [`Experiment`];
+//! * [`consistency`]: the experiment inferred from its runs, and checked
+//!   against them.
 
 pub mod columns;
+pub mod consistency;
 pub mod experiment;
 pub mod folder;
+pub mod limits;
+pub mod quantity;
 pub mod reader;
 pub mod units;
 pub mod writer;
 
 pub use columns::{Column, ColumnMap, ColumnMapError, Delimiter, Frame, Quantity};
+pub use consistency::RunMismatch;
 pub use experiment::{Experiment, ExperimentError, ExperimentKind, ExperimentOverrides, LockAngle, LockSpec, resolve};
 pub use folder::{FolderError, FolderRuns, check_run_failures, list_runs, read_paths, read_runs};
 pub use reader::{RecordingError, parse_run, read_run};

@@ -26,6 +26,15 @@ pub enum RecordingError {
         /// The underlying I/O error.
         source: std::io::Error,
     },
+    /// The file is a symbolic link to nothing (a run that moved or was
+    /// deleted).
+    #[error("{path}: is a symbolic link to {target}, which does not exist; this run cannot be read")]
+    DanglingLink {
+        /// The link.
+        path: PathBuf,
+        /// Where it points.
+        target: PathBuf,
+    },
     /// The file has no data lines.
     #[error("{path}: no data lines (expected one sample per line)")]
     Empty {
@@ -33,8 +42,9 @@ pub enum RecordingError {
         path: PathBuf,
     },
     /// A line has the wrong number of fields (a blank line in the middle of
-    /// the data has 0).
-    #[error("{path}, line {line}: expected {expected} fields, found {found}")]
+    /// the data has 0). `hint` says what the line holds instead (another
+    /// delimiter, a blank line, the field the map expects last).
+    #[error("{path}, line {line}: expected {expected} fields, found {found}{hint}")]
     FieldCount {
         /// The file.
         path: PathBuf,
@@ -44,6 +54,47 @@ pub enum RecordingError {
         expected: usize,
         /// Fields on the line.
         found: usize,
+        /// What the line holds instead, starting with "; " (or empty).
+        hint: String,
+    },
+    /// A value beyond the plausible range of its quantity
+    /// ([`limits`](super::limits)).
+    #[error("{path}, line {line}, field {field} ({quantity}): {detail}")]
+    OutOfRange {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// 1-based field number.
+        field: usize,
+        /// The quantity, e.g. `current of joint 1`.
+        quantity: String,
+        /// The value as written with its unit, the bound, and how to change it.
+        detail: String,
+    },
+    /// A gap in the time stamps far beyond the logger's cycle.
+    #[error(
+        "{path}, line {line}: the time stamp jumps from {previous} s (line {previous_line}) to {value} s, a step of {step:.6} s, {ratio:.0} times the run's median step of {median:.6} s; expected {rule} (a logger stall lasts a few cycles; a longer gap is a pause or a clock jump, across which no derivative can be taken; a column map's [limits] changes the rule)"
+    )]
+    TimeGap {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line after the gap.
+        line: usize,
+        /// 1-based line before it.
+        previous_line: usize,
+        /// The stamp before (s).
+        previous: f64,
+        /// The stamp after (s).
+        value: f64,
+        /// The step (s).
+        step: f64,
+        /// Step over median step.
+        ratio: f64,
+        /// The run's median step (s).
+        median: f64,
+        /// The rule in words.
+        rule: String,
     },
     /// A field is not a number (or is empty).
     #[error("{path}, line {line}, field {field}: expected a number, found `{value}`")]
@@ -129,8 +180,11 @@ impl RecordingError {
     pub fn path(&self) -> &Path {
         match self {
             RecordingError::Io { path, .. }
+            | RecordingError::DanglingLink { path, .. }
             | RecordingError::Empty { path }
             | RecordingError::FieldCount { path, .. }
+            | RecordingError::OutOfRange { path, .. }
+            | RecordingError::TimeGap { path, .. }
             | RecordingError::NotNumeric { path, .. }
             | RecordingError::UnexpectedNan { path, .. }
             | RecordingError::PartialDropout { path, .. }
@@ -144,6 +198,8 @@ impl RecordingError {
     pub fn line(&self) -> Option<usize> {
         match self {
             RecordingError::FieldCount { line, .. }
+            | RecordingError::OutOfRange { line, .. }
+            | RecordingError::TimeGap { line, .. }
             | RecordingError::NotNumeric { line, .. }
             | RecordingError::UnexpectedNan { line, .. }
             | RecordingError::PartialDropout { line, .. }
@@ -154,12 +210,22 @@ impl RecordingError {
     }
 }
 
-/// Read one run from a file.
+/// Read one run from a file (on disk, or built in: see [`crate::bundled`]).
 pub fn read_run(path: &Path, map: &ColumnMap) -> Result<Recording, RecordingError> {
     crate::io::register_input(path);
-    let bytes = std::fs::read(path).map_err(|source| RecordingError::Io {
-        path: path.to_path_buf(),
-        source,
+    let bytes = crate::bundled::read(path).map_err(|source| {
+        if let Ok(target) = std::fs::read_link(path)
+            && !path.exists()
+        {
+            return RecordingError::DanglingLink {
+                path: path.to_path_buf(),
+                target,
+            };
+        }
+        RecordingError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
     })?;
     parse_run(&bytes, path, map)
 }
@@ -169,7 +235,13 @@ pub fn read_run(path: &Path, map: &ColumnMap) -> Result<Recording, RecordingErro
 #[derive(Debug, Clone, Copy)]
 enum Slot {
     Ignore,
-    Value { target: usize, scale: Scale, vision: bool },
+    Value {
+        target: usize,
+        scale: Scale,
+        vision: bool,
+        /// Bound on |SI value|.
+        bound: f64,
+    },
 }
 
 const T: usize = 0;
@@ -200,6 +272,8 @@ enum Field {
     Missing,
     Infinite,
     Bad,
+    /// Finite, but beyond the column's plausible range (or not finite in SI).
+    OutOfRange,
 }
 
 #[inline]
@@ -310,6 +384,7 @@ pub fn parse_run(bytes: &[u8], path: &Path, map: &ColumnMap) -> Result<Recording
                 target: target(c.quantity, c.joint, n),
                 scale: c.scale(),
                 vision: c.quantity.is_vision(),
+                bound: c.limit_si(),
             };
         }
     }
@@ -344,6 +419,9 @@ pub fn parse_run(bytes: &[u8], path: &Path, map: &ColumnMap) -> Result<Recording
                 line: blank,
                 expected: n_fields,
                 found: 0,
+                hint: format!(
+                    ": the line is blank, and data follow on line {line_no}; only blank lines at the end of the file are allowed"
+                ),
             });
         }
         // One pass: parse the mapped fields while counting all of them; a
@@ -357,12 +435,25 @@ pub fn parse_run(bytes: &[u8], path: &Path, map: &ColumnMap) -> Result<Recording
             if first_error.is_some() {
                 continue;
             }
-            let Some(&Slot::Value { target, scale, vision }) = slots.get(k) else {
+            let Some(&Slot::Value {
+                target,
+                scale,
+                vision,
+                bound,
+            }) = slots.get(k)
+            else {
                 continue;
             };
             let field = raw_field.trim_matches(pad);
             match parse_field(field, missing) {
-                Field::Finite(v) => values[target] = scale.to_si(v),
+                Field::Finite(v) => {
+                    let si = scale.to_si(v);
+                    if si.is_finite() && si.abs() <= bound {
+                        values[target] = si;
+                    } else {
+                        first_error = Some((k, Field::OutOfRange, field));
+                    }
+                }
                 Field::Missing if vision => {
                     values[target] = f64::NAN;
                     vision_missing += 1;
@@ -376,10 +467,12 @@ pub fn parse_run(bytes: &[u8], path: &Path, map: &ColumnMap) -> Result<Recording
                 line: line_no,
                 expected: n_fields,
                 found,
+                hint: field_count_hint(line, map, found),
             });
         }
         if let Some((k, kind, field)) = first_error {
             return Err(match kind {
+                Field::OutOfRange => out_of_range(path, line_no, k + 1, field, map),
                 Field::Bad => RecordingError::NotNumeric {
                     path: path.to_path_buf(),
                     line: line_no,
@@ -435,7 +528,115 @@ pub fn parse_run(bytes: &[u8], path: &Path, map: &ColumnMap) -> Result<Recording
             needed: COMMAND_LINE + 1,
         });
     }
+    if let Some(v) = map.step_limits().check(&rec.t) {
+        // Data lines follow the header with no blank line between them.
+        let line = map.header_lines() + v.index + 1;
+        let step = v.value - v.previous;
+        return Err(RecordingError::TimeGap {
+            path: path.to_path_buf(),
+            line,
+            previous_line: line - 1,
+            previous: v.previous,
+            value: v.value,
+            step,
+            ratio: step / v.median,
+            median: v.median,
+            rule: map.step_limits().describe(),
+        });
+    }
     Ok(rec)
+}
+
+/// `x` with at most six significant digits, trailing zeros dropped.
+fn significant(x: f64) -> String {
+    let digits = (5 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    let s = format!("{x:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// The error of a value beyond its column's bound.
+fn out_of_range(path: &Path, line: usize, field: usize, text: &str, map: &ColumnMap) -> RecordingError {
+    let col = map
+        .columns()
+        .iter()
+        .find(|c| c.index == field)
+        .expect("only mapped fields are checked");
+    let unit = col.unit.name();
+    let limit = col.limit_raw();
+    let expected = if limit.is_finite() {
+        let how = if col.limit.is_some() {
+            "the column map's `limit` for this column"
+        } else {
+            "a column map's `limit` for this column changes it; see params/columns/README.md"
+        };
+        format!(
+            "expected |{}| ≤ {} {unit}, the plausible range of the quantity ({how})",
+            col.quantity.name(),
+            significant(limit)
+        )
+    } else {
+        format!("expected a value that stays a finite number once converted from {unit} to SI units")
+    };
+    RecordingError::OutOfRange {
+        path: path.to_path_buf(),
+        line,
+        field,
+        quantity: col.describe(),
+        detail: format!("{} {unit}: {expected}", quote(text)),
+    }
+}
+
+/// What a line with the wrong number of fields holds instead: another
+/// delimiter that would give the expected count, or the field the map
+/// expects last.
+fn field_count_hint(line: &str, map: &ColumnMap, found: usize) -> String {
+    let expected = map.field_count();
+    let delimiter = map.delimiter();
+    let candidates = [
+        (Delimiter::Tab, "tabs"),
+        (Delimiter::Comma, "commas"),
+        (Delimiter::Semicolon, "semicolons"),
+        (Delimiter::Whitespace, "spaces"),
+    ];
+    let ours = candidates
+        .iter()
+        .find(|(d, _)| *d == delimiter)
+        .map(|(_, w)| *w)
+        .unwrap_or("tabs");
+    for (d, words) in candidates {
+        if d == delimiter {
+            continue;
+        }
+        if Fields::new(line, d).count() == expected {
+            return format!(
+                "; the fields are separated by {words}, not by {ours}: {} separates fields by {ours}; for this file give a column map with delimiter = \"{}\" (see params/columns/)",
+                if *map == ColumnMap::data_txt() {
+                    "the built-in Data.txt layout"
+                } else {
+                    "the column map"
+                },
+                d.name()
+            );
+        }
+    }
+    let last = map
+        .columns()
+        .iter()
+        .max_by_key(|c| c.index)
+        .filter(|c| c.index == expected)
+        .map(|c| format!(" (field {expected}: {})", c.describe()))
+        .unwrap_or_default();
+    if found < expected {
+        format!("; the column map reads fields up to {expected}{last}, separated by {ours}, and this line has {found}")
+    } else {
+        format!(
+            "; the column map reads fields up to {expected}{last}, separated by {ours}, and this line has {found} (list extra fields in the map's `ignore`)"
+        )
+    }
 }
 
 /// Append one line's values to the recording.

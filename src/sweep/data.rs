@@ -191,7 +191,7 @@ pub fn load(
             Some(i) => i,
             None => {
                 let path = experiment.params_path.clone();
-                let text = std::fs::read_to_string(&path).with_context(|| {
+                let text = crate::bundled::read_to_string(&path).with_context(|| {
                     format!(
                         "{}: cannot read the vehicle parameters {}",
                         dir.display(),
@@ -220,6 +220,9 @@ pub fn load(
             .map(|p| {
                 let r = (|| -> Result<Prepared, String> {
                     let rec = read_run(p, &experiment.columns).map_err(|e| e.to_string())?;
+                    experiment
+                        .check_run(&rec)
+                        .map_err(|e| format!("{}: {e}", p.display()))?;
                     let locks = experiment.lock_angles(&rec);
                     let model = build_model(nominal, &locks).map_err(|e| format!("{}: {e}", p.display()))?;
                     let short_locks: Vec<(usize, f64)> = locks.iter().map(|l| (l.0, l.1)).collect();
