@@ -95,16 +95,52 @@ pub enum EffectsError {
         message: String,
     },
     /// A parameter outside its physical range.
-    #[error("{path}: effect[{index}] ({id}): {message}")]
+    #[error("{path}, line {line}: effect[{index}] ({id}): {message}")]
     Invalid {
         /// File.
         path: std::path::PathBuf,
+        /// 1-based line of the effect's `[[effect]]` (0 when unknown).
+        line: usize,
         /// 0-based index in the file.
         index: usize,
         /// Effect id.
         id: String,
         /// What is wrong.
         message: String,
+    },
+    /// A parameter of the wrong type (a string where a number belongs).
+    #[error("{path}, line {line}: effect[{index}] ({id}): {param}: expected {expected}")]
+    Field {
+        /// File.
+        path: std::path::PathBuf,
+        /// 1-based line of the parameter.
+        line: usize,
+        /// 0-based index of the effect in the file.
+        index: usize,
+        /// Effect id.
+        id: String,
+        /// The parameter and its value as written: `` `b` = "lots" ``.
+        param: String,
+        /// What was expected.
+        expected: String,
+    },
+    /// The same effect twice (on the same joint or link).
+    #[error(
+        "{path}, line {line}: effect[{index}] ({what}) repeats effect[{first}] on line {first_line}; each effect appears once (once per joint or link), with its parameters in one place"
+    )]
+    Duplicate {
+        /// File.
+        path: std::path::PathBuf,
+        /// 1-based line of the repeat.
+        line: usize,
+        /// 0-based index of the repeat.
+        index: usize,
+        /// The effect, e.g. `joint_viscous of joint 1`.
+        what: String,
+        /// 0-based index of the first.
+        first: usize,
+        /// 1-based line of the first.
+        first_line: usize,
     },
 }
 
@@ -205,27 +241,190 @@ impl Effect {
 /// b = 0.1
 /// ```
 pub fn load(path: &Path, n_joints: usize) -> Result<Vec<Effect>, EffectsError> {
+    load_for_run(path, n_joints, None)
+}
+
+/// [`load`], and check the effects against runs of `run_lines` lines
+/// (an `encoder_delay` must leave the encoders the maneuver).
+pub fn load_for_run(path: &Path, n_joints: usize, run_lines: Option<usize>) -> Result<Vec<Effect>, EffectsError> {
     crate::io::register_input(path);
-    let text = std::fs::read_to_string(path).map_err(|source| EffectsError::Io {
+    let text = crate::bundled::read_to_string(path).map_err(|source| EffectsError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    parse(&text, path, n_joints)
+    parse_for_run(&text, path, n_joints, run_lines)
 }
 
 /// Parse and check effects text (`path` for messages).
 pub fn parse(text: &str, path: &Path, n_joints: usize) -> Result<Vec<Effect>, EffectsError> {
-    let f: EffectsFile = toml::from_str(text).map_err(|e| EffectsError::Syntax {
+    parse_for_run(text, path, n_joints, None)
+}
+
+/// 1-based line of byte `offset` of `text`.
+fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// The spans of the `[[effect]]` tables of `text`: per effect, its line
+/// and, per parameter, `(key, value as written, line)`.
+type EffectSpans = Vec<(usize, Vec<(String, String, usize)>)>;
+
+fn effect_spans(text: &str) -> EffectSpans {
+    use toml::de::{DeTable, DeValue};
+    let Ok(doc) = DeTable::parse(text) else {
+        return Vec::new();
+    };
+    let Some((_, effects)) = doc.get_ref().iter().find(|(k, _)| k.get_ref() == "effect") else {
+        return Vec::new();
+    };
+    let DeValue::Array(items) = effects.get_ref() else {
+        return Vec::new();
+    };
+    items
+        .iter()
+        .map(|item| {
+            let mut params = Vec::new();
+            if let DeValue::Table(t) = item.get_ref() {
+                for (k, v) in t.iter() {
+                    let raw = text.get(v.span()).unwrap_or_default().to_string();
+                    params.push((k.get_ref().to_string(), raw, line_of(text, v.span().start)));
+                }
+            }
+            // The table's span starts at its first key; its header is the
+            // last `[[effect]]` line before it.
+            let first = line_of(text, item.span().start);
+            let header = text
+                .lines()
+                .take(first)
+                .enumerate()
+                .filter(|(_, l)| l.trim_start().starts_with("[[effect]]"))
+                .map(|(i, _)| i + 1)
+                .last()
+                .unwrap_or(first);
+            (header, params)
+        })
+        .collect()
+}
+
+/// Parameters that are whole numbers (a joint, a link, a number of lines);
+/// every other parameter of the vocabulary is a real number.
+fn whole_number_key(key: &str) -> Option<&'static str> {
+    match key {
+        "joint" => Some("a joint number, a whole number from 1"),
+        "link" => Some("a link number, a whole number from 0 (the base)"),
+        "samples" => Some("a whole number of lines, 0 or more"),
+        _ => None,
+    }
+}
+
+/// The error for effects text that does not deserialize: a parameter of
+/// the wrong type named with its line, value and the type expected, or
+/// the parser's own message (which names the line) when it is something
+/// else (an unknown effect or key, a missing parameter, bad syntax).
+fn explain(text: &str, path: &Path, e: toml::de::Error) -> EffectsError {
+    for (index, (_, params)) in effect_spans(text).iter().enumerate() {
+        let id = params
+            .iter()
+            .find(|(k, _, _)| k == "id")
+            .map(|(_, v, _)| v.trim_matches('"').to_string())
+            .unwrap_or_else(|| "no id".into());
+        for (key, raw, line) in params.iter().filter(|(k, _, _)| k != "id") {
+            let digits = raw.replace('_', "");
+            let is_int = !digits.is_empty()
+                && digits
+                    .trim_start_matches(['+', '-'])
+                    .chars()
+                    .all(|c| c.is_ascii_digit());
+            let is_number = is_int || digits.parse::<f64>().is_ok();
+            let expected = match whole_number_key(key) {
+                Some(what) if !is_int || raw.starts_with('-') => Some(what.to_string()),
+                None if !is_number => Some(format!("a number (the {key} of {id}, in the units of conventions.md)")),
+                _ => None,
+            };
+            if let Some(expected) = expected {
+                return EffectsError::Field {
+                    path: path.to_path_buf(),
+                    line: *line,
+                    index,
+                    id,
+                    param: format!("`{key}` = {raw}"),
+                    expected,
+                };
+            }
+        }
+    }
+    EffectsError::Syntax {
         path: path.to_path_buf(),
         message: e.to_string().trim_end().to_string(),
-    })?;
+    }
+}
+
+/// What identifies an effect for the duplicate check: its id and the
+/// joint or link it acts on.
+fn identity(e: &Effect) -> String {
+    let v = serde_json::to_value(e).unwrap_or_default();
+    let mut s = e.id().to_string();
+    for k in ["joint", "link"] {
+        if let Some(n) = v.get(k) {
+            s.push_str(&format!(" of {k} {n}"));
+        }
+    }
+    s
+}
+
+/// Check an effect against runs of `lines` lines: an `encoder_delay`
+/// must be shorter than the part of the run after the command on line 101.
+fn check_run_length(e: &Effect, lines: usize) -> Result<(), String> {
+    if let Effect::EncoderDelay { samples } = *e {
+        let after = lines.saturating_sub(crate::recording::COMMAND_LINE + 1);
+        if samples as usize >= after {
+            return Err(format!(
+                "`samples` = {samples}: a run has {lines} lines, {after} after the command on line 101, so a delay of {samples} lines would leave the encoders without the maneuver; expected fewer than {after}"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// [`parse`], and check the effects against runs of `run_lines` lines.
+pub fn parse_for_run(
+    text: &str,
+    path: &Path,
+    n_joints: usize,
+    run_lines: Option<usize>,
+) -> Result<Vec<Effect>, EffectsError> {
+    let f: EffectsFile = toml::from_str(text).map_err(|e| explain(text, path, e))?;
+    let spans = effect_spans(text);
+    let line = |i: usize| spans.get(i).map(|s| s.0).unwrap_or(0);
+    let mut seen: Vec<String> = Vec::new();
     for (i, e) in f.effect.iter().enumerate() {
-        e.check(n_joints).map_err(|message| EffectsError::Invalid {
+        let invalid = |message| EffectsError::Invalid {
             path: path.to_path_buf(),
+            line: line(i),
             index: i,
             id: e.id().into(),
             message,
-        })?;
+        };
+        e.check(n_joints).map_err(invalid)?;
+        if let Some(lines) = run_lines {
+            check_run_length(e, lines).map_err(invalid)?;
+        }
+        let who = identity(e);
+        if let Some(first) = seen.iter().position(|s| *s == who) {
+            return Err(EffectsError::Duplicate {
+                path: path.to_path_buf(),
+                line: line(i),
+                index: i,
+                what: who,
+                first,
+                first_line: line(first),
+            });
+        }
+        seen.push(who);
     }
     Ok(f.effect)
 }
@@ -270,5 +469,43 @@ samples = 2
         assert!(e.to_string().contains("slosh"), "{e}");
         let e = parse("[[effect]]\nid = \"puck_drag\"\nc = -1\n", Path::new("e.toml"), 2).unwrap_err();
         assert!(e.to_string().contains("`c`"), "{e}");
+    }
+
+    #[test]
+    fn a_wrong_type_is_named_with_its_line_and_value() {
+        let text = "# c\n\n[[effect]]\nid = \"puck_drag\"\nc = 0.1\n\n[[effect]]\nid = \"joint_viscous\"\njoint = 1\nb = \"lots\"\n";
+        let e = parse(text, Path::new("e.toml"), 2).unwrap_err().to_string();
+        assert!(
+            e.starts_with("e.toml, line 10: effect[1] (joint_viscous): `b` = \"lots\": expected a number"),
+            "{e}"
+        );
+        let e = parse(
+            "[[effect]]\nid = \"joint_viscous\"\njoint = 1.5\nb = 0.1\n",
+            Path::new("e.toml"),
+            2,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("line 3") && e.contains("`joint` = 1.5") && e.contains("whole number"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn duplicates_and_delays_longer_than_the_run_are_refused() {
+        let text = "[[effect]]\nid = \"puck_drag\"\nc = 0.1\n\n[[effect]]\nid = \"puck_drag\"\nc = 0.2\n";
+        let e = parse(text, Path::new("e.toml"), 2).unwrap_err().to_string();
+        assert!(e.contains("line 5") && e.contains("repeats effect[0] on line 1"), "{e}");
+        // The same effect on two joints is two effects.
+        let two = "[[effect]]\nid = \"joint_viscous\"\njoint = 1\nb = 0.1\n[[effect]]\nid = \"joint_viscous\"\njoint = 2\nb = 0.1\n";
+        assert_eq!(parse(two, Path::new("e.toml"), 2).unwrap().len(), 2);
+        let delay = "[[effect]]\nid = \"encoder_delay\"\nsamples = 100000\n";
+        assert!(parse(delay, Path::new("e.toml"), 2).is_ok());
+        let e = parse_for_run(delay, Path::new("e.toml"), 2, Some(433))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`samples` = 100000") && e.contains("433 lines"), "{e}");
+        assert!(parse_for_run(&delay.replace("100000", "3"), Path::new("e.toml"), 2, Some(433)).is_ok());
     }
 }
