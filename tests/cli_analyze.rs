@@ -17,7 +17,7 @@ fn spacearm() -> Command {
 fn analyze_writes_tables_and_figures() {
     let tmp = tempfile::tempdir().unwrap();
     let out = spacearm()
-        .args(["analyze", "data/2dof", "--quiet", "--out"])
+        .args(["analyze", "data/2dof", "--out"])
         .arg(tmp.path())
         .assert()
         .success();
@@ -289,7 +289,7 @@ fn help_has_examples() {
 fn integrate_writes_figures_tables_and_verdict() {
     let tmp = tempfile::tempdir().unwrap();
     let out = spacearm()
-        .args(["integrate", "data/1dof", "--quiet", "--out"])
+        .args(["integrate", "data/1dof", "--out"])
         .arg(tmp.path())
         .assert()
         .success();
@@ -348,7 +348,6 @@ fn a_run_without_motion_is_flagged_in_the_pd_fit() {
             "--torque",
             "fitted",
             "--no-figures",
-            "--quiet",
             "--out",
         ])
         .arg(tmp.path().join("out"))
@@ -368,7 +367,7 @@ fn diagnose_names_the_effects_and_writes_its_reports() {
     let tmp = tempfile::tempdir().unwrap();
     let json = tmp.path().join("d.json");
     let out = spacearm()
-        .args(["diagnose", "data/2dof", "--quiet", "--json"])
+        .args(["diagnose", "data/2dof", "--json"])
         .arg(&json)
         .arg("--out")
         .arg(tmp.path().join("out"))

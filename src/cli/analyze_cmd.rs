@@ -22,20 +22,20 @@ pub struct AnalyzeArgs {
     /// Output folder; each input folder gets a subfolder of its name.
     #[arg(long, default_value = "out/analysis", value_name = "OUT")]
     pub out: PathBuf,
-    /// Differencing: exact weights from the time stamps, or the thesis's mean step.
+    /// Differencing: exact weights from the time stamps, or the thesis's mean step [default: exact; thesis with --thesis].
     #[arg(long, value_enum)]
     pub differencing: Option<Differencing>,
-    /// Moving-average filter: centered (zero lag), thesis (causal, MATLAB filter), none.
+    /// Moving-average filter: centered (zero lag), thesis (causal, MATLAB filter), none [default: centered; thesis with --thesis].
     #[arg(long, value_enum)]
     pub filter: Option<FilterKind>,
-    /// Filter window in samples.
-    #[arg(long, value_name = "N")]
+    /// Filter window in samples, at most the run's length; odd for the centred filter [default: 5, about 52 ms, with either filter].
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = super::whole(1, "samples"))]
     pub window: Option<usize>,
     /// The thesis's method: mean-step differences, causal filter on the derivatives, no IMU lever arm, calculated unfiltered.
     #[arg(long)]
     pub thesis: bool,
-    /// Use the base CM instead of the IMU's mounting point for the accelerometer (as the thesis did).
-    #[arg(long)]
+    /// Use the base CM instead of the IMU's mounting point for the accelerometer (as the thesis did; --thesis already does).
+    #[arg(long, conflicts_with = "thesis")]
     pub no_lever_arm: bool,
     /// Figures.
     #[command(flatten)]
@@ -45,7 +45,12 @@ pub struct AnalyzeArgs {
 /// The analysis options the flags select.
 pub fn options(a: &AnalyzeArgs) -> anyhow::Result<AnalysisOptions> {
     let window = a.window.unwrap_or(DEFAULT_WINDOW);
-    anyhow::ensure!(window >= 1, "--window must be at least 1");
+    anyhow::ensure!(window >= 1, "--window 0: expected a window of at least 1 sample");
+    if let (Some(w), Some(FilterKind::None)) = (a.window, a.filter) {
+        anyhow::bail!(
+            "--window {w} has no effect with --filter none, which filters nothing; leave out --window, or choose --filter centered or thesis"
+        );
+    }
     let mut o = if a.thesis {
         AnalysisOptions::thesis(window)
     } else {
@@ -62,7 +67,10 @@ pub fn options(a: &AnalyzeArgs) -> anyhow::Result<AnalysisOptions> {
         }
     }
     if o.filter.kind == FilterKind::Centered && window.is_multiple_of(2) {
-        anyhow::bail!("--window {window}: a centred filter needs an odd window");
+        anyhow::bail!(
+            "--window {window}: a centred filter needs an odd window (it averages the same number of samples on each side), e.g. --window {}",
+            window + 1
+        );
     }
     if a.no_lever_arm {
         o.lever_arm = false;
@@ -94,12 +102,8 @@ pub fn analyze_dirs(
                 continue;
             }
         };
-        if let Some(n) = super::runs_args::inferred_note(dir, &fa.experiment) {
-            pb.suspend(|| eprintln!("{n}"));
-        }
-        for (p, e) in &fa.failures {
-            pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
-        }
+        super::runs_args::report_experiment(dir, &fa.experiment, runs.quiet, &pb);
+        super::runs_args::report_skipped(&fa.failures, &pb);
         let dest = out.join(name);
         spacearm::io::build_dir_atomically(&dest, spacearm::io::Contents::Output, |tmp| {
             write_outputs(&fa, tmp, formats, figures)
@@ -122,6 +126,16 @@ pub fn write_outputs(fa: &FolderAnalysis, dest: &Path, formats: &[Format], figur
             .collect::<anyhow::Result<Vec<()>>>()?;
     }
     Ok(())
+}
+
+/// A number for the terminal, or "—" where there is none (as the HTML
+/// and Markdown tables show it).
+pub fn cell(v: f64, decimals: usize) -> String {
+    if v.is_finite() {
+        format!("{v:.decimals$}")
+    } else {
+        "—".into()
+    }
 }
 
 /// Print the per-channel medians of a folder.
@@ -151,13 +165,13 @@ pub fn print_summary(fa: &FolderAnalysis, dest: &Path) {
             if v.is_empty() { f64::NAN } else { v[v.len() / 2] }
         };
         println!(
-            "  {:<10} {:>12.4} {:>12.4} {:>12.4} {:>8.3} {:>8.3}  [{}] (medians over runs)",
+            "  {:<10} {:>12} {:>12} {:>12} {:>8} {:>8}  [{}] (medians over runs)",
             id,
-            med(&|s| s.rms_observed),
-            med(&|s| s.rms_calculated),
-            med(&|s| s.rms_difference),
-            med(&|s| s.correlation),
-            med(&|s| s.slope),
+            cell(med(&|s| s.rms_observed), 4),
+            cell(med(&|s| s.rms_calculated), 4),
+            cell(med(&|s| s.rms_difference), 4),
+            cell(med(&|s| s.correlation), 3),
+            cell(med(&|s| s.slope), 3),
             rows[0].unit
         );
     }
@@ -167,8 +181,10 @@ pub fn print_summary(fa: &FolderAnalysis, dest: &Path) {
 pub fn run(a: AnalyzeArgs) -> anyhow::Result<()> {
     let opt = options(&a)?;
     let (done, failed) = analyze_dirs(&a.runs, &a.out, &opt, &a.figures.format, !a.figures.no_figures)?;
-    for (fa, dest) in &done {
-        print_summary(fa, dest);
+    if !a.runs.quiet {
+        for (fa, dest) in &done {
+            print_summary(fa, dest);
+        }
     }
     failed.finish(a.runs.dirs.len(), "analysed")
 }

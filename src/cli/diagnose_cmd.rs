@@ -108,15 +108,11 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
                 continue;
             }
         };
-        if let Some(n) = super::runs_args::inferred_note(dir, &d.experiment) {
-            pb.suspend(|| eprintln!("{n}"));
-        }
+        super::runs_args::report_experiment(dir, &d.experiment, a.runs.quiet, &pb);
         for w in &d.warnings {
             pb.suspend(|| eprintln!("warning: {}: {w}", d.dir.display()));
         }
-        for (p, e) in &d.failures {
-            pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
-        }
+        super::runs_args::report_skipped(&d.failures, &pb);
         let dest = a.out.join(name);
         let mut json = serde_json::Value::Null;
         spacearm::io::build_dir_atomically(&dest, spacearm::io::Contents::Output, |tmp| {
@@ -125,6 +121,9 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
         })
         .with_context(|| format!("cannot write the diagnosis to {}", dest.display()))?;
         pb.suspend(|| {
+            if a.runs.quiet {
+                return;
+            }
             println!("{} ({} runs) → {}", d.dir.display(), d.runs.len(), dest.display());
             for line in report::findings(&d) {
                 println!("  {line}");

@@ -24,15 +24,15 @@ pub struct IntegrateArgs {
     /// Torque choices.
     #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Choice::Measured, Choice::Pd, Choice::Fitted])]
     pub torque: Vec<Choice>,
-    /// Span before line 101 averaged for the initial state (s).
+    /// Span before line 101 fitted for the initial state (s); at most the time each run records before line 101 (about 1 s in the bundled runs).
     #[arg(long, default_value_t = 0.3)]
     pub span: f64,
-    /// The thesis PD gains as kd1,kp1,kd2,kp2[,…].
-    #[arg(long, value_delimiter = ',', value_name = "GAINS", default_values_t = [7.0, 125.0, 8.0, 80.0])]
-    pub pd_gains: Vec<f64>,
-    /// Which printed τ₂: corrected (q̇₂, default) or printed (q̇₁).
-    #[arg(long, value_enum, default_value_t = PdVariant::Corrected)]
-    pub pd_variant: PdVariant,
+    /// The thesis PD gains as kd1,kp1,kd2,kp2[,…], for --torque pd [default: 7,125,8,80].
+    #[arg(long, value_delimiter = ',', value_name = "GAINS")]
+    pub pd_gains: Option<Vec<f64>>,
+    /// Which printed τ₂, for --torque pd: corrected (q̇₂) or printed (q̇₁) [default: corrected].
+    #[arg(long, value_enum)]
+    pub pd_variant: Option<PdVariant>,
     /// Integrator relative tolerance.
     #[arg(long, default_value_t = 1e-8)]
     pub rtol: f64,
@@ -46,10 +46,32 @@ pub struct IntegrateArgs {
 
 /// The settings the flags select.
 pub fn settings(a: &IntegrateArgs) -> anyhow::Result<Settings> {
-    anyhow::ensure!(a.span > 0.0, "--span must be positive");
     anyhow::ensure!(
-        a.pd_gains.len() >= 2 && a.pd_gains.len().is_multiple_of(2),
-        "--pd-gains takes pairs kd,kp per joint"
+        a.span.is_finite() && a.span > 0.0,
+        "--span {}: expected a positive number of seconds",
+        a.span
+    );
+    if !a.torque.contains(&Choice::Pd) {
+        for (given, flag) in [
+            (a.pd_gains.is_some(), "--pd-gains"),
+            (a.pd_variant.is_some(), "--pd-variant"),
+        ] {
+            anyhow::ensure!(
+                !given,
+                "{flag} has no effect without the pd torques (--torque {}); add pd to --torque, or leave out {flag}",
+                a.torque.iter().map(|c| c.name()).collect::<Vec<_>>().join(",")
+            );
+        }
+    }
+    let pd_gains = a.pd_gains.clone().unwrap_or_else(|| {
+        spacearm::integrate::THESIS_GAINS
+            .iter()
+            .flat_map(|&(d, p)| [d, p])
+            .collect()
+    });
+    anyhow::ensure!(
+        pd_gains.len() >= 2 && pd_gains.len().is_multiple_of(2) && pd_gains.iter().all(|g| g.is_finite()),
+        "--pd-gains takes pairs kd,kp per joint (finite numbers)"
     );
     anyhow::ensure!(a.rtol > 0.0 && a.atol > 0.0, "--rtol and --atol must be positive");
     Ok(Settings {
@@ -60,8 +82,8 @@ pub fn settings(a: &IntegrateArgs) -> anyhow::Result<Settings> {
             ..Default::default()
         },
         choices: a.torque.clone(),
-        pd_gains: a.pd_gains.chunks(2).map(|c| (c[0], c[1])).collect(),
-        pd_variant: a.pd_variant,
+        pd_gains: pd_gains.chunks(2).map(|c| (c[0], c[1])).collect(),
+        pd_variant: a.pd_variant.unwrap_or(PdVariant::Corrected),
     })
 }
 
@@ -89,12 +111,8 @@ pub fn integrate_dirs(
                 continue;
             }
         };
-        if let Some(n) = super::runs_args::inferred_note(dir, &fi.experiment) {
-            pb.suspend(|| eprintln!("{n}"));
-        }
-        for (p, e) in &fi.failures {
-            pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
-        }
+        super::runs_args::report_experiment(dir, &fi.experiment, runs.quiet, &pb);
+        super::runs_args::report_skipped(&fi.failures, &pb);
         let dest = out.join(name);
         spacearm::io::build_dir_atomically(&dest, spacearm::io::Contents::Output, |tmp| {
             write_outputs(&fi, tmp, formats, figures)
@@ -124,7 +142,7 @@ pub fn write_outputs(fi: &FolderIntegration, dest: &Path, formats: &[Format], fi
 pub fn run(a: IntegrateArgs) -> anyhow::Result<()> {
     let s = settings(&a)?;
     let (done, failed) = integrate_dirs(&a.runs, &a.out, &s, &a.figures.format, !a.figures.no_figures)?;
-    for (fi, dest) in &done {
+    for (fi, dest) in done.iter().filter(|_| !a.runs.quiet) {
         println!(
             "{} ({}): {} run(s) integrated, {} skipped → {}",
             spacearm::analysis::folder::experiment_label(&fi.experiment),

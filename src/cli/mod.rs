@@ -47,6 +47,16 @@ pub enum Command {
     Simulate(simulate_cmd::SimulateArgs),
 }
 
+/// A clap parser for a whole-number flag that says what it expects when
+/// given `-1`, `2.5` or `ten` (together with `allow_negative_numbers`,
+/// which lets `-1` reach it instead of being taken for a flag).
+pub fn whole(min: usize, what: &'static str) -> impl Fn(&str) -> Result<usize, String> + Clone + Send + Sync + 'static {
+    move |s: &str| match s.trim().parse::<usize>() {
+        Ok(n) if n >= min => Ok(n),
+        _ => Err(format!("expected a whole number of {what}, at least {min}")),
+    }
+}
+
 /// An error and its causes on one line, each cause once: the library's
 /// messages already quote their source (`file: cannot read: No such file`),
 /// so a cause whose text is already shown is left out.
@@ -75,13 +85,18 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-/// Resolve a default data path: relative to the working directory if it
-/// exists there, else relative to the source tree spacearm was built from
-/// (so that `spacearm params` works from any directory of a checkout).
+/// A default input file (`params/abv.toml`, …): the file of that name in
+/// the working folder if there is one, else the copy built into the binary
+/// (`bundled:/params/abv.toml`, see [`spacearm::bundled`]). Never the
+/// checkout spacearm was built from, which other machines do not have.
 pub fn resolve_default(path: &Path) -> PathBuf {
-    if path.is_absolute() || path.exists() {
+    if path.exists() {
         return path.to_path_buf();
     }
-    let alt = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
-    if alt.exists() { alt } else { path.to_path_buf() }
+    let built_in = spacearm::bundled::path(path);
+    if spacearm::bundled::is_file(&built_in) {
+        built_in
+    } else {
+        path.to_path_buf()
+    }
 }

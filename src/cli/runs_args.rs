@@ -16,7 +16,7 @@ pub struct RunsArgs {
     /// Experiment preset: 1dof (joint 2 braced), 2dof (sidearm), thruster (sidearm with thruster 3), custom. Overrides experiment.toml; with neither, it is inferred from the runs (and a note says so).
     #[arg(long, value_name = "KIND")]
     pub experiment: Option<String>,
-    /// Vehicle parameter file. Overrides experiment.toml; default params/abv.toml.
+    /// Vehicle parameter file. Overrides experiment.toml; default params/abv.toml in the working folder if it is there, else the copy built into spacearm (bundled:/params/abv.toml).
     #[arg(long, value_name = "FILE")]
     pub params: Option<PathBuf>,
     /// Thrusters fired when field 8 is non-zero, e.g. `--thrusters 3` or `--thrusters 3,7`.
@@ -31,7 +31,7 @@ pub struct RunsArgs {
     /// Refuse the whole folder if any run is bad (default: report and skip it).
     #[arg(long)]
     pub strict: bool,
-    /// No progress bar.
+    /// Quiet: no progress bar, no notes and nothing on stdout; errors and warnings still go to stderr.
     #[arg(long, short)]
     pub quiet: bool,
 }
@@ -156,7 +156,7 @@ pub struct FigureArgs {
     #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Format::Png, Format::Svg])]
     pub format: Vec<Format>,
     /// Skip the figures.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "format")]
     pub no_figures: bool,
 }
 
@@ -169,6 +169,29 @@ pub fn inferred_note(dir: &std::path::Path, e: &spacearm::recording::Experiment)
             e.kind.name()
         )
     })
+}
+
+/// Say on stderr what the runs of `dir` told about its experiment: the
+/// inference note (not with `--quiet`) and the warnings (always).
+pub fn report_experiment(
+    dir: &std::path::Path,
+    e: &spacearm::recording::Experiment,
+    quiet: bool,
+    pb: &indicatif::ProgressBar,
+) {
+    if !quiet && let Some(n) = inferred_note(dir, e) {
+        pb.suspend(|| eprintln!("{n}"));
+    }
+    for w in &e.warnings {
+        pb.suspend(|| eprintln!("warning: {}: {w}", dir.display()));
+    }
+}
+
+/// Say on stderr which runs were skipped and why (also with `--quiet`).
+pub fn report_skipped(failures: &[(PathBuf, String)], pb: &indicatif::ProgressBar) {
+    for (p, e) in failures {
+        pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
+    }
 }
 
 #[cfg(test)]

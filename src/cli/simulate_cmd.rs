@@ -8,7 +8,7 @@ use spacearm::params::Params;
 use spacearm::sim::integrator::Tolerances;
 use spacearm::sim::scenario::Scenario;
 use spacearm::sim::{self, SimConfig};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `spacearm simulate`.
 #[derive(Debug, Args)]
@@ -20,20 +20,20 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "NAME")]
     pub experiment: String,
     /// Number of runs.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, allow_negative_numbers = true, value_parser = super::whole(1, "runs"))]
     pub runs: usize,
-    /// Seed; each run draws its own stream from it.
-    #[arg(long, default_value_t = 1)]
+    /// Seed; each run draws its own stream from it (a whole number from 0 to 18446744073709551615).
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = parse_seed)]
     pub seed: u64,
     /// Effects to switch on (TOML, conventions' vocabulary).
     #[arg(long, value_name = "FILE")]
     pub effects: Option<PathBuf>,
-    /// Nominal vehicle parameters.
-    #[arg(long, default_value = "params/abv.toml", value_name = "FILE")]
-    pub params: PathBuf,
-    /// Timing, sensors and maneuvers.
-    #[arg(long, default_value = "params/scenario.toml", value_name = "FILE")]
-    pub scenario: PathBuf,
+    /// Nominal vehicle parameters [default: params/abv.toml in the working folder if it is there, else the copy built into spacearm, bundled:/params/abv.toml].
+    #[arg(long, value_name = "FILE")]
+    pub params: Option<PathBuf>,
+    /// Timing, sensors and maneuvers [default: params/scenario.toml in the working folder if it is there, else the built-in copy].
+    #[arg(long, value_name = "FILE")]
+    pub scenario: Option<PathBuf>,
     /// Perfect sensors: no noise, quantisation, dropouts or stalls (time stamps still jitter).
     #[arg(long)]
     pub noise_free: bool,
@@ -51,17 +51,28 @@ pub struct SimulateArgs {
     pub quiet: bool,
 }
 
+fn parse_seed(s: &str) -> Result<u64, String> {
+    s.trim()
+        .parse()
+        .map_err(|_| format!("expected a whole number from 0 to {}", u64::MAX))
+}
+
 /// Run it.
 pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(a.runs >= 1, "--runs must be at least 1");
     anyhow::ensure!(a.rtol > 0.0 && a.atol > 0.0, "--rtol and --atol must be positive");
-    let params_path = resolve_default(&a.params);
-    let scenario_path = resolve_default(&a.scenario);
+    let params_path = a
+        .params
+        .clone()
+        .unwrap_or_else(|| resolve_default(Path::new("params/abv.toml")));
+    let scenario_path = a
+        .scenario
+        .clone()
+        .unwrap_or_else(|| resolve_default(Path::new("params/scenario.toml")));
     let params = Params::load(&params_path)?;
     let scenario = Scenario::load(&scenario_path)?;
     scenario.maneuver(&a.experiment)?;
     let effects = match &a.effects {
-        Some(p) => effects::load(p, params.n_joints())?,
+        Some(p) => effects::load_for_run(p, params.n_joints(), Some(scenario.timing.lines))?,
         None => Vec::new(),
     };
     spacearm::io::check_output_dir(&a.out)?;

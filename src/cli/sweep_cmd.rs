@@ -30,14 +30,14 @@ pub struct SweepArgs {
     /// Levels to score: auto, accel, position, both.
     #[arg(long, value_enum, default_value_t = Level::Auto)]
     pub level: Level,
-    /// Torque law of the position level, fixed per run under the nominal parameters: fitted (PD gains fitted by least squares; robust to unmodelled friction, but it pulls the optimum toward the nominal), pd (the thesis's PD law), measured (recorded currents × k_τ; unbiased when the torques are right).
-    #[arg(long, value_enum, default_value_t = Choice::Fitted)]
-    pub torque: Choice,
-    /// Weight w of the position level in the score when both levels run (0..1).
-    #[arg(long, default_value_t = 0.5, value_name = "W")]
-    pub position_weight: f64,
+    /// Torque law of the position level, fixed per run under the nominal parameters [default: fitted]: fitted (PD gains fitted by least squares; robust to unmodelled friction, but it pulls the optimum toward the nominal), pd (the thesis's PD law), measured (recorded currents × k_τ; unbiased when the torques are right).
+    #[arg(long, value_enum)]
+    pub torque: Option<Choice>,
+    /// Weight w of the position level in the score when both levels run (0..1) [default: 0.5].
+    #[arg(long, value_name = "W")]
+    pub position_weight: Option<f64>,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = super::whole(1, "threads"))]
     pub threads: Option<usize>,
     /// Figures.
     #[command(flatten)]
@@ -46,11 +46,42 @@ pub struct SweepArgs {
 
 /// Run it.
 pub fn run(a: SweepArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        (0.0..=1.0).contains(&a.position_weight),
-        "--position-weight {}: expected a number from 0 to 1",
-        a.position_weight
-    );
+    if let Some(w) = a.position_weight {
+        anyhow::ensure!(
+            (0.0..=1.0).contains(&w),
+            "--position-weight {w}: expected a number from 0 to 1"
+        );
+    }
+    let given = |flag: &str, on: bool, why: &str| -> anyhow::Result<()> {
+        anyhow::ensure!(
+            !on,
+            "{flag} has no effect with --level {}: {why}",
+            format!("{:?}", a.level).to_lowercase()
+        );
+        Ok(())
+    };
+    match a.level {
+        Level::Accel => {
+            given(
+                "--torque",
+                a.torque.is_some(),
+                "only the position level integrates with a torque law",
+            )?;
+            given(
+                "--position-weight",
+                a.position_weight.is_some(),
+                "the score is the acceleration level alone",
+            )?;
+        }
+        Level::Position => {
+            given(
+                "--position-weight",
+                a.position_weight.is_some(),
+                "the score is the position level alone",
+            )?;
+        }
+        _ => {}
+    }
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = a.threads {
         anyhow::ensure!(n >= 1, "--threads must be at least 1");
@@ -84,16 +115,25 @@ fn sweep_dirs(a: &SweepArgs) -> anyhow::Result<()> {
         eprintln!("error: {e}\n  (this folder is skipped; the others are compared)");
     }
     for f in &data.folders {
-        if let Some(n) = super::runs_args::inferred_note(&f.dir, &f.experiment) {
-            eprintln!("{n}");
-        }
-        for (p, e) in &f.failures {
-            eprintln!("warning: skipped {}: {e}", p.display());
-        }
+        super::runs_args::report_experiment(&f.dir, &f.experiment, quiet, &indicatif::ProgressBar::hidden());
+        super::runs_args::report_skipped(&f.failures, &indicatif::ProgressBar::hidden());
     }
     let reference = &data.params[0];
     let set = file.expand(&reference.table, &reference.path)?;
     let (accel, position) = a.level.resolve(set.variants.len());
+    if !position && (a.torque.is_some() || a.position_weight.is_some()) {
+        anyhow::bail!(
+            "{} has no effect: with {} variants --level auto leaves the position level out (above {}); give --level both to include it",
+            if a.torque.is_some() {
+                "--torque"
+            } else {
+                "--position-weight"
+            },
+            set.variants.len(),
+            sweep::AUTO_POSITION_LIMIT
+        );
+    }
+    let torque = a.torque.unwrap_or(Choice::Fitted);
     if a.level == Level::Auto && !position && !quiet {
         eprintln!(
             "note: {} variants: the position level is left out above {} (give --level both to include it)",
@@ -106,7 +146,7 @@ fn sweep_dirs(a: &SweepArgs) -> anyhow::Result<()> {
     pb.finish_and_clear();
     if position {
         let pb = progress::bar(data.runs.len() as u64, quiet, "torque law");
-        let failures = data.prepare_position(a.torque, &IntegrateOptions::default(), &|| pb.inc(1));
+        let failures = data.prepare_position(torque, &IntegrateOptions::default(), &|| pb.inc(1));
         pb.finish_and_clear();
         for (run, e) in failures {
             eprintln!("warning: {run}: no position level: {e}");
@@ -115,8 +155,8 @@ fn sweep_dirs(a: &SweepArgs) -> anyhow::Result<()> {
     let opts = SweepOptions {
         accel,
         position,
-        torque: a.torque,
-        position_weight: a.position_weight,
+        torque,
+        position_weight: a.position_weight.unwrap_or(0.5),
         integrate: IntegrateOptions::default(),
     };
     let pb = progress::bar(set.variants.len() as u64, quiet, "sweeping");
@@ -133,16 +173,18 @@ fn sweep_dirs(a: &SweepArgs) -> anyhow::Result<()> {
         &a.figures.format,
         !a.figures.no_figures,
     )?;
-    println!(
-        "{} variants × {} runs ({}) in {:.2} s → {}",
-        summary.n_variants,
-        summary.runs,
-        summary.levels,
-        start.elapsed().as_secs_f64(),
-        a.out.display()
-    );
-    for v in &summary.verdict {
-        println!("  {v}");
+    if !quiet {
+        println!(
+            "{} variants × {} runs ({}) in {:.2} s → {}",
+            summary.n_variants,
+            summary.runs,
+            summary.levels,
+            start.elapsed().as_secs_f64(),
+            a.out.display()
+        );
+        for v in &summary.verdict {
+            println!("  {v}");
+        }
     }
     if !data.skipped_folders.is_empty() {
         anyhow::bail!(

@@ -153,6 +153,16 @@ pub fn integrate_recording(
     rec: &crate::recording::Recording,
     s: &Settings,
 ) -> anyhow::Result<RunIntegration> {
+    // A span longer than the recording before the command would silently
+    // be cut to it.
+    let c = crate::recording::COMMAND_LINE.min(rec.len().saturating_sub(1));
+    let before = rec.t[c] - rec.t[0];
+    anyhow::ensure!(
+        s.options.span <= before,
+        "{}: the span of {} s for the initial state (--span) is longer than the {before:.3} s this run records before line 101, where the maneuver is commanded; expected at most {before:.3} s (the default is 0.3 s)",
+        rec.source.display(),
+        s.options.span
+    );
     let p = prepare(model, thrusters, rec, &s.options)?;
     let tol = s.options.tolerances();
     let free = model.free_joints().to_vec();
