@@ -400,7 +400,7 @@ fn cli_end_to_end() {
     std::fs::write(&vfile, MIXED).unwrap();
     let out = tmp.path().join("sweep");
     let a = spacearm()
-        .args(["sweep", "data/2dof", "--quiet", "--threads", "2", "--variants"])
+        .args(["sweep", "data/2dof", "--threads", "2", "--variants"])
         .arg(&vfile)
         .arg("--out")
         .arg(&out)
