@@ -237,6 +237,7 @@ fn joints_that_never_move_are_not_said_to_move() {
         err.contains("taken as 2dof because no thrust is recorded and no joint moves"),
         "{err}"
     );
+    assert!(err.contains("in 2 run(s) read (run01.txt and run02.txt)"), "{err}");
     assert!(
         err.contains("warning") && err.contains("no joint moves by more than 5°") && err.contains("no maneuver"),
         "{err}"

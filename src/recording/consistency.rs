@@ -79,14 +79,20 @@ fn excursion(q: &[f64]) -> f64 {
     if hi >= lo { hi - lo } else { 0.0 }
 }
 
-/// A run's file name, for messages.
+/// A run's file name, for messages: `run01.txt`, or `run01/Data.txt` for a
+/// run in its own folder.
 fn run_file(r: &Recording) -> String {
-    let n = crate::analysis::run_name(&r.source);
-    match r.source.file_name() {
-        Some(f) if f.to_string_lossy() != n => format!("{n}/{}", f.to_string_lossy()),
-        Some(f) => f.to_string_lossy().into_owned(),
-        None => n,
+    let file = r
+        .source
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if file.eq_ignore_ascii_case(super::folder::DATA_TXT)
+        && let Some(d) = r.source.parent().and_then(|p| p.file_name())
+    {
+        return format!("{}/{file}", d.to_string_lossy());
     }
+    file
 }
 
 /// "run01.txt, run02.txt and run03.txt".
