@@ -103,7 +103,12 @@ fn window_longer_than_the_run_is_an_error_not_a_success() {
         err.contains("filter window of 9999 samples is longer than the run's 433 lines"),
         "{err}"
     );
-    assert!(err.contains("run01.txt"), "{err}");
+    // Each run named once, the ten runs on one line.
+    assert!(
+        err.contains("data/2dof/run10.txt (10 runs): the filter window"),
+        "{err}"
+    );
+    assert!(!err.contains("run01.txt: data/2dof/run01.txt"), "{err}");
     assert!(!tmp.path().join("2dof/summary.csv").exists());
 }
 

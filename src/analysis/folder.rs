@@ -62,9 +62,9 @@ pub fn analyze_folder(
             let r = (|| -> Result<RunAnalysis, String> {
                 let rec = read_run(p, &experiment.columns).map_err(|e| e.to_string())?;
                 let (model, locks) =
-                    run_model(&params, &experiment, &rec).map_err(|e| format!("{}: {e}", p.display()))?;
+                    run_model(&params, &experiment, &rec).map_err(|e| crate::recording::run_error(p, e))?;
                 analyze_run(&model, &locks, &experiment.thrusters, &rec, options)
-                    .map_err(|e| format!("{}: {e}", p.display()))
+                    .map_err(|e| crate::recording::run_error(p, e))
             })();
             progress();
             (p.clone(), r)

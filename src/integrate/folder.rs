@@ -247,7 +247,8 @@ pub fn integrate_folder(
         .map(|p| {
             let r = (|| -> Result<RunIntegration, String> {
                 let rec = read_run(p, &experiment.columns).map_err(|e| e.to_string())?;
-                let (model, _) = run_model(&params, &experiment, &rec).map_err(|e| format!("{}: {e}", p.display()))?;
+                let (model, _) =
+                    run_model(&params, &experiment, &rec).map_err(|e| crate::recording::run_error(p, e))?;
                 integrate_recording(&model, &experiment.thrusters, &rec, s).map_err(|e| format!("{e:#}"))
             })();
             progress();

@@ -34,9 +34,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-pub use super::consistency::{INFER_RUNS, MOVING_JOINT_RAD, STILL_JOINT_RAD, infer_kind};
 use super::Recording;
 use super::columns::{ColumnMap, ColumnMapError};
+pub use super::consistency::{INFER_RUNS, MOVING_JOINT_RAD, STILL_JOINT_RAD, infer_kind};
 
 /// File name of an experiment description inside a run folder.
 pub const EXPERIMENT_TOML: &str = "experiment.toml";

@@ -172,6 +172,18 @@ pub fn read_runs(dir: &Path, map: &ColumnMap) -> Result<FolderRuns, FolderError>
     Ok(read_paths(&list_runs(dir)?, map))
 }
 
+/// Why run `path` failed, starting with its path once: `e`'s message is
+/// prefixed with the path unless it already starts with it.
+pub fn run_error(path: &Path, e: impl std::fmt::Display) -> String {
+    let name = path.display().to_string();
+    let msg = e.to_string();
+    if msg.starts_with(&name) {
+        msg
+    } else {
+        format!("{name}: {msg}")
+    }
+}
+
 /// The reasons of `failures` (file, "file: why"), one line each, except
 /// that runs failing for the same reason share one line:
 /// "run01.txt, run02.txt (2 runs): why".

@@ -29,7 +29,7 @@ pub mod writer;
 pub use columns::{Column, ColumnMap, ColumnMapError, Delimiter, Frame, Quantity};
 pub use consistency::RunMismatch;
 pub use experiment::{Experiment, ExperimentError, ExperimentKind, ExperimentOverrides, LockAngle, LockSpec, resolve};
-pub use folder::{FolderError, FolderRuns, check_run_failures, list_runs, read_paths, read_runs};
+pub use folder::{FolderError, FolderRuns, check_run_failures, list_runs, read_paths, read_runs, run_error};
 pub use reader::{RecordingError, parse_run, read_run};
 pub use units::Unit;
 pub use writer::{WriteError, format_data_txt, format_run, write_run, write_run_with};

@@ -222,12 +222,12 @@ pub fn load(
                     let rec = read_run(p, &experiment.columns).map_err(|e| e.to_string())?;
                     experiment
                         .check_run(&rec)
-                        .map_err(|e| format!("{}: {e}", p.display()))?;
+                        .map_err(|e| crate::recording::run_error(p, e))?;
                     let locks = experiment.lock_angles(&rec);
-                    let model = build_model(nominal, &locks).map_err(|e| format!("{}: {e}", p.display()))?;
+                    let model = build_model(nominal, &locks).map_err(|e| crate::recording::run_error(p, e))?;
                     let short_locks: Vec<(usize, f64)> = locks.iter().map(|l| (l.0, l.1)).collect();
                     let prepared = PreparedRun::new(&model, &short_locks, &experiment.thrusters, &rec, analysis)
-                        .map_err(|e| format!("{}: {e}", p.display()))?;
+                        .map_err(|e| crate::recording::run_error(p, e))?;
                     Ok((rec, locks, model, prepared))
                 })();
                 progress();
