@@ -22,7 +22,7 @@ pub struct RunsArgs {
     /// Thrusters fired when field 8 is non-zero, e.g. `--thrusters 3` or `--thrusters 3,7`.
     #[arg(long, value_name = "IDS", value_delimiter = ',')]
     pub thrusters: Option<Vec<u32>>,
-    /// Column map of another logger's layout (TOML; see params/columns/).
+    /// Column map of another logger's layout and of its plausibility limits (TOML; see params/columns/README.md).
     #[arg(long, value_name = "FILE")]
     pub columns: Option<PathBuf>,
     /// Locked joints: JOINT[=ANGLE][:BRACE], e.g. `--lock 2:brace` (angle from the recording) or `--lock 2=0.05`. Repeatable; `--lock none` for no lock.
