@@ -153,6 +153,16 @@ pub fn integrate_recording(
     rec: &crate::recording::Recording,
     s: &Settings,
 ) -> anyhow::Result<RunIntegration> {
+    // A span longer than the recording before the command would silently
+    // be cut to it.
+    let c = crate::recording::COMMAND_LINE.min(rec.len().saturating_sub(1));
+    let before = rec.t[c] - rec.t[0];
+    anyhow::ensure!(
+        s.options.span <= before,
+        "{}: the span of {} s for the initial state (--span) is longer than the {before:.3} s this run records before line 101, where the maneuver is commanded; expected at most {before:.3} s (the default is 0.3 s)",
+        rec.source.display(),
+        s.options.span
+    );
     let p = prepare(model, thrusters, rec, &s.options)?;
     let tol = s.options.tolerances();
     let free = model.free_joints().to_vec();
@@ -237,7 +247,8 @@ pub fn integrate_folder(
         .map(|p| {
             let r = (|| -> Result<RunIntegration, String> {
                 let rec = read_run(p, &experiment.columns).map_err(|e| e.to_string())?;
-                let (model, _) = run_model(&params, &experiment, &rec).map_err(|e| format!("{}: {e}", p.display()))?;
+                let (model, _) =
+                    run_model(&params, &experiment, &rec).map_err(|e| crate::recording::run_error(p, e))?;
                 integrate_recording(&model, &experiment.thrusters, &rec, s).map_err(|e| format!("{e:#}"))
             })();
             progress();

@@ -191,7 +191,7 @@ pub fn load(
             Some(i) => i,
             None => {
                 let path = experiment.params_path.clone();
-                let text = std::fs::read_to_string(&path).with_context(|| {
+                let text = crate::bundled::read_to_string(&path).with_context(|| {
                     format!(
                         "{}: cannot read the vehicle parameters {}",
                         dir.display(),
@@ -220,11 +220,14 @@ pub fn load(
             .map(|p| {
                 let r = (|| -> Result<Prepared, String> {
                     let rec = read_run(p, &experiment.columns).map_err(|e| e.to_string())?;
+                    experiment
+                        .check_run(&rec)
+                        .map_err(|e| crate::recording::run_error(p, e))?;
                     let locks = experiment.lock_angles(&rec);
-                    let model = build_model(nominal, &locks).map_err(|e| format!("{}: {e}", p.display()))?;
+                    let model = build_model(nominal, &locks).map_err(|e| crate::recording::run_error(p, e))?;
                     let short_locks: Vec<(usize, f64)> = locks.iter().map(|l| (l.0, l.1)).collect();
                     let prepared = PreparedRun::new(&model, &short_locks, &experiment.thrusters, &rec, analysis)
-                        .map_err(|e| format!("{}: {e}", p.display()))?;
+                        .map_err(|e| crate::recording::run_error(p, e))?;
                     Ok((rec, locks, model, prepared))
                 })();
                 progress();
