@@ -40,12 +40,22 @@ pub struct Check {
     pub verdict: String,
 }
 
-/// Residual over predicted noise above which a check fails. The noise is
-/// predicted, not fitted, so a right model scatters about 1: on the clean
-/// runs of spacearm's simulator and of the two independent ones the largest
-/// ratios are in BENCHMARKS.md; the limit leaves room for the rows' heavy
-/// tails where the drives switch.
-pub const ADEQUACY_LIMIT: f64 = 1.6;
+/// Residual over predicted noise above which a check fails, for a group
+/// of `n` rows. The noise is predicted, not fitted, so with the model right
+/// the ratio scatters about 1 by about 1/√(2n) (the RMS of n Gaussian rows);
+/// the limit is a base per row group plus three times that. The base leaves
+/// room for what the noise model does not hold: the windowed rows' heavier
+/// tails where the drives switch, and the camera's few percent. The largest
+/// ratios on clean runs of spacearm's simulator (several model forms) and of
+/// the two independent ones are in BENCHMARKS.md.
+pub fn adequacy_limit(g: Group, n: usize) -> f64 {
+    let base = match g {
+        Group::Vision(_) | Group::Attitude => 1.10,
+        Group::Accel(_) => 1.20,
+        Group::Momentum(_) => 1.30,
+    };
+    base + 3.0 / (2.0 * n.max(1) as f64).sqrt()
+}
 
 /// Relative precision of a balance's terms below which a residual is not
 /// told from quadrature and differencing error (recordings without sensor
@@ -198,10 +208,12 @@ pub fn group_checks(
                 m / n_m
             );
         }
-        let ratio = (m / n_m).max(r / n_r);
-        let limit = ADEQUACY_LIMIT;
-        let bad = ratio > limit;
-        let always = r / n_r > limit;
+        let (lim_m, lim_r) = (adequacy_limit(g, acc.moving.len()), adequacy_limit(g, acc.rest.len()));
+        // The ratio reported is the worse of the two, scaled to the moving limit.
+        let ratio = (m / n_m).max(r / n_r * lim_m / lim_r);
+        let limit = lim_m;
+        let bad = m / n_m > lim_m || r / n_r > lim_r;
+        let always = r / n_r > lim_r;
         let mut verdict: String = match g {
             Group::Momentum(0) if bad => format!(
                 "the angular momentum about the CM is not conserved{}: an external torque acts (drag, a thruster, a tether), or the base's inertia or rate is off; joint friction cannot do this",

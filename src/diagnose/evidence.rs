@@ -437,6 +437,10 @@ pub fn gate(ctx: &Context) -> Gate {
             }
         }
     }
+    // A change of model form for the effects on the base: replaced by a
+    // force outside the vocabulary (constant in the Table or the body
+    // frame, or a spring to an anchor), does the fit do as well?
+    let challenged = challenge(ctx);
     // The verdicts.
     let mut named = Vec::new();
     let mut ambiguous = Vec::new();
@@ -473,6 +477,11 @@ pub fn gate(ctx: &Context) -> Gate {
                 p.what, p.runs_improved, p.runs
             ));
         }
+        if let Some(alt) = challenged.get(&ci) {
+            reasons.push(format!(
+                "a force outside the vocabulary ({alt}) explains the same rows as well or better, with as few parameters"
+            ));
+        }
         if let Some(s) = floor_sentence(c, &e) {
             floors.push(s);
         }
@@ -490,6 +499,9 @@ pub fn gate(ctx: &Context) -> Gate {
                 .collect();
             if !e.floor_cause.is_empty() && size < FLOOR_FACTOR * floor {
                 alternatives.push(format!("an error in {}", e.floor_cause));
+            }
+            if let Some(alt) = challenged.get(&ci) {
+                alternatives.push(format!("{alt} (outside the vocabulary)"));
             }
             let mut unc = BTreeMap::new();
             for (name, s) in parameter_names(&effect).into_iter().zip(&e.sigma_honest) {
@@ -573,4 +585,81 @@ pub fn whole_effects(h: &Hypothesis) -> Vec<Effect> {
         v.push(Effect::CurrentClip { i_max: c.i_max });
     }
     v
+}
+
+/// Effects on the base that a force outside the vocabulary replaces as
+/// well (by the information criterion on the rows' χ²): candidate →
+/// the replacing term's name. Tested for the tilt, the thrust scale and
+/// the link masses, whose signatures a force on the base can imitate.
+fn challenge(ctx: &Context) -> BTreeMap<usize, String> {
+    use super::library::Term;
+    let h = ctx.hypothesis;
+    let cands = ctx.cands;
+    let mut out = BTreeMap::new();
+    let testable: Vec<usize> = h
+        .chosen
+        .iter()
+        .copied()
+        .filter(|&ci| matches!(cands[ci].kind, Kind::TableTilt | Kind::ThrustScale | Kind::Mass(_)))
+        .collect();
+    if testable.is_empty() {
+        return out;
+    }
+    let models: Vec<&Model> = ctx.runs.iter().map(|(_, m)| m).collect();
+    let free = models[0].free_joints().to_vec();
+    let terms = [Term::TableForce, Term::BodyForce, Term::Spring, Term::BaseTorque];
+    let rows = super::characterise::extended(&h.rows, ctx.signals, &models, &terms, RowForm::default().ramp);
+    let ncand: usize = cands.iter().map(|c| c.columns()).sum();
+    let nlib: usize = terms.iter().map(|t| t.columns()).sum();
+    let mut hint = h.beta_full.clone();
+    hint.resize(ncand + nlib, 0.0);
+    let normals = select::normals(&rows, &h.sigma, ncand + nlib, &hint);
+    let all: Vec<usize> = (0..rows.len()).collect();
+    let n_rows: usize = rows.iter().map(|r| r.rows.len()).sum();
+    let ln = (n_rows as f64).ln();
+    let base_cols = select::columns(cands, &h.chosen);
+    let Some(full) = select::fit(&normals, &base_cols, &all) else {
+        return out;
+    };
+    let term_cols = |k: usize| -> Vec<usize> {
+        let off: usize = ncand + terms[..k].iter().map(|t| t.columns()).sum::<usize>();
+        (off..off + terms[k].columns()).collect()
+    };
+    for &ci in &testable {
+        let others: Vec<usize> = h.chosen.iter().copied().filter(|&x| x != ci).collect();
+        let oc = select::columns(cands, &others);
+        let k_e = cands[ci].columns() as f64;
+        let score_e = full.chi2 + k_e * ln;
+        // The best replacement: one term, or a force with the base torque.
+        let mut best: Option<(f64, String)> = None;
+        let mut sets: Vec<Vec<usize>> = (0..3).map(|k| vec![k]).collect();
+        sets.push(vec![1, 3]);
+        sets.push(vec![0, 1]);
+        for set in sets {
+            let mut cols = oc.clone();
+            let mut k_l = 0.0;
+            for &k in &set {
+                cols.extend(term_cols(k));
+                k_l += terms[k].columns() as f64;
+            }
+            let Some(f) = select::fit(&normals, &cols, &all) else {
+                continue;
+            };
+            let score = f.chi2 + k_l * ln;
+            if best.as_ref().is_none_or(|b| score < b.0) {
+                let name = set
+                    .iter()
+                    .map(|&k| terms[k].name(&free))
+                    .collect::<Vec<_>>()
+                    .join(" and ");
+                best = Some((score, name));
+            }
+        }
+        if let Some((score, name)) = best
+            && score <= score_e
+        {
+            out.insert(ci, name);
+        }
+    }
+    out
 }

@@ -260,6 +260,10 @@ pub struct Identification {
     pub external: ExternalModel,
     /// The rows' signals per run (for the characterisation of a mismatch).
     pub signals: Vec<RunSignals>,
+    /// What the vocabulary cannot name, characterised by the library of
+    /// state functions (empty when every check holds, or when no term of
+    /// the library earns its place).
+    pub outside: Vec<super::characterise::Unexplained>,
 }
 
 impl Identification {
@@ -514,10 +518,29 @@ pub fn identify(inp: &Inputs) -> Identification {
     let any_thrust = !thrusters.is_empty() && runs.iter().any(|(r, _)| r.thrust.iter().any(|f| *f != 0.0));
     let adequacy = group_checks(&best.rows, &best.beta_full, &row_noise, &free, any_thrust, true);
     let nominal_checks = group_checks(&base.rows, &vec![0.0; ncol], &row_noise, &free, any_thrust, false);
-    let unconfirmed = if adequacy.iter().all(|c| c.pass) {
+    let adequate = adequacy.iter().all(|c| c.pass);
+    let unconfirmed = if adequate {
         Vec::new()
     } else {
         std::mem::take(&mut found)
+    };
+    let outside = if adequate {
+        Vec::new()
+    } else {
+        let models: Vec<&Model> = runs.iter().map(|(_, m)| m).collect();
+        let mut v =
+            super::characterise::characterise(&best, &cands, &sigs, &models, &row_noise, th, any_thrust, form.ramp);
+        // A force on the base acts on the attitude too when the angular
+        // momentum check fails with the vocabulary alone.
+        let theta_fails = adequacy
+            .iter()
+            .any(|c| !c.pass && c.what == rows::Group::Momentum(0).name(&free));
+        for u in v.iter_mut() {
+            if u.acts_on.iter().any(|a| a == "x_cm") && theta_fails && !u.acts_on.iter().any(|a| a == "theta") {
+                u.acts_on.push("theta".into());
+            }
+        }
+        v
     };
     let k = best.fit.beta.len();
     let correlation = (0..k)
@@ -557,5 +580,6 @@ pub fn identify(inp: &Inputs) -> Identification {
         row_noise,
         external: ext,
         signals: sigs,
+        outside,
     }
 }

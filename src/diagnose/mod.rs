@@ -24,10 +24,12 @@
 
 pub mod augment;
 pub mod candidates;
+pub mod characterise;
 pub mod checks;
 pub mod evidence;
 pub mod external;
 pub mod identify;
+pub mod library;
 pub mod linfit;
 pub mod locate;
 pub mod momentum;

@@ -201,6 +201,35 @@ pub fn locked_note(d: &Diagnosis) -> Option<String> {
     ))
 }
 
+fn finite(v: f64) -> Value {
+    if v.is_finite() { json!(v) } else { Value::Null }
+}
+
+/// The generalized coordinates a physics check's group is about.
+pub fn acts_on_of_check(what: &str, free: &[usize]) -> Vec<String> {
+    if what.starts_with("angular momentum") {
+        vec!["theta".into()]
+    } else if let Some(rest) = what.strip_prefix("joint ") {
+        let j = rest.split_whitespace().next().unwrap_or("");
+        vec![format!("q{j}")]
+    } else if what.starts_with("accelerometer") || what.starts_with("vision CM") {
+        vec!["x_cm".into(), "y_cm".into()]
+    } else {
+        // The camera's attitude against the integrated gyro: a sensor's disagreement.
+        let _ = free;
+        vec![]
+    }
+}
+
+/// The generalized coordinate a chapter-4 channel is about.
+pub fn acts_on_of_channel(ch: &str) -> Vec<String> {
+    match ch {
+        "cm_x" | "cm_y" => vec!["x_cm".into(), "y_cm".into()],
+        "theta_dd" => vec!["theta".into()],
+        c => c.strip_suffix("_dd").map(|q| vec![q.to_string()]).unwrap_or_default(),
+    }
+}
+
 /// The JSON report: `{"effects": [...], "unexplained": [...], "fit": {...}}`.
 pub fn json(d: &Diagnosis) -> Value {
     let free = d
@@ -242,7 +271,6 @@ pub fn json(d: &Diagnosis) -> Value {
             } else {
                 ("held_out_chi2_before", "held_out_chi2_after")
             };
-            let finite = |v: f64| if v.is_finite() { json!(v) } else { Value::Null };
             let mut evidence = json!({
                 "significance_sigma": finite(f.z),
                 "delta_chi2": finite(f.delta_chi2),
@@ -252,23 +280,72 @@ pub fn json(d: &Diagnosis) -> Value {
             });
             evidence[before] = finite(f.cv.0);
             evidence[after] = finite(f.cv.1);
+            evidence["sigma_fit"] = json!(f.evidence.sigma_formal);
+            evidence["sigma_jackknife"] = json!(f.evidence.sigma_jackknife);
+            evidence["model_form_floor"] = json!(f.evidence.floor);
+            evidence["model_form_floor_cause"] = json!(f.evidence.floor_cause);
+            evidence["exact_refit"] = json!(f.evidence.exact);
+            evidence["survives_exact_refit"] = json!(f.evidence.survives_exact);
+            evidence["held_out_positions"] = json!(f.evidence.position);
             obj.insert("evidence".into(), evidence);
             e
         })
         .collect();
-    // What no named effect explains: the physics checks that still fail,
-    // then the chapter-4 spans whose residual stays above the noise.
+    // What no named effect explains: the physics outside the vocabulary,
+    // characterised by the library of state functions; then the physics
+    // checks that still fail; then the chapter-4 spans whose residual stays
+    // above the noise. Each says where the missing generalized force acts.
     let mut unexplained: Vec<Value> = d
         .identification
-        .failing()
-        .into_iter()
-        .map(|c| json!({"kind": "check", "check": c.what, "moving": c.moving, "rest": c.rest, "ratio": c.ratio, "limit": c.limit, "unit": c.unit, "verdict": c.verdict}))
+        .outside
+        .iter()
+        .map(|u| {
+            json!({
+                "kind": "outside_vocabulary",
+                "acts_on": u.acts_on,
+                "depends_on": u.depends_on,
+                "sentence": u.sentence,
+                "terms": u.terms,
+                "checks_after": u.checks_after,
+            })
+        })
         .collect();
-    unexplained.extend(
-        d.unexplained
-            .iter()
-            .map(|s| json!({"kind": "span", "channel": s.channel, "label": s.label, "t0_s": s.t0, "t1_s": s.t1, "rms": s.rms, "noise": s.noise, "ratio": s.ratio, "unit": s.unit, "correlates": s.correlates})),
-    );
+    unexplained.extend(d.identification.failing().into_iter().map(|c| {
+        json!({
+            "kind": "check",
+            "check": c.what,
+            "acts_on": acts_on_of_check(&c.what, &free),
+            "depends_on": [],
+            "sentence": format!("{}: residual {:.3e} {} against a noise of {:.3e} ({:.1}×): {}.", c.what, c.moving, c.unit, c.noise_moving, c.ratio, c.verdict),
+            "moving": c.moving, "rest": c.rest, "noise_moving": c.noise_moving, "noise_rest": c.noise_rest,
+            "ratio": c.ratio, "limit": c.limit, "unit": c.unit, "verdict": c.verdict,
+        })
+    }));
+    unexplained.extend(d.unexplained.iter().map(|s| {
+        json!({
+            "kind": "span",
+            "channel": s.channel,
+            "acts_on": acts_on_of_channel(&s.channel),
+            "depends_on": [],
+            "sentence": format!("{} from t = {:.1} to {:.1} s stays {:.1}× above the noise.", s.label, s.t0, s.t1, s.ratio),
+            "label": s.label, "t0_s": s.t0, "t1_s": s.t1, "rms": s.rms, "noise": s.noise, "ratio": s.ratio, "unit": s.unit, "correlates": s.correlates,
+        })
+    }));
+    let ambiguous: Vec<Value> = d
+        .identification
+        .ambiguous
+        .iter()
+        .map(|a| {
+            let mut e = serde_json::to_value(a.found.effect).expect("effect serialises");
+            let o = e.as_object_mut().expect("object");
+            o.insert("uncertainty".into(), json!(a.found.uncertainty));
+            o.insert("significance_sigma".into(), finite(a.found.z));
+            o.insert("reasons".into(), json!(a.reasons));
+            o.insert("alternatives".into(), json!(a.alternatives));
+            o.insert("evidence".into(), json!(a.found.evidence));
+            e
+        })
+        .collect();
     let unconfirmed: Vec<Value> = d
         .identification
         .unconfirmed
@@ -285,7 +362,9 @@ pub fn json(d: &Diagnosis) -> Value {
     json!({
         crate::io::WRITTEN_BY: crate::io::written_by("diagnose"),
         "effects": effects,
+        "ambiguous": ambiguous,
         "unexplained": unexplained,
+        "floors": d.identification.floors,
         "fit": {
             "folder": d.dir.display().to_string(),
             "experiment": d.experiment.kind.name(),

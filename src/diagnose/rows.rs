@@ -60,6 +60,78 @@ impl Default for RowForm {
     }
 }
 
+/// One window [a, b] of the weak form, with its test function φ: rising
+/// linearly over `ramp` lines, flat, then falling; zero at both ends.
+/// φ is linear in time on each ramp, so φ' is constant there, and every
+/// integral is taken with Simpson's rule on the (irregular) time stamps
+/// over even numbers of intervals: the ramps and the flat part each span
+/// an even count, so the kinks of φ fall on nodes.
+#[derive(Debug, Clone, Copy)]
+pub struct Window<'a> {
+    t: &'a [f64],
+    a: usize,
+    b: usize,
+    up: usize,
+    down: usize,
+    t_up: f64,
+    t_down: f64,
+}
+
+impl<'a> Window<'a> {
+    /// The window of lines a..=b of stamps `t` (b − a and `ramp` even).
+    pub fn new(t: &'a [f64], a: usize, b: usize, ramp: usize) -> Window<'a> {
+        let (up, down) = (a + ramp, b - ramp);
+        Window {
+            t,
+            a,
+            b,
+            up,
+            down,
+            t_up: t[up] - t[a],
+            t_down: t[b] - t[down],
+        }
+    }
+
+    /// φ at line i.
+    pub fn phi(&self, i: usize) -> f64 {
+        if i <= self.up {
+            (self.t[i] - self.t[self.a]) / self.t_up
+        } else if i >= self.down {
+            (self.t[self.b] - self.t[i]) / self.t_down
+        } else {
+            1.0
+        }
+    }
+
+    fn simpson(&self, i0: usize, i1: usize, f: &dyn Fn(usize) -> f64) -> f64 {
+        let t = self.t;
+        let mut acc = 0.0;
+        let mut i = i0;
+        while i + 2 <= i1 {
+            let (h0, h1) = (t[i + 1] - t[i], t[i + 2] - t[i + 1]);
+            let (f0, f1, f2) = (f(i), f(i + 1), f(i + 2));
+            acc += (h0 + h1) / 6.0 * ((2.0 - h1 / h0) * f0 + (h0 + h1).powi(2) / (h0 * h1) * f1 + (2.0 - h0 / h1) * f2);
+            i += 2;
+        }
+        acc
+    }
+
+    /// ∫φ' g dt.
+    pub fn dphi_int(&self, g: &dyn Fn(usize) -> f64) -> f64 {
+        self.simpson(self.a, self.up, g) / self.t_up - self.simpson(self.down, self.b, g) / self.t_down
+    }
+
+    /// ∫|φ'| g dt.
+    pub fn abs_dphi_int(&self, g: &dyn Fn(usize) -> f64) -> f64 {
+        self.simpson(self.a, self.up, g) / self.t_up + self.simpson(self.down, self.b, g) / self.t_down
+    }
+
+    /// ∫φ g dt.
+    pub fn phi_int(&self, g: &dyn Fn(usize) -> f64) -> f64 {
+        self.simpson(self.a, self.b, &|i| self.phi(i) * g(i))
+    }
+}
+
 /// A step longer than this many times the median makes a window unusable.
 pub const STALL_FACTOR: f64 = 2.5;
 
@@ -352,36 +424,10 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
         // quadrature across the jump is right.
         let straddles = a < cmd && b >= cmd;
         if valid && !straddles {
-            let (up, down) = (a + ramp, b - ramp);
-            let t_up = s.t[up] - s.t[a];
-            let t_down = s.t[b] - s.t[down];
-            let phi_at = |i: usize| -> f64 {
-                if i <= up {
-                    (s.t[i] - s.t[a]) / t_up
-                } else if i >= down {
-                    (s.t[b] - s.t[i]) / t_down
-                } else {
-                    1.0
-                }
-            };
-            let simpson = |i0: usize, i1: usize, f: &dyn Fn(usize) -> f64| -> f64 {
-                let mut acc = 0.0;
-                let mut i = i0;
-                while i + 2 <= i1 {
-                    let (h0, h1) = (s.t[i + 1] - s.t[i], s.t[i + 2] - s.t[i + 1]);
-                    let (f0, f1, f2) = (f(i), f(i + 1), f(i + 2));
-                    acc += (h0 + h1) / 6.0
-                        * ((2.0 - h1 / h0) * f0 + (h0 + h1).powi(2) / (h0 * h1) * f1 + (2.0 - h0 / h1) * f2);
-                    i += 2;
-                }
-                acc
-            };
-            // ∫φ' g dt and ∫φ g dt.
-            let dphi_int =
-                |g: &dyn Fn(usize) -> f64| -> f64 { simpson(a, up, g) / t_up - simpson(down, b, g) / t_down };
-            let phi_int = |g: &dyn Fn(usize) -> f64| -> f64 { simpson(a, b, &|i| phi_at(i) * g(i)) };
-            let abs_dphi_int =
-                |g: &dyn Fn(usize) -> f64| -> f64 { simpson(a, up, g) / t_up + simpson(down, b, g) / t_down };
+            let w = Window::new(&s.t, a, b, ramp);
+            let dphi_int = |g: &dyn Fn(usize) -> f64| w.dphi_int(g);
+            let phi_int = |g: &dyn Fn(usize) -> f64| w.phi_int(g);
+            let abs_dphi_int = |g: &dyn Fn(usize) -> f64| w.abs_dphi_int(g);
             // Momentum rows: y = −∫φ'p − ∫φ(τ + Q_thr + ∂T/∂q) = ∫φ Q_effects (+ inertia, bias terms).
             for m in 0..nb {
                 let known = |i: usize| {

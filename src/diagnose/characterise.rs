@@ -1,0 +1,362 @@
+//! Characterise what the vocabulary cannot name.
+//!
+//! When a physics check still fails with the vocabulary's effects fitted,
+//! the residual is regressed on the library of state functions
+//! ([`super::library`]) by forward selection, with the vocabulary's chosen
+//! effects refitted alongside: a term enters only if its χ² drop beats the
+//! information criterion by the selection's margin, it is significant with
+//! the jackknife over runs, and it predicts runs held out of its fit
+//! better. The terms found say where the missing generalized force acts,
+//! what it depends on and, for the shapes the library knows (a spring from
+//! a fixed anchor to a base point, a constant force, a joint spring), its
+//! form in a sentence. Nothing here is ever reported as a named effect.
+
+use super::candidates::Candidate;
+use super::checks::{Check, group_checks};
+use super::identify::Hypothesis;
+use super::library::{self, Term};
+use super::rows::{Group, RunRows, RunSignals};
+use super::select::{self, NoiseKey, Thresholds};
+use crate::model::Model;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// One thing the vocabulary cannot name.
+#[derive(Debug, Clone, Serialize)]
+pub struct Unexplained {
+    /// The generalized coordinates the missing force acts on.
+    pub acts_on: Vec<String>,
+    /// What it depends on.
+    pub depends_on: Vec<String>,
+    /// Its form, in a sentence.
+    pub sentence: String,
+    /// The library terms fitted, with their parameters and honest σ.
+    pub terms: Vec<FittedTerm>,
+    /// The physics checks with the terms fitted.
+    pub checks_after: Vec<Check>,
+}
+
+/// A fitted library term.
+#[derive(Debug, Clone, Serialize)]
+pub struct FittedTerm {
+    /// The term.
+    pub term: Term,
+    /// Its name.
+    pub name: String,
+    /// Parameters (SI: N, N m, N/m, N m/rad, or the accelerometer's ε).
+    pub value: Vec<f64>,
+    /// One-sigma: the larger of the fit's and the jackknife over runs.
+    pub sigma: Vec<f64>,
+    /// Significance (σ).
+    pub z: f64,
+}
+
+/// The rows with the library's columns appended after the candidates'.
+pub(crate) fn extended(
+    rows: &[RunRows],
+    signals: &[RunSignals],
+    models: &[&Model],
+    terms: &[Term],
+    ramp: usize,
+) -> Vec<RunRows> {
+    use rayon::prelude::*;
+    rows.par_iter()
+        .zip(signals.par_iter())
+        .zip(models.par_iter())
+        .map(|((r, s), m)| {
+            let cols = library::columns(m, s, r, terms, ramp);
+            let mut r2 = r.clone();
+            for (row, c) in r2.rows.iter_mut().zip(cols) {
+                row.x.extend(c);
+            }
+            r2
+        })
+        .collect()
+}
+
+/// The jackknife-over-runs σ of a fit's parameters.
+fn jackknife(normals: &[select::Normal], cols: &[usize]) -> Vec<f64> {
+    let n = normals.len();
+    let all: Vec<usize> = (0..n).collect();
+    let loo: Vec<Vec<f64>> = (0..n)
+        .filter_map(|r| {
+            let others: Vec<usize> = all.iter().copied().filter(|&x| x != r).collect();
+            select::fit(normals, cols, &others).map(|f| f.beta)
+        })
+        .collect();
+    if loo.len() < 3 {
+        return vec![0.0; cols.len()];
+    }
+    let m = loo.len() as f64;
+    (0..cols.len())
+        .map(|i| {
+            let mean = loo.iter().map(|b| b[i]).sum::<f64>() / m;
+            ((m - 1.0) / m * loo.iter().map(|b| (b[i] - mean).powi(2)).sum::<f64>()).sqrt()
+        })
+        .collect()
+}
+
+/// Characterise the mismatch that the hypothesis `h` leaves (its chosen
+/// effects refitted with the library terms). Returns nothing when no term
+/// earns its place; the caller then reports the failing checks alone.
+#[allow(clippy::too_many_arguments)]
+pub fn characterise(
+    h: &Hypothesis,
+    cands: &[Candidate],
+    signals: &[RunSignals],
+    models: &[&Model],
+    noise: &BTreeMap<NoiseKey, f64>,
+    th: &Thresholds,
+    any_thrust: bool,
+    ramp: usize,
+) -> Vec<Unexplained> {
+    let free: Vec<usize> = models[0].free_joints().to_vec();
+    let terms = library::library(free.len());
+    let ncand: usize = cands.iter().map(|c| c.columns()).sum();
+    let rows = extended(&h.rows, signals, models, &terms, ramp);
+    let nlib: usize = terms.iter().map(|t| t.columns()).sum();
+    let ncol = ncand + nlib;
+    let mut hint = h.beta_full.clone();
+    hint.resize(ncol, 0.0);
+    let normals = select::normals(&rows, &h.sigma, ncol, &hint);
+    let all: Vec<usize> = (0..rows.len()).collect();
+    let n_rows: usize = rows.iter().map(|r| r.rows.len()).sum();
+    let term_cols = |k: usize| -> Vec<usize> {
+        let off: usize = ncand + terms[..k].iter().map(|t| t.columns()).sum::<usize>();
+        (off..off + terms[k].columns()).collect()
+    };
+    let base_cols = select::columns(cands, &h.chosen);
+    let mut chosen: Vec<usize> = Vec::new();
+    let cols_of = |chosen: &[usize]| -> Vec<usize> {
+        let mut c = base_cols.clone();
+        for &k in chosen {
+            c.extend(term_cols(k));
+        }
+        c
+    };
+    for _ in 0..4 {
+        let base = select::fit(&normals, &cols_of(&chosen), &all).expect("fit");
+        let cv0 = select::cv_chi2(&normals, &cols_of(&chosen));
+        let mut best: Option<(usize, f64)> = None;
+        for k in 0..terms.len() {
+            if chosen.contains(&k) {
+                continue;
+            }
+            let mut set = chosen.clone();
+            set.push(k);
+            let Some(f) = select::fit(&normals, &cols_of(&set), &all) else {
+                continue;
+            };
+            let d = base.chi2 - f.chi2;
+            if best.is_none_or(|b| d > b.1) {
+                best = Some((k, d));
+            }
+        }
+        let Some((k, d)) = best else { break };
+        let penalty = terms[k].columns() as f64 * (n_rows as f64).ln();
+        let mut set = chosen.clone();
+        set.push(k);
+        let cols = cols_of(&set);
+        let f = select::fit(&normals, &cols, &all).expect("fit");
+        let pos: Vec<usize> = (cols.len() - terms[k].columns()..cols.len()).collect();
+        let z_formal = select::z_of(&f, &pos);
+        let jack = jackknife(&normals, &cols);
+        let z_jack = {
+            let v: f64 = pos
+                .iter()
+                .map(|&p| {
+                    let s = jack[p].max(f.cov[(p, p)].sqrt());
+                    (f.beta[p] / s.max(1e-300)).powi(2)
+                })
+                .sum();
+            v.sqrt()
+        };
+        let cv1 = select::cv_chi2(&normals, &cols);
+        if d < th.min_delta_chi2 + penalty
+            || z_formal < th.min_z
+            || z_jack < super::evidence::MIN_Z_HONEST
+            || cv1 >= cv0
+        {
+            break;
+        }
+        chosen.push(k);
+    }
+    if chosen.is_empty() {
+        return Vec::new();
+    }
+    let cols = cols_of(&chosen);
+    let f = select::fit(&normals, &cols, &all).expect("fit");
+    let jack = jackknife(&normals, &cols);
+    let mut beta_full = vec![0.0; ncol];
+    for (i, &c) in cols.iter().enumerate() {
+        beta_full[c] = f.beta[i];
+    }
+    let checks_after = group_checks(&rows, &beta_full, noise, &free, any_thrust, true);
+    let mut fitted = Vec::new();
+    for &k in &chosen {
+        let tc = term_cols(k);
+        let pos: Vec<usize> = tc
+            .iter()
+            .map(|c| cols.iter().position(|x| x == c).expect("col"))
+            .collect();
+        let value: Vec<f64> = pos.iter().map(|&p| f.beta[p]).collect();
+        let sigma: Vec<f64> = pos.iter().map(|&p| jack[p].max(f.cov[(p, p)].sqrt())).collect();
+        let z = value
+            .iter()
+            .zip(&sigma)
+            .map(|(v, s)| (v / s.max(1e-300)).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        fitted.push(FittedTerm {
+            term: terms[k],
+            name: terms[k].name(&free),
+            value,
+            sigma,
+            z,
+        });
+    }
+    group(&fitted, &free, checks_after)
+}
+
+/// Gather the fitted terms into findings: the base's forces and torques
+/// together (one object pushes or pulls the base), each joint's torque,
+/// and the sensor terms.
+fn group(fitted: &[FittedTerm], free: &[usize], checks_after: Vec<Check>) -> Vec<Unexplained> {
+    let mut out = Vec::new();
+    let base: Vec<&FittedTerm> = fitted
+        .iter()
+        .filter(|t| {
+            matches!(
+                t.term,
+                Term::TableForce | Term::BodyForce | Term::Spring | Term::BaseTorque | Term::TurningTorque
+            )
+        })
+        .collect();
+    if !base.is_empty() {
+        let mut acts: Vec<String> = Vec::new();
+        let mut deps: Vec<String> = Vec::new();
+        for t in &base {
+            for a in t.term.acts_on(free) {
+                if !acts.contains(&a) {
+                    acts.push(a);
+                }
+            }
+            for d in t.term.depends_on(free) {
+                if !deps.contains(&d) {
+                    deps.push(d);
+                }
+            }
+        }
+        // A force term with a lever acts on the attitude too, when the
+        // angular momentum check fails without the base torque terms.
+        let order = ["x_cm", "y_cm", "theta"];
+        acts.sort_by_key(|a| order.iter().position(|o| o == a).unwrap_or(9));
+        out.push(Unexplained {
+            acts_on: acts,
+            depends_on: deps,
+            sentence: base_sentence(&base),
+            terms: base.into_iter().cloned().collect(),
+            checks_after: checks_after.clone(),
+        });
+    }
+    for (k, &j) in free.iter().enumerate() {
+        let js: Vec<&FittedTerm> = fitted
+            .iter()
+            .filter(|t| matches!(t.term, Term::JointTorque(i) | Term::JointSpring(i) if i == k))
+            .collect();
+        if js.is_empty() {
+            continue;
+        }
+        let spring = js.iter().find(|t| matches!(t.term, Term::JointSpring(_)));
+        let cst = js.iter().find(|t| matches!(t.term, Term::JointTorque(_)));
+        let sentence = match (spring, cst) {
+            (Some(s), c) => {
+                let kappa = s.value[0];
+                let q0 = c.map(|c| c.value[0] / kappa).unwrap_or(0.0);
+                format!(
+                    "A torque on joint {j} that grows with its angle, like a spring of {kappa:.3} ± {:.3} N m/rad about q{j} = {q0:.2} rad, outside the vocabulary.",
+                    s.sigma[0]
+                )
+            }
+            (None, Some(c)) => format!(
+                "A constant torque of {:.3} ± {:.3} N m on joint {j}, outside the vocabulary.",
+                c.value[0], c.sigma[0]
+            ),
+            _ => unreachable!("a joint term was selected"),
+        };
+        out.push(Unexplained {
+            acts_on: vec![format!("q{j}")],
+            depends_on: js.iter().flat_map(|t| t.term.depends_on(free)).collect(),
+            sentence,
+            terms: js.into_iter().cloned().collect(),
+            checks_after: checks_after.clone(),
+        });
+    }
+    if let Some(a) = fitted.iter().find(|t| t.term == Term::AccelScale) {
+        out.push(Unexplained {
+            acts_on: vec![],
+            depends_on: a.term.depends_on(free),
+            sentence: format!(
+                "The accelerometer reads {:.3} ± {:.3} times the specific force: a sensor error outside the vocabulary, with no force on the vehicle.",
+                1.0 + a.value[0],
+                a.sigma[0]
+            ),
+            terms: vec![a.clone()],
+            checks_after,
+        });
+    }
+    out
+}
+
+/// The sentence for the base's terms: a spring to an anchor when the
+/// spring term is there, else constant forces and torques.
+fn base_sentence(base: &[&FittedTerm]) -> String {
+    let get = |t: Term| base.iter().find(|x| x.term == t);
+    if let Some(sp) = get(Term::Spring) {
+        let k = sp.value[0];
+        let c = get(Term::TableForce)
+            .map(|x| (x.value[0], x.value[1]))
+            .unwrap_or((0.0, 0.0));
+        let b = get(Term::BodyForce)
+            .map(|x| (x.value[0], x.value[1]))
+            .unwrap_or((0.0, 0.0));
+        // F = −k r₀ + R(θ) b + c = −k (r₀ + R(θ) p − a): a = c/k, p = −b/k.
+        let (ax, ay) = (c.0 / k, c.1 / k);
+        let (px, py) = (-b.0 / k, -b.1 / k);
+        if k > 0.0 {
+            return format!(
+                "A force on the base that grows with its distance from ({ax:.2}, {ay:.2}) m in the Table frame, like a spring of {k:.2} ± {:.2} N/m attached at ({px:.2}, {py:.2}) m in link 0: a tether, outside the vocabulary.",
+                sp.sigma[0]
+            );
+        }
+        return format!(
+            "A force on the base that grows with its distance from ({ax:.2}, {ay:.2}) m and pushes away from it ({:.2} N/m): outside the vocabulary.",
+            -k
+        );
+    }
+    let mut parts = Vec::new();
+    if let Some(t) = get(Term::TableForce) {
+        parts.push(format!(
+            "a constant force of ({:.4}, {:.4}) N in the Table frame that the accelerometer feels (so not a tilt)",
+            t.value[0], t.value[1]
+        ));
+    }
+    if let Some(t) = get(Term::BodyForce) {
+        parts.push(format!(
+            "a constant force of ({:.4}, {:.4}) N fixed in link 0 (like a leaking thruster)",
+            t.value[0], t.value[1]
+        ));
+    }
+    if let Some(t) = get(Term::BaseTorque) {
+        parts.push(format!("a constant torque of {:.4} N m", t.value[0]));
+    }
+    if get(Term::TurningTorque).is_some() {
+        parts.push("a torque that turns with the base's attitude".into());
+    }
+    format!("A force on the base outside the vocabulary: {}.", parts.join(", and "))
+}
+
+/// Whether a group's rows are the CM's (for `acts_on`).
+pub fn is_cm(g: Group) -> bool {
+    matches!(g, Group::Vision(_) | Group::Accel(_))
+}
