@@ -26,6 +26,7 @@ fn sim(
         seed,
         noise_free,
         tol: Default::default(),
+        extras: Vec::new(),
     };
     simulate(&cfg, runs).unwrap().into_iter().map(|r| r.recording).collect()
 }

@@ -84,7 +84,12 @@ fn identify_case(c: &Case, scenario: &Scenario) -> Identification {
             (r.recording, m)
         })
         .collect();
-    identify(&pairs, &params, &exp.thrusters, &Thresholds::default())
+    identify(&spacearm::diagnose::Inputs {
+        runs: &pairs,
+        params: &params,
+        experiment: &exp,
+        thresholds: &Thresholds::default(),
+    })
 }
 
 fn judge(c: &Case, id: &Identification) -> Outcome {

@@ -255,3 +255,61 @@ pub fn group_checks(
     }
     out
 }
+
+/// The momentum audit's z above which the base's rotation is said not to
+/// follow conservation (with the pooled ratio's honest σ: the larger of the
+/// runs' weighted error and the jackknife over runs).
+pub const AUDIT_Z: f64 = 3.0;
+
+/// The momentum audit of a folder as a physics check: the pooled ratio of
+/// recorded to predicted base rotation within AUDIT_Z σ of 1, and the
+/// drift before and after the motion what conservation predicts in most
+/// runs. `None` when no run could be audited.
+pub fn audit_check(a: &super::momentum::FolderAudit, after: bool) -> Option<Check> {
+    if a.audited == 0 || !a.ratio.is_finite() {
+        return None;
+    }
+    let z = (a.ratio - 1.0).abs() / a.ratio_sigma.max(1e-300);
+    let drift_bad = a.runs.iter().filter(|r| r.audited() && r.drift_mismatch).count();
+    let pass = z <= AUDIT_Z && 2 * drift_bad <= a.audited;
+    let mut verdict = if pass {
+        format!(
+            "the base turns as conservation of angular momentum predicts along the recorded joint path: recorded/predicted = {:.4} ± {:.4}",
+            a.ratio, a.ratio_sigma
+        )
+    } else if z > AUDIT_Z {
+        format!(
+            "the base turns {:.1} % {} than conservation predicts along the recorded joint path (recorded/predicted = {:.4} ± {:.4}, {:.0}σ): an external torque, or the base's inertia, a mass or a joint position is off",
+            100.0 * (a.ratio - 1.0).abs(),
+            if a.ratio < 1.0 { "less" } else { "more" },
+            a.ratio,
+            a.ratio_sigma,
+            z
+        )
+    } else {
+        format!(
+            "the base's drift before and after the motion is not what conservation predicts in {drift_bad} of {} runs: an external force or torque acts while the arm is still",
+            a.audited
+        )
+    };
+    if after {
+        verdict = if pass {
+            "holds with the effects fitted".into()
+        } else {
+            format!("still fails with the effects fitted: {verdict}")
+        };
+    }
+    Some(Check {
+        what: "momentum audit (base rotation along the joint path)".into(),
+        moving: (a.ratio - 1.0).abs(),
+        rest: 0.0,
+        noise_moving: a.ratio_sigma,
+        noise_rest: 0.0,
+        floor: 0.0,
+        ratio: z,
+        limit: AUDIT_Z,
+        pass,
+        unit: "".into(),
+        verdict,
+    })
+}

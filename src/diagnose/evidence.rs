@@ -209,8 +209,33 @@ pub fn evidence_for(ctx: &Context, forms: &[(String, RowForm)]) -> BTreeMap<usiz
         let mut floor = vec![0.0; pos.len()];
         let mut cause = String::new();
         let mut worst = 0.0;
+        // A refit in another form weighs the same data differently, so it
+        // differs by some noise even when the form does not matter: only the
+        // change beyond the statistical uncertainty is the form's.
+        let stat: Vec<f64> = (0..pos.len())
+            .map(|i| sigma_formal[i].max(sigma_jackknife[i]))
+            .collect();
+        if std::env::var_os("SPACEARM_DEBUG_FORMS").is_some() {
+            eprintln!(
+                "{}: β {:?} σf {:?} σj {:?} alt {:?}",
+                cands[ci].label,
+                pos.iter().map(|&p| fit.beta[p]).collect::<Vec<_>>(),
+                sigma_formal,
+                sigma_jackknife,
+                alt.iter()
+                    .map(|(n, b)| (
+                        n.chars().take(12).collect::<String>(),
+                        pos.iter().map(|&p| b[p]).collect::<Vec<_>>()
+                    ))
+                    .collect::<Vec<_>>()
+            );
+        }
         for (name, b) in &alt {
-            let d: Vec<f64> = pos.iter().map(|&p| (b[p] - fit.beta[p]).abs()).collect();
+            let d: Vec<f64> = pos
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| ((b[p] - fit.beta[p]).powi(2) - stat[i].powi(2)).max(0.0).sqrt())
+                .collect();
             let size = d.iter().map(|x| x * x).sum::<f64>().sqrt();
             for (f, x) in floor.iter_mut().zip(&d) {
                 *f = f64::max(*f, *x);
@@ -262,6 +287,10 @@ pub struct Gate {
     pub floor_forms: Vec<(String, RowForm)>,
     /// Evidence per chosen candidate.
     pub evidence: BTreeMap<usize, Evidence>,
+    /// The chosen candidates that a force outside the vocabulary explains
+    /// as well: they leave the model the adequacy checks use, so that the
+    /// force is characterised instead.
+    pub challenged: Vec<usize>,
 }
 
 /// The primary position channel of a joint or inertia effect: index into
@@ -538,6 +567,7 @@ pub fn gate(ctx: &Context) -> Gate {
         floors,
         floor_forms: forms,
         evidence: ev,
+        challenged: challenged.keys().copied().collect(),
     }
 }
 

@@ -260,6 +260,10 @@ pub struct Identification {
     pub external: ExternalModel,
     /// The rows' signals per run (for the characterisation of a mismatch).
     pub signals: Vec<RunSignals>,
+    /// The momentum audit with the nominal model.
+    pub audit: super::momentum::FolderAudit,
+    /// The momentum audit with the named effects.
+    pub audit_after: super::momentum::FolderAudit,
     /// What the vocabulary cannot name, characterised by the library of
     /// state functions (empty when every check holds, or when no term of
     /// the library earns its place).
@@ -420,15 +424,23 @@ pub fn identify(inp: &Inputs) -> Identification {
         evidence::gate(&ctx)
     };
     let gate = make_ctx(&best);
-    // The named set refitted alone, and its evidence again.
-    let named: Vec<usize> = best.chosen.iter().copied().filter(|c| gate.named.contains(c)).collect();
+    // The model the rest works with: the named effects, with the ambiguous
+    // ones beside them (they are real structure of the rows, only not told
+    // apart from their alternatives), but without those a force outside
+    // the vocabulary explains as well (that force is characterised instead).
+    let kept: Vec<usize> = best
+        .chosen
+        .iter()
+        .copied()
+        .filter(|c| !gate.challenged.contains(c))
+        .collect();
     let normals = best.normals(ncol);
     let all: Vec<usize> = (0..runs.len()).collect();
-    let cols = select::columns(&cands, &named);
+    let cols = select::columns(&cands, &kept);
     let fit = select::fit(&normals, &cols, &all).expect("fit");
     best.beta_full = full_beta(ncol, &cols, &fit.beta);
     best.fit = fit;
-    best.chosen = named;
+    best.chosen = kept;
     let ev = if best.chosen.is_empty() {
         BTreeMap::new()
     } else {
@@ -449,11 +461,14 @@ pub fn identify(inp: &Inputs) -> Identification {
         g.evidence
     };
     let mut found = Vec::new();
-    let mut names = Vec::new();
     let mut pos = 0;
     for &ci in &best.chosen {
         let c = &cands[ci];
         let k = c.columns();
+        if !gate.named.contains(&ci) {
+            pos += k;
+            continue;
+        }
         let beta: Vec<f64> = (pos..pos + k).map(|i| best.fit.beta[i]).collect();
         let effect = c.effect(&beta, params.file.imu.at);
         let e = ev.get(&ci).cloned().unwrap_or_default();
@@ -461,7 +476,6 @@ pub fn identify(inp: &Inputs) -> Identification {
         for (name, s) in parameter_names(&effect).into_iter().zip(&e.sigma_honest) {
             let s = if name == "bias" { s.to_degrees() } else { *s };
             unc.insert(name.clone(), s);
-            names.push(format!("{}.{name}", term_name(&effect)));
         }
         let step = best.log.iter().find(|s| s.candidate == ci);
         found.push(Found {
@@ -516,8 +530,36 @@ pub fn identify(inp: &Inputs) -> Identification {
     let row_noise = predicted_noise(&sigs, &noise, &bf, &best.rows, 0x5eed);
     let free = model0.free_joints().to_vec();
     let any_thrust = !thrusters.is_empty() && runs.iter().any(|(r, _)| r.thrust.iter().any(|f| *f != 0.0));
-    let adequacy = group_checks(&best.rows, &best.beta_full, &row_noise, &free, any_thrust, true);
-    let nominal_checks = group_checks(&base.rows, &vec![0.0; ncol], &row_noise, &free, any_thrust, false);
+    let mut adequacy = group_checks(&best.rows, &best.beta_full, &row_noise, &free, any_thrust, true);
+    let mut nominal_checks = group_checks(&base.rows, &vec![0.0; ncol], &row_noise, &free, any_thrust, false);
+    // The momentum audit: the base's rotation and translation along the
+    // recorded joint path against conservation, nominal and with the effects.
+    let audit = super::momentum::audit_with_effects(runs, params, inp.experiment, &[]);
+    let named_effects: Vec<Effect> = found.iter().map(|f| f.effect).collect();
+    let audit_after = super::momentum::audit_with_effects(runs, params, inp.experiment, &named_effects);
+    if let Some(c) = super::checks::audit_check(&audit, false) {
+        nominal_checks.insert(0, c);
+    }
+    // The audit's ratio with the effects is only as sure as their
+    // parameters: each stepped by its honest σ, the ratio's change adds in
+    // quadrature to the ratio's own uncertainty.
+    let mut audit_after = audit_after;
+    let mut spread = 0.0;
+    for (k, f) in found.iter().enumerate() {
+        let stepped = step_effect(&f.effect, &f.uncertainty);
+        if let Some(e) = stepped {
+            let mut effs = named_effects.clone();
+            effs[k] = e;
+            let a = super::momentum::audit_with_effects(runs, params, inp.experiment, &effs);
+            if a.ratio.is_finite() {
+                spread += (a.ratio - audit_after.ratio).powi(2);
+            }
+        }
+    }
+    audit_after.ratio_sigma = (audit_after.ratio_sigma.powi(2) + spread).sqrt();
+    if let Some(c) = super::checks::audit_check(&audit_after, true) {
+        adequacy.insert(0, c);
+    }
     let adequate = adequacy.iter().all(|c| c.pass);
     let unconfirmed = if adequate {
         Vec::new()
@@ -542,7 +584,17 @@ pub fn identify(inp: &Inputs) -> Identification {
         }
         v
     };
-    let k = best.fit.beta.len();
+    // Correlations of every kept effect's parameters (the ambiguous ones
+    // are fitted beside the named ones), named by term.
+    let mut names = Vec::new();
+    for &ci in &best.chosen {
+        let c = &cands[ci];
+        let e = c.effect(&vec![0.0; c.columns()], params.file.imu.at);
+        for name in parameter_names(&e) {
+            names.push(format!("{}.{name}", term_name(&e)));
+        }
+    }
+    let k = best.fit.beta.len().min(names.len());
     let correlation = (0..k)
         .map(|i| {
             (0..k)
@@ -581,5 +633,34 @@ pub fn identify(inp: &Inputs) -> Identification {
         external: ext,
         signals: sigs,
         outside,
+        audit,
+        audit_after,
+    }
+}
+
+/// An effect that moves the momentum audit, with its parameters stepped by
+/// their uncertainties; `None` for the effects the audit does not see.
+fn step_effect(e: &Effect, unc: &BTreeMap<String, f64>) -> Option<Effect> {
+    let u = |k: &str| unc.get(k).copied().unwrap_or(0.0);
+    match *e {
+        Effect::PuckDrag { c } => Some(Effect::PuckDrag { c: c + u("c") }),
+        Effect::TableTilt { gx, gy } => Some(Effect::TableTilt {
+            gx: gx + u("gx"),
+            gy: gy + u("gy"),
+        }),
+        Effect::ThrustScale { k } => Some(Effect::ThrustScale { k: k + u("k") }),
+        Effect::InertiaError { link, inertia } => Some(Effect::InertiaError {
+            link,
+            inertia: inertia + u("inertia"),
+        }),
+        Effect::MassError { link, mass } => Some(Effect::MassError {
+            link,
+            mass: mass + u("mass"),
+        }),
+        Effect::JointOffset { joint, angle } => Some(Effect::JointOffset {
+            joint,
+            angle: angle + u("angle"),
+        }),
+        _ => None,
     }
 }

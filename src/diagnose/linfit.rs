@@ -154,8 +154,8 @@ mod tests {
         let mut r = crate::rng::Rng::new(3);
         let yn: Vec<f64> = y.iter().map(|v| v + 0.1 * r.normal()).collect();
         let f = lstsq(&x, &yn, &[false; 50]).unwrap();
-        // σ of the slope for white noise: 0.1 / sqrt(Σ (i − ī)²) ≈ 0.00049.
-        assert!((f.sigma(1) / 0.00049 - 1.0).abs() < 0.4, "{}", f.sigma(1));
+        // σ of the slope for white noise: 0.1 / sqrt(Σ (i − ī)²) = 0.1 / 102.0 ≈ 0.00098.
+        assert!((f.sigma(1) / 0.00098 - 1.0).abs() < 0.4, "{}", f.sigma(1));
     }
 
     #[test]

@@ -615,7 +615,8 @@ pub fn audit_run(model: &Model, ext: &ExternalModel, p: &BasePath, lines: Lines)
         });
     };
     let b = &fit.beta;
-    let (ratio, ratio_sigma) = (b[6], fit.sigma(6));
+    // The propagation's own precision is the least uncertainty a ratio has.
+    let (ratio, ratio_sigma) = (b[6], fit.sigma(6).max(5.0 * PROPAGATION_PRECISION));
     let (kappa, kappa_sigma) = (b[7], fit.sigma(7));
     let quiet_rms = {
         let r: Vec<f64> = fit.residual[..n_theta].iter().map(|e| e * noise_theta).collect();
@@ -903,5 +904,93 @@ pub fn cm_velocity(model: &Model, ext: &ExternalModel, p: &BasePath) -> Option<V
         (0..len)
             .map(|i| forced.v[i] + b[1] * rl.v[i] + b[4] * rx.v[i] + b[5] * ry.v[i])
             .collect(),
+    )
+}
+
+/// The folder's audit with effects in the model: the external ones (drag,
+/// tilt, thrust scale) in the propagation, the parameter ones (inertias,
+/// masses) in each run's model, and the sensor ones that move the joint
+/// path (a zero offset, an encoder delay) undone in the readings. Joint
+/// friction, torque constants and current readings do not enter: they are
+/// internal, and the audit needs no torque.
+pub fn audit_with_effects(
+    runs: &[(crate::recording::Recording, Model)],
+    params: &crate::params::Params,
+    experiment: &crate::recording::Experiment,
+    effects: &[crate::effects::Effect],
+) -> FolderAudit {
+    use crate::effects::Effect;
+    let mut p = params.clone();
+    let mut ext = ExternalModel {
+        thrusters: experiment.thrusters.clone(),
+        ..Default::default()
+    };
+    let mut offsets: Vec<(usize, f64)> = Vec::new();
+    let mut delay = 0usize;
+    for e in effects {
+        match *e {
+            Effect::PuckDrag { c } => ext.drag += c,
+            Effect::TableTilt { gx, gy } => ext.tilt += Vec2::new(gx, gy),
+            Effect::ThrustScale { k } => ext.thrust_scale = k,
+            Effect::InertiaError { link, inertia } => p.file.links[link].inertia = inertia,
+            Effect::MassError { link, mass } => p.file.links[link].mass = mass,
+            Effect::JointOffset { joint, angle } => offsets.push((joint, angle)),
+            Effect::EncoderDelay { samples } => delay = samples as usize,
+            _ => {}
+        }
+    }
+    let models: Vec<Option<Model>> = runs
+        .iter()
+        .map(|(r, m)| {
+            if p == *params {
+                Some(m.clone())
+            } else {
+                crate::analysis::run_model(&p, experiment, r).ok().map(|x| x.0)
+            }
+        })
+        .collect();
+    let paths: Vec<BasePath> = runs
+        .iter()
+        .zip(&models)
+        .map(|((r, m), m1)| {
+            let m1 = m1.as_ref().unwrap_or(m);
+            let mut bp = BasePath::from_recording(m1, r, !experiment.thrusters.is_empty());
+            let free = m1.free_joints();
+            for (k, &j) in free.iter().enumerate() {
+                if delay > 0 {
+                    let q = &mut bp.q[k];
+                    let n = q.len();
+                    for i in 0..n {
+                        q[i] = if i + delay < n { q[i + delay] } else { f64::NAN };
+                    }
+                }
+                for &(jj, a) in &offsets {
+                    if jj == j {
+                        for x in bp.q[k].iter_mut() {
+                            *x += a;
+                        }
+                    }
+                }
+            }
+            bp
+        })
+        .collect();
+    let model_of = |k: usize| models[k].clone().unwrap_or_else(|| runs[k].1.clone());
+    audit_folder(&model_of, &ext, &paths)
+}
+
+/// Whether an effect changes the momentum audit (external forces, masses,
+/// inertias, the joint path).
+pub fn moves_audit(e: &crate::effects::Effect) -> bool {
+    use crate::effects::Effect;
+    matches!(
+        e,
+        Effect::PuckDrag { .. }
+            | Effect::TableTilt { .. }
+            | Effect::ThrustScale { .. }
+            | Effect::InertiaError { .. }
+            | Effect::MassError { .. }
+            | Effect::JointOffset { .. }
+            | Effect::EncoderDelay { .. }
     )
 }

@@ -151,11 +151,15 @@ pub fn sentence(f: &Found, d: &Diagnosis) -> String {
 /// none is, and what remains unexplained.
 pub fn findings(d: &Diagnosis) -> Vec<String> {
     let id = &d.identification;
-    let mut v: Vec<String> = id.found.iter().map(|f| sentence(f, d)).collect();
+    let mut v: Vec<String> = Vec::new();
+    if let Some(a) = audit_sentence(&id.audit) {
+        v.push(a);
+    }
+    v.extend(id.found.iter().map(|f| sentence(f, d)));
     let failing = id.failing();
     if id.found.is_empty() {
         if failing.is_empty() {
-            v.push("No effect found: none of the vocabulary's effects improves the fit beyond the noise and on held-out runs, and the physics checks hold.".into());
+            v.push("No effect found: none of the vocabulary's effects improves the fit beyond the noise and on held-out runs, and every physics check is at its sensors' noise.".into());
         } else {
             let partial = if id.unconfirmed.is_empty() {
                 String::new()
@@ -174,10 +178,34 @@ pub fn findings(d: &Diagnosis) -> Vec<String> {
             ));
         }
     }
+    for a in &id.ambiguous {
+        v.push(format!(
+            "Ambiguous, not named: {} ({}); because {}{}.",
+            a.found.label,
+            effect_values_text(&a.found),
+            a.reasons.join("; "),
+            if a.alternatives.is_empty() {
+                String::new()
+            } else {
+                format!("; alternatives: {}", a.alternatives.join(", "))
+            }
+        ));
+    }
+    for u in &id.outside {
+        v.push(format!(
+            "Outside the vocabulary (acts on {}): {}",
+            if u.acts_on.is_empty() {
+                "no coordinate: a sensor".to_string()
+            } else {
+                u.acts_on.join(", ")
+            },
+            u.sentence
+        ));
+    }
     for c in failing {
         v.push(format!(
-            "Unexplained: {}: residual {:.3e} {} in motion, {:.1}× its level at rest (limit {:.0}×): {}.",
-            c.what, c.moving, c.unit, c.ratio, c.limit, c.verdict
+            "Unexplained: {}: residual {:.3e} {} against a noise of {:.3e} ({:.1}×, limit {:.2}×): {}.",
+            c.what, c.moving, c.unit, c.noise_moving, c.ratio, c.limit, c.verdict
         ));
     }
     for u in &d.unexplained {
@@ -186,7 +214,54 @@ pub fn findings(d: &Diagnosis) -> Vec<String> {
             u.label, u.t0, u.t1, u.ratio
         ));
     }
+    for fl in &id.floors {
+        v.push(format!("Floor: {fl}."));
+    }
     v
+}
+
+/// The momentum audit in a sentence.
+pub fn audit_sentence(a: &super::momentum::FolderAudit) -> Option<String> {
+    if a.audited == 0 {
+        let why = a
+            .runs
+            .iter()
+            .find_map(|r| match &r.status {
+                super::momentum::AuditStatus::NothingToAudit { reason } => Some(reason.clone()),
+                _ => None,
+            })
+            .unwrap_or_else(|| "no run could be audited".into());
+        return Some(format!("Momentum audit: nothing to audit ({why})."));
+    }
+    Some(format!(
+        "Momentum audit ({} of {} runs): the base turns {:.4} ± {:.4} times what conservation predicts along the recorded joint path, and translates {:.3} ± {:.3} times{}.",
+        a.audited,
+        a.runs.len(),
+        a.ratio,
+        a.ratio_sigma,
+        a.translation_ratio,
+        a.translation_sigma,
+        if ((a.ratio - 1.0) / a.ratio_sigma).abs() > super::checks::AUDIT_Z {
+            ": the mismatch exceeds the noise"
+        } else {
+            ": within the noise"
+        }
+    ))
+}
+
+fn effect_values_text(f: &Found) -> String {
+    let v = serde_json::to_value(f.effect).unwrap_or_default();
+    parameter_names(&f.effect)
+        .iter()
+        .map(|n| {
+            let x = v.get(n).and_then(|x| x.as_f64()).unwrap_or(f64::NAN);
+            match f.uncertainty.get(n) {
+                Some(s) => format!("{n} = {x:.4} ± {s:.4}"),
+                None => format!("{n} = {x:.4}"),
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A note on the joints the experiment locks: effects on them cannot show.
@@ -207,7 +282,7 @@ fn finite(v: f64) -> Value {
 
 /// The generalized coordinates a physics check's group is about.
 pub fn acts_on_of_check(what: &str, free: &[usize]) -> Vec<String> {
-    if what.starts_with("angular momentum") {
+    if what.starts_with("angular momentum") || what.starts_with("momentum audit") {
         vec!["theta".into()]
     } else if let Some(rest) = what.strip_prefix("joint ") {
         let j = rest.split_whitespace().next().unwrap_or("");
@@ -365,6 +440,7 @@ pub fn json(d: &Diagnosis) -> Value {
         "ambiguous": ambiguous,
         "unexplained": unexplained,
         "floors": d.identification.floors,
+        "momentum_audit": {"nominal": d.identification.audit, "with_effects": d.identification.audit_after},
         "fit": {
             "folder": d.dir.display().to_string(),
             "experiment": d.experiment.kind.name(),
@@ -496,16 +572,18 @@ fn correlates(u: &super::locate::Span) -> String {
 fn checks_table(s: &mut String, checks: &[super::Check]) {
     let _ = writeln!(
         s,
-        "| check | residual moving | at rest | ratio | limit | verdict |\n|---|---:|---:|---:|---:|---|"
+        "| check | residual moving | its noise | at rest | its noise | ratio | limit | verdict |\n|---|---:|---:|---:|---:|---:|---:|---|"
     );
     for c in checks {
         let _ = writeln!(
             s,
-            "| {} | {} {} | {} | {:.1} | {:.0} | {} |",
+            "| {} | {} {} | {} | {} | {} | {:.2} | {:.2} | {} |",
             c.what,
             cell(c.moving),
             c.unit,
-            cell(c.rest.max(c.floor)),
+            cell(c.noise_moving),
+            cell(c.rest),
+            cell(c.noise_rest),
             c.ratio,
             c.limit,
             c.verdict
@@ -545,10 +623,11 @@ pub fn markdown(d: &Diagnosis) -> String {
         for c in &failing {
             let _ = writeln!(
                 s,
-                "- {}: residual {} {} in motion, {:.1}× its level at rest (limit {:.0}×): {}.",
+                "- {}: residual {} {} against its sensors' noise {} ({:.1}×, limit {:.2}×): {}.",
                 c.what,
                 cell(c.moving),
                 c.unit,
+                cell(c.noise_moving),
                 c.ratio,
                 c.limit,
                 c.verdict
@@ -568,6 +647,122 @@ pub fn markdown(d: &Diagnosis) -> String {
         let _ = writeln!(s, "## Effects found\n");
         for f in &id.found {
             let _ = writeln!(s, "- {}{}", sentence(f, d), explains(f, d));
+        }
+        let _ = writeln!(s);
+    }
+    if let Some(a) = audit_sentence(&id.audit) {
+        let _ = writeln!(s, "## Momentum audit\n\n{a}\n");
+        if id.audit.audited > 0 {
+            let _ = writeln!(
+                s,
+                "| run | predicted rotation (rad) | recorded / predicted | predicted translation (mm) | recorded / predicted | drift as conservation says |\n|---|---:|---:|---:|---:|---|"
+            );
+            for r in &id.audit.runs {
+                if r.audited() {
+                    let _ = writeln!(
+                        s,
+                        "| {} | {:.4} | {:.4} ± {:.4} | {:.1} | {:.3} ± {:.3} | {} |",
+                        r.run,
+                        r.predicted_rotation,
+                        r.ratio,
+                        r.ratio_sigma,
+                        1e3 * r.predicted_translation,
+                        r.translation_ratio,
+                        r.translation_sigma,
+                        if r.drift_mismatch { "no" } else { "yes" }
+                    );
+                } else if let super::momentum::AuditStatus::NothingToAudit { reason } = &r.status {
+                    let _ = writeln!(s, "| {} | — | nothing to audit: {reason} | | | |", r.run);
+                }
+            }
+            if id.found.iter().any(|f| super::momentum::moves_audit(&f.effect)) {
+                let _ = writeln!(
+                    s,
+                    "\nWith the effects found: {:.4} ± {:.4}.",
+                    id.audit_after.ratio, id.audit_after.ratio_sigma
+                );
+            }
+            let _ = writeln!(s);
+        }
+    }
+    if !id.ambiguous.is_empty() {
+        let _ = writeln!(s, "## Ambiguous: chosen by the fit, not named\n");
+        for a in &id.ambiguous {
+            let _ = writeln!(
+                s,
+                "- {} ({}): {}.{}",
+                a.found.label,
+                effect_values_text(&a.found),
+                a.reasons.join("; "),
+                if a.alternatives.is_empty() {
+                    String::new()
+                } else {
+                    format!(" Alternatives: {}.", a.alternatives.join(", "))
+                }
+            );
+        }
+        let _ = writeln!(s);
+    }
+    if !id.outside.is_empty() {
+        let _ = writeln!(s, "## Outside the vocabulary\n");
+        for u in &id.outside {
+            let _ = writeln!(
+                s,
+                "- {} Acts on: {}. Depends on: {}.",
+                u.sentence,
+                if u.acts_on.is_empty() {
+                    "no coordinate (a sensor)".to_string()
+                } else {
+                    u.acts_on.join(", ")
+                },
+                u.depends_on.join(", ")
+            );
+        }
+        let _ = writeln!(s);
+    }
+    if !id.floors.is_empty() {
+        let _ = writeln!(s, "## What these maneuvers cannot tell\n");
+        for f in &id.floors {
+            let _ = writeln!(s, "- {f}.");
+        }
+        let _ = writeln!(s);
+    }
+    if !id.found.is_empty() {
+        let _ = writeln!(
+            s,
+            "## The evidence behind each named effect\n\n| effect | σ (fit) | σ (jackknife over runs) | model-form floor | exact refit | held-out positions |\n|---|---:|---:|---:|---|---|"
+        );
+        for f in &id.found {
+            let e = &f.evidence;
+            let list = |v: &[f64]| v.iter().map(|x| cell(*x)).collect::<Vec<_>>().join(", ");
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} ({}) | {} | {} |",
+                f.label,
+                list(&e.sigma_formal),
+                list(&e.sigma_jackknife),
+                list(&e.floor),
+                if e.floor_cause.is_empty() {
+                    "—"
+                } else {
+                    e.floor_cause.as_str()
+                },
+                match (&e.exact, e.survives_exact) {
+                    (Some(x), Some(ok)) => format!("{} ({})", list(x), if ok { "survives" } else { "vetoed" }),
+                    _ => "—".into(),
+                },
+                match &e.position {
+                    Some(p) => format!(
+                        "{}: {} → {} ({} of {} runs better)",
+                        p.what,
+                        cell(p.without),
+                        cell(p.with),
+                        p.runs_improved,
+                        p.runs
+                    ),
+                    None => "n/a (a sensor effect, or a whole alternative)".into(),
+                }
+            );
         }
         let _ = writeln!(s);
     }

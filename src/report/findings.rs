@@ -27,10 +27,10 @@ pub struct Truth {
 /// know, still shows.
 pub fn load_truth(dir: &Path) -> Result<Option<Truth>, String> {
     let path = dir.join("truth.json");
-    if !path.is_file() {
+    if !crate::bundled::is_file(&path) {
         return Ok(None);
     }
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text = crate::bundled::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let v: Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
     let effects = v
         .get("effects")
