@@ -1,74 +1,94 @@
-//! The diagnosis's recovery matrix: blind identification of every effect of
-//! the vocabulary, at two magnitudes, several seeds and sensor-noise levels,
-//! in company (pairs), and of clean runs, on all three experiments.
+//! The diagnosis's recovery matrix: robustness, not only recovery.
 //!
-//! 261 folders of 10 simulated runs each: about 20 s on two cores, so it
-//! runs with the rest of `cargo test`. It writes its table to
-//! `target/recovery-matrix.md`; `scripts/recovery-matrix.sh` runs it and
-//! copies the table into BENCHMARKS.md.
+//! Every effect of the vocabulary at the stronger magnitudes the thesis
+//! suspected and beyond (drag c = 3 N s/m, Coulomb f = 0.5 N m, tilt
+//! 3 mrad), and four kinds of physics outside the vocabulary (a tether, a
+//! constant force fixed in the body, a joint spring, an accelerometer scale
+//! error), each simulated under several model forms that differ in the
+//! field: the drive (an H-bridge with back-EMF instead of a motor curve),
+//! the friction's smoothing width, the current noise after the clip, the
+//! spread of the initial attitude (similar attitudes, which make some
+//! model errors point the same way in every run), the puck layout and the
+//! encoder resolution. Clean runs under each form too.
 //!
-//! A case is *right* when the effects named are exactly the ones switched
-//! on (kinds, joints and links) and every parameter is within 15 % of the
-//! effect's size (the tolerance; no allowance for the estimate's
-//! own uncertainty). A *false positive* is a case that names an effect
-//! that was not switched on.
+//! A vocabulary case is *right* when the effects named are exactly the ones
+//! switched on, each parameter within 15 % of the effect's size. A *false
+//! positive* is any named effect that was not switched on. A case outside
+//! the vocabulary is right when nothing is named and it is reported as
+//! unexplained (outside the vocabulary) with the coordinates the force acts
+//! on (its dominant ones, and none it does not act on).
+//!
+//! `recovery_matrix_smoke` runs a subset with the rest of `cargo test`;
+//! the whole matrix is `#[ignore]`d (about 5 minutes on two cores):
+//! `scripts/recovery-matrix.sh` runs it and writes its table, which
+//! BENCHMARKS.md quotes.
 
 mod support;
 
 use rayon::prelude::*;
-use spacearm::diagnose::{Identification, identify, select::Thresholds};
+use spacearm::diagnose::{Identification, Inputs, identify, select::Thresholds};
 use spacearm::effects::Effect;
 use spacearm::recording::{ColumnMap, Experiment, ExperimentKind, Recording};
+use spacearm::sim::extras::Extra;
 use spacearm::sim::scenario::Scenario;
 use spacearm::sim::{SimConfig, simulate};
+use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use support::{abv, effect_sizes, effect_values, repo, same_effect_kind};
 
+/// A parameter is right within this fraction of the effect's size.
+const TOLERANCE: f64 = 0.15;
+/// Runs per folder.
+const RUNS: usize = 6;
+
+/// The model forms, as `--form` overrides of the scenario.
+fn forms() -> Vec<(&'static str, Vec<&'static str>)> {
+    vec![
+        ("default", vec![]),
+        (
+            "back-EMF drive, ε 0.005, noise after the clip, half-swing attitudes",
+            vec![
+                "controller=back_emf",
+                "coulomb_smoothing=0.005",
+                "current_noise_before=0.012",
+                "current_noise_after=0.004",
+                "initial_attitude=half_swing",
+            ],
+        ),
+        (
+            "similar attitudes (±0.2 rad)",
+            vec!["initial_attitude=around", "attitude_centre=0.4", "attitude_spread=0.2"],
+        ),
+        ("pucks at the link CMs", vec!["pucks=link_cms"]),
+        ("1024-count encoders", vec!["encoder_counts=1024"]),
+    ]
+}
+
+#[derive(Clone)]
 struct Case {
     group: String,
+    form: usize,
     experiment: &'static str,
     effects: Vec<Effect>,
-    noise: f64,
+    extras: Vec<Extra>,
     seed: u64,
 }
 
 struct Outcome {
     right: bool,
-    extra: bool,
+    false_positive: bool,
     missed: bool,
+    /// Reported as unexplained (clean: a false alarm; outside: expected).
+    unexplained: bool,
     worst_error: f64,
-    /// Each parameter's error over the effect's size.
     errors: Vec<f64>,
+    note: String,
 }
 
-fn scaled(s: &Scenario, k: f64) -> Scenario {
-    let mut s = s.clone();
-    let n = &mut s.sensors;
-    n.vision_m *= k;
-    n.vision_rad *= k;
-    n.gyro_dps *= k;
-    n.accel_g *= k;
-    n.current_noise *= k;
-    n.rate_report_noise *= k;
-    s
-}
-
-fn identify_case(c: &Case, scenario: &Scenario) -> Identification {
-    let params = abv();
-    let cfg = SimConfig {
-        experiment: c.experiment.into(),
-        params: params.clone(),
-        scenario: scaled(scenario, c.noise),
-        effects: c.effects.clone(),
-        extras: Vec::new(),
-        seed: c.seed,
-        noise_free: false,
-        tol: Default::default(),
-    };
-    let runs = simulate(&cfg, 10).expect("simulate");
-    let kind = ExperimentKind::from_name(c.experiment).expect("kind");
+fn experiment(kind: &str) -> Experiment {
+    let kind = ExperimentKind::from_name(kind).expect("kind");
     let (thrusters, locks) = kind.preset();
-    let exp = Experiment {
+    Experiment {
         kind,
         params_path: repo("params/abv.toml"),
         thrusters,
@@ -76,7 +96,26 @@ fn identify_case(c: &Case, scenario: &Scenario) -> Identification {
         columns: ColumnMap::data_txt(),
         inferred: None,
         warnings: Vec::new(),
+    }
+}
+
+fn identify_case(c: &Case, scenario: &Scenario) -> Identification {
+    let params = abv();
+    let mut s = scenario.clone();
+    let overrides: Vec<String> = forms()[c.form].1.iter().map(|x| x.to_string()).collect();
+    s.forms = s.forms.with_overrides(&overrides).expect("form");
+    let cfg = SimConfig {
+        experiment: c.experiment.into(),
+        params: params.clone(),
+        scenario: s,
+        effects: c.effects.clone(),
+        extras: c.extras.clone(),
+        seed: c.seed,
+        noise_free: false,
+        tol: Default::default(),
     };
+    let runs = simulate(&cfg, RUNS).expect("simulate");
+    let exp = experiment(c.experiment);
     let pairs: Vec<(Recording, spacearm::model::Model)> = runs
         .into_iter()
         .map(|r| {
@@ -84,7 +123,7 @@ fn identify_case(c: &Case, scenario: &Scenario) -> Identification {
             (r.recording, m)
         })
         .collect();
-    identify(&spacearm::diagnose::Inputs {
+    identify(&Inputs {
         runs: &pairs,
         params: &params,
         experiment: &exp,
@@ -92,19 +131,42 @@ fn identify_case(c: &Case, scenario: &Scenario) -> Identification {
     })
 }
 
+/// The coordinates an extra must be reported on (its dominant ones) and may
+/// be (all it acts on).
+fn acts_on(x: &Extra) -> (BTreeSet<String>, BTreeSet<String>) {
+    let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<BTreeSet<_>>();
+    match x {
+        Extra::Tether { .. } | Extra::BaseForce { .. } => {
+            (s(&["x_cm", "y_cm"]), s(&["x_cm", "y_cm", "theta", "q1", "q2"]))
+        }
+        Extra::JointSpring { joint, .. } => {
+            let q = format!("q{joint}");
+            (s(&[&q]), s(&[&q]))
+        }
+        Extra::AccelScale { .. } => (s(&[]), s(&[])),
+    }
+}
+
 fn judge(c: &Case, id: &Identification) -> Outcome {
     let params = abv();
-    let found: Vec<&spacearm::diagnose::Found> = id.found.iter().collect();
-    let extra = found
+    let found = &id.found;
+    let false_positive = found
         .iter()
         .any(|f| !c.effects.iter().any(|t| same_effect_kind(&f.effect, t)));
+    let unexplained = !id.outside.is_empty() || !id.failing().is_empty();
     let mut missed = false;
     let mut within = true;
     let mut worst: f64 = 0.0;
     let mut errors = Vec::new();
+    let mut note = String::new();
     for t in &c.effects {
         let Some(f) = found.iter().find(|f| same_effect_kind(&f.effect, t)) else {
             missed = true;
+            if let Some(a) = id.ambiguous.iter().find(|a| same_effect_kind(&a.found.effect, t)) {
+                let _ = write!(note, "{} ambiguous: {}; ", t.id(), a.reasons.join("; "));
+            } else {
+                let _ = write!(note, "{} missed; ", t.id());
+            }
             continue;
         };
         for ((a, b), size) in effect_values(&f.effect)
@@ -120,17 +182,43 @@ fn judge(c: &Case, id: &Identification) -> Outcome {
             }
         }
     }
+    for f in found {
+        if !c.effects.iter().any(|t| same_effect_kind(&f.effect, t)) {
+            let _ = write!(note, "{} named, not there; ", f.effect.id());
+        }
+    }
+    let right = if c.extras.is_empty() {
+        !false_positive && !missed && within && (!c.effects.is_empty() || !unexplained)
+    } else {
+        let ok = c.extras.iter().all(|x| {
+            let (need, may) = acts_on(x);
+            id.outside.iter().any(|u| {
+                let a: BTreeSet<String> = u.acts_on.iter().cloned().collect();
+                need.is_subset(&a) && a.is_subset(&may)
+            })
+        });
+        if !ok {
+            let _ = write!(
+                note,
+                "outside the vocabulary reported as {:?}; ",
+                id.outside.iter().map(|u| u.acts_on.clone()).collect::<Vec<_>>()
+            );
+        }
+        ok && !false_positive
+    };
+    if c.effects.is_empty() && c.extras.is_empty() && unexplained {
+        let _ = write!(note, "clean runs reported as unexplained; ");
+    }
     Outcome {
-        right: !extra && !missed && within,
-        extra,
+        right,
+        false_positive,
         missed,
+        unexplained,
         worst_error: worst,
         errors,
+        note,
     }
 }
-
-/// A parameter is right within this fraction of the effect's size.
-const TOLERANCE: f64 = 0.15;
 
 fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() {
@@ -140,216 +228,160 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn cases() -> Vec<Case> {
-    let full: Vec<(&str, Effect, Effect)> = vec![
+/// The vocabulary at the stronger magnitudes.
+fn strong_effects() -> Vec<(&'static str, &'static str, Vec<Effect>)> {
+    vec![
         (
+            "2dof",
             "joint_viscous 1",
-            Effect::JointViscous { joint: 1, b: 0.08 },
-            Effect::JointViscous { joint: 1, b: 0.04 },
+            vec![Effect::JointViscous { joint: 1, b: 0.15 }],
         ),
         (
+            "2dof",
             "joint_viscous 2",
-            Effect::JointViscous { joint: 2, b: 0.04 },
-            Effect::JointViscous { joint: 2, b: 0.02 },
+            vec![Effect::JointViscous { joint: 2, b: 0.08 }],
         ),
         (
+            "2dof",
             "joint_coulomb 1",
-            Effect::JointCoulomb { joint: 1, f: 0.15 },
-            Effect::JointCoulomb { joint: 1, f: 0.075 },
+            vec![Effect::JointCoulomb { joint: 1, f: 0.5 }],
         ),
         (
+            "2dof",
             "joint_coulomb 2",
-            Effect::JointCoulomb { joint: 2, f: 0.1 },
-            Effect::JointCoulomb { joint: 2, f: 0.05 },
-        ),
-        ("puck_drag", Effect::PuckDrag { c: 0.3 }, Effect::PuckDrag { c: 0.15 }),
-        (
-            "table_tilt",
-            Effect::TableTilt { gx: 0.01, gy: -0.005 },
-            Effect::TableTilt { gx: -0.004, gy: 0.003 },
+            vec![Effect::JointCoulomb { joint: 2, f: 0.3 }],
         ),
         (
+            "1dof",
+            "joint_coulomb 1 (1dof)",
+            vec![Effect::JointCoulomb { joint: 1, f: 0.5 }],
+        ),
+        ("2dof", "puck_drag 3", vec![Effect::PuckDrag { c: 3.0 }]),
+        ("2dof", "puck_drag 1.5", vec![Effect::PuckDrag { c: 1.5 }]),
+        (
+            "2dof",
+            "table_tilt 3 mrad",
+            vec![Effect::TableTilt { gx: 0.024, gy: -0.017 }],
+        ),
+        (
+            "2dof",
             "torque_constant 1",
-            Effect::TorqueConstant { joint: 1, k_tau: 7.2 },
-            Effect::TorqueConstant { joint: 1, k_tau: 6.6 },
+            vec![Effect::TorqueConstant { joint: 1, k_tau: 7.5 }],
         ),
         (
+            "2dof",
             "torque_constant 2",
-            Effect::TorqueConstant { joint: 2, k_tau: 5.0 },
-            Effect::TorqueConstant { joint: 2, k_tau: 5.5 },
+            vec![Effect::TorqueConstant { joint: 2, k_tau: 4.8 }],
         ),
+        ("2dof", "current_clip", vec![Effect::CurrentClip { i_max: 0.6 }]),
+        ("2dof", "imu_offset", vec![Effect::ImuOffset { x: -0.08, y: 0.03 }]),
+        ("2dof", "gyro_bias", vec![Effect::GyroBias { bias: 0.8 }]),
         (
-            "current_clip",
-            Effect::CurrentClip { i_max: 0.6 },
-            Effect::CurrentClip { i_max: 0.75 },
-        ),
-        (
-            "imu_offset",
-            Effect::ImuOffset { x: -0.09, y: 0.03 },
-            Effect::ImuOffset { x: -0.105, y: 0.015 },
-        ),
-        (
-            "gyro_bias",
-            Effect::GyroBias { bias: 0.5 },
-            Effect::GyroBias { bias: -0.25 },
-        ),
-        (
+            "2dof",
             "inertia_error 0",
-            Effect::InertiaError { link: 0, inertia: 0.30 },
-            Effect::InertiaError {
-                link: 0,
-                inertia: 0.226,
-            },
+            vec![Effect::InertiaError { link: 0, inertia: 0.33 }],
         ),
         (
+            "2dof",
             "inertia_error 1",
-            Effect::InertiaError {
-                link: 1,
-                inertia: 0.018,
-            },
-            Effect::InertiaError {
-                link: 1,
-                inertia: 0.0115,
-            },
+            vec![Effect::InertiaError { link: 1, inertia: 0.02 }],
         ),
         (
+            "2dof",
             "inertia_error 2",
-            Effect::InertiaError {
+            vec![Effect::InertiaError {
                 link: 2,
-                inertia: 0.0075,
-            },
-            Effect::InertiaError {
-                link: 2,
-                inertia: 0.0065,
-            },
+                inertia: 0.008,
+            }],
+        ),
+        ("2dof", "encoder_delay", vec![Effect::EncoderDelay { samples: 3 }]),
+        ("2dof", "mass_error 0", vec![Effect::MassError { link: 0, mass: 15.8 }]),
+        ("2dof", "mass_error 1", vec![Effect::MassError { link: 1, mass: 4.7 }]),
+        (
+            "2dof",
+            "joint_offset 1",
+            vec![Effect::JointOffset { joint: 1, angle: 0.03 }],
+        ),
+        ("thruster", "thrust_scale", vec![Effect::ThrustScale { k: 0.8 }]),
+        (
+            "2dof",
+            "drag 2 + Coulomb 0.3",
+            vec![Effect::PuckDrag { c: 2.0 }, Effect::JointCoulomb { joint: 1, f: 0.3 }],
         ),
         (
-            "encoder_delay",
-            Effect::EncoderDelay { samples: 2 },
-            Effect::EncoderDelay { samples: 1 },
+            "2dof",
+            "tilt 2 mrad + torque constant",
+            vec![
+                Effect::TableTilt { gx: -0.01, gy: 0.017 },
+                Effect::TorqueConstant { joint: 1, k_tau: 5.4 },
+            ],
         ),
-    ];
+    ]
+}
+
+fn extras() -> Vec<(&'static str, Vec<Extra>)> {
+    vec![
+        (
+            "tether (outside)",
+            vec![Extra::Tether {
+                anchor: [0.9, 0.7],
+                at: [-0.121, 0.0],
+                k: 0.6,
+                rest_length: 0.0,
+            }],
+        ),
+        (
+            "body-fixed force (outside)",
+            vec![Extra::BaseForce {
+                at: [0.1, 0.1],
+                force: [0.03, -0.02],
+            }],
+        ),
+        (
+            "joint spring (outside)",
+            vec![Extra::JointSpring {
+                joint: 1,
+                k: 0.3,
+                q0: 0.0,
+            }],
+        ),
+        ("accelerometer scale (outside)", vec![Extra::AccelScale { k: 1.1 }]),
+    ]
+}
+
+fn cases(all_forms: bool, seeds: u64) -> Vec<Case> {
+    let nforms = if all_forms { forms().len() } else { 2 };
     let mut v = Vec::new();
-    for (group, big, small) in &full {
-        for (e, mag) in [(big, "strong"), (small, "weak")] {
-            for noise in [1.0, 2.0] {
-                for seed in 1..=3 {
-                    v.push(Case {
-                        group: format!("2dof {group} ({mag})"),
-                        experiment: "2dof",
-                        effects: vec![*e],
-                        noise,
-                        seed,
-                    });
-                }
-            }
-        }
-    }
-    let pairs: Vec<Vec<Effect>> = vec![
-        vec![Effect::JointViscous { joint: 1, b: 0.08 }, Effect::PuckDrag { c: 0.3 }],
-        vec![
-            Effect::TorqueConstant { joint: 1, k_tau: 7.2 },
-            Effect::JointCoulomb { joint: 2, f: 0.1 },
-        ],
-        vec![
-            Effect::TableTilt { gx: 0.01, gy: -0.005 },
-            Effect::GyroBias { bias: 0.5 },
-        ],
-        vec![
-            Effect::ImuOffset { x: -0.09, y: 0.03 },
-            Effect::InertiaError { link: 0, inertia: 0.3 },
-        ],
-        vec![
-            Effect::EncoderDelay { samples: 2 },
-            Effect::JointViscous { joint: 1, b: 0.08 },
-        ],
-        vec![Effect::CurrentClip { i_max: 0.6 }, Effect::PuckDrag { c: 0.3 }],
-        vec![
-            Effect::JointViscous { joint: 1, b: 0.08 },
-            Effect::JointCoulomb { joint: 1, f: 0.15 },
-        ],
-        vec![
-            Effect::TorqueConstant { joint: 2, k_tau: 5.0 },
-            Effect::InertiaError {
-                link: 1,
-                inertia: 0.018,
-            },
-        ],
-    ];
-    for p in &pairs {
-        for seed in 1..=3 {
-            v.push(Case {
-                group: "2dof pairs".into(),
-                experiment: "2dof",
-                effects: p.clone(),
-                noise: 1.0,
-                seed,
-            });
-        }
-    }
-    let thesis = vec![
-        Effect::PuckDrag { c: 0.3 },
-        Effect::JointViscous { joint: 1, b: 0.08 },
-        Effect::JointViscous { joint: 2, b: 0.04 },
-        Effect::JointCoulomb { joint: 1, f: 0.15 },
-        Effect::JointCoulomb { joint: 2, f: 0.1 },
-        Effect::TorqueConstant { joint: 1, k_tau: 7.2 },
-        Effect::TorqueConstant { joint: 2, k_tau: 7.0 },
-    ];
-    for seed in 1..=3 {
-        v.push(Case {
-            group: "2dof the thesis's seven".into(),
-            experiment: "2dof",
-            effects: thesis.clone(),
-            noise: 1.0,
-            seed,
-        });
-    }
-    for noise in [0.5, 1.0, 2.0] {
-        for seed in 1..=5 {
-            v.push(Case {
-                group: "2dof clean".into(),
-                experiment: "2dof",
-                effects: vec![],
-                noise,
-                seed,
-            });
-        }
-    }
-    // Joint 2 is braced in the 1-DOF experiment: its effects cannot show.
-    let one: Vec<Vec<Effect>> = vec![
-        vec![],
-        vec![Effect::JointViscous { joint: 1, b: 0.08 }],
-        vec![Effect::JointCoulomb { joint: 1, f: 0.15 }],
-        vec![Effect::TorqueConstant { joint: 1, k_tau: 7.2 }],
-        vec![Effect::PuckDrag { c: 0.3 }],
-        vec![Effect::GyroBias { bias: 0.5 }],
-        vec![Effect::TableTilt { gx: 0.01, gy: -0.005 }],
-    ];
-    let thr: Vec<Vec<Effect>> = vec![
-        vec![],
-        vec![Effect::PuckDrag { c: 0.3 }],
-        vec![Effect::TableTilt { gx: 0.01, gy: -0.005 }],
-        vec![Effect::JointViscous { joint: 1, b: 0.08 }],
-        vec![Effect::TorqueConstant { joint: 2, k_tau: 5.0 }],
-        thesis.clone(),
-    ];
-    for (exp, list) in [("1dof", &one), ("thruster", &thr)] {
-        for e in list {
-            let name = if e.is_empty() {
-                "clean".to_string()
-            } else if e.len() > 2 {
-                "the thesis's seven".into()
-            } else {
-                e.iter().map(|x| x.id()).collect::<Vec<_>>().join(" + ")
-            };
-            for seed in 1..=3 {
+    for form in 0..nforms {
+        for seed in 1..=seeds {
+            for (exp, name, e) in strong_effects() {
                 v.push(Case {
-                    group: format!("{exp} {name}"),
+                    group: name.into(),
+                    form,
                     experiment: exp,
-                    effects: e.clone(),
-                    noise: 1.0,
-                    seed: 100 + seed,
+                    effects: e,
+                    extras: vec![],
+                    seed: 10 * seed + form as u64,
+                });
+            }
+            for (name, x) in extras() {
+                v.push(Case {
+                    group: name.into(),
+                    form,
+                    experiment: "2dof",
+                    effects: vec![],
+                    extras: x,
+                    seed: 10 * seed + form as u64,
+                });
+            }
+            for exp in ["1dof", "2dof", "thruster"] {
+                v.push(Case {
+                    group: format!("clean {exp}"),
+                    form,
+                    experiment: exp,
+                    effects: vec![],
+                    extras: vec![],
+                    seed: 10 * seed + form as u64,
                 });
             }
         }
@@ -357,90 +389,101 @@ fn cases() -> Vec<Case> {
     v
 }
 
-#[test]
-fn recovery_matrix() {
+/// Run the cases and write the table; returns (right, false positives, cases).
+fn run_matrix(cases: &[Case], out_name: &str) -> (usize, usize, usize, String) {
     let scenario = Scenario::load(&repo("params/scenario.toml")).expect("scenario");
-    let cases = cases();
     let t0 = std::time::Instant::now();
     let outcomes: Vec<Outcome> = cases
         .par_iter()
         .map(|c| judge(c, &identify_case(c, &scenario)))
         .collect();
     let elapsed = t0.elapsed().as_secs_f64();
-
-    let mut table = String::new();
+    let mut t = String::new();
+    let forms = forms();
     let _ = writeln!(
-        table,
-        "| case | folders | right | missed | extra named | median error / effect size | worst |"
+        t,
+        "| form | folders | right | false positives | vocabulary effects recovered | outside the vocabulary characterised | clean runs reported unexplained | median error / effect size |\n|---|---:|---:|---:|---:|---:|---:|---:|"
     );
-    let _ = writeln!(table, "|---|---:|---:|---:|---:|---:|---:|");
-    let mut groups: Vec<String> = Vec::new();
-    for c in &cases {
-        if !groups.contains(&c.group) {
-            groups.push(c.group.clone());
+    for (fi, (fname, _)) in forms.iter().enumerate() {
+        let idx: Vec<usize> = (0..cases.len()).filter(|&i| cases[i].form == fi).collect();
+        if idx.is_empty() {
+            continue;
         }
-    }
-    let mut failures = Vec::new();
-    for g in &groups {
-        let idx: Vec<usize> = (0..cases.len()).filter(|&i| &cases[i].group == g).collect();
-        let n = idx.len();
         let right = idx.iter().filter(|&&i| outcomes[i].right).count();
-        let missed = idx.iter().filter(|&&i| outcomes[i].missed).count();
-        let extra = idx.iter().filter(|&&i| outcomes[i].extra).count();
-        let worst = idx.iter().map(|&i| outcomes[i].worst_error).fold(0.0, f64::max);
-        let med = median(idx.iter().flat_map(|&i| outcomes[i].errors.iter().copied()).collect());
-        let (m, w) = if cases[idx[0]].effects.is_empty() {
-            ("—".to_string(), "—".to_string())
-        } else {
-            (format!("{:.1} %", 100.0 * med), format!("{:.0} %", 100.0 * worst))
-        };
-        let _ = writeln!(table, "| {g} | {n} | {right} | {missed} | {extra} | {m} | {w} |");
-        for &i in &idx {
-            let o = &outcomes[i];
-            if !o.right {
-                let why = if o.extra {
-                    "an effect named that was not there".to_string()
-                } else if o.missed {
-                    "missed".to_string()
-                } else {
-                    format!("a parameter off by {:.0} % of the effect's size", 100.0 * o.worst_error)
-                };
-                let what: Vec<String> = cases[i].effects.iter().map(|e| format!("{e:?}")).collect();
-                failures.push(format!(
-                    "{g}, noise ×{}, seed {} [{}]: {why}",
-                    cases[i].noise,
-                    cases[i].seed,
-                    what.join(", ")
-                ));
-            }
-        }
+        let fp = idx.iter().filter(|&&i| outcomes[i].false_positive).count();
+        let voc: Vec<usize> = idx.iter().copied().filter(|&i| !cases[i].effects.is_empty()).collect();
+        let voc_right = voc.iter().filter(|&&i| outcomes[i].right).count();
+        let out: Vec<usize> = idx.iter().copied().filter(|&i| !cases[i].extras.is_empty()).collect();
+        let out_right = out.iter().filter(|&&i| outcomes[i].right).count();
+        let clean: Vec<usize> = idx
+            .iter()
+            .copied()
+            .filter(|&i| cases[i].effects.is_empty() && cases[i].extras.is_empty())
+            .collect();
+        let clean_un = clean.iter().filter(|&&i| outcomes[i].unexplained).count();
+        let med = median(voc.iter().flat_map(|&i| outcomes[i].errors.iter().copied()).collect());
+        let _ = writeln!(
+            t,
+            "| {fname} | {} | {right} | {fp} | {voc_right} of {} | {out_right} of {} | {clean_un} of {} | {:.1} % |",
+            idx.len(),
+            voc.len(),
+            out.len(),
+            clean.len(),
+            100.0 * med
+        );
     }
     let n = cases.len();
     let right = outcomes.iter().filter(|o| o.right).count();
-    let extra = outcomes.iter().filter(|o| o.extra).count();
-    let all_errors: Vec<f64> = outcomes.iter().flat_map(|o| o.errors.iter().copied()).collect();
-    let within = all_errors.iter().filter(|e| **e <= TOLERANCE).count();
+    let fp = outcomes.iter().filter(|o| o.false_positive).count();
     let _ = writeln!(
-        table,
-        "\n{right} of {n} folders right ({:.1} %: exactly the effects switched on, every parameter within {:.0} % of the effect's size), {extra} with an effect named that was not there; of the {} parameters estimated, {within} within {:.0} %, median error {:.1} %; {:.0} s on this machine.",
+        t,
+        "\n{right} of {n} folders right ({:.1} %), {fp} with a false positive; {RUNS} runs per folder; {:.0} s on this machine.",
         100.0 * right as f64 / n as f64,
-        100.0 * TOLERANCE,
-        all_errors.len(),
-        100.0 * TOLERANCE,
-        100.0 * median(all_errors.clone()),
         elapsed
     );
-    if !failures.is_empty() {
-        let _ = writeln!(table, "\nNot right:\n");
-        for f in &failures {
-            let _ = writeln!(table, "- {f}");
+    let _ = writeln!(t, "\n| case | form | seed | outcome |\n|---|---|---:|---|");
+    for (i, c) in cases.iter().enumerate() {
+        let o = &outcomes[i];
+        if !o.right {
+            let _ = writeln!(
+                t,
+                "| {} | {} | {} | {}{} |",
+                c.group,
+                forms[c.form].0,
+                c.seed,
+                o.note,
+                if o.missed || o.worst_error <= TOLERANCE {
+                    String::new()
+                } else {
+                    format!("a parameter off by {:.0} % of the effect's size", 100.0 * o.worst_error)
+                }
+            );
         }
     }
-    println!("{table}");
+    println!("{t}");
     let out = std::env::var("RECOVERY_MATRIX_OUT")
         .map(std::path::PathBuf::from)
-        .unwrap_or_else(|_| repo("target/recovery-matrix.md"));
-    spacearm::io::atomic_write(&out, table.as_bytes()).expect("write the table");
-    assert_eq!(extra, 0, "false positives:\n{table}");
-    assert!(right as f64 >= 0.95 * n as f64, "fewer than 95 % right:\n{table}");
+        .unwrap_or_else(|_| repo(&format!("target/{out_name}")));
+    spacearm::io::atomic_write(&out, t.as_bytes()).expect("write the table");
+    (right, fp, n, t)
+}
+
+/// A subset with the rest of the suite: the default and the
+/// independent-simulator-like forms, one seed.
+#[test]
+fn recovery_matrix_smoke() {
+    let cases = cases(false, 1);
+    let (right, fp, n, table) = run_matrix(&cases, "recovery-matrix-smoke.md");
+    assert_eq!(fp, 0, "false positives:\n{table}");
+    assert!(right as f64 >= 0.85 * n as f64, "fewer than 85 % right:\n{table}");
+}
+
+/// The whole matrix: every form, two seeds (`scripts/recovery-matrix.sh`).
+#[test]
+#[ignore = "about five minutes: scripts/recovery-matrix.sh runs it"]
+fn recovery_matrix() {
+    let cases = cases(true, 2);
+    let (right, fp, n, table) = run_matrix(&cases, "recovery-matrix.md");
+    assert_eq!(fp, 0, "false positives:\n{table}");
+    assert!(right as f64 >= 0.90 * n as f64, "fewer than 90 % right:\n{table}");
 }

@@ -159,6 +159,47 @@ impl Augmented {
         }
     }
 
+    /// [`Augmented::integrate`] over lines `first..stop` from the state `y0`.
+    pub fn integrate_span(
+        &self,
+        model: &Model,
+        p: &Prepared,
+        tol: &Tolerances,
+        first: usize,
+        stop: usize,
+        y0: &[f64],
+    ) -> Result<Trajectory, IntegrationError> {
+        let pucks = model.pucks();
+        let extra = |m: &Model, ws: &Workspace, y: &[f64], g: &mut GenForce| {
+            let d = m.n_dof();
+            self.friction(m, &y[d + 3..2 * d], g);
+            let th = y[2];
+            if self.drag > 0.0 {
+                let v0 = rotate(-th, Vec2::new(y[d], y[d + 1]));
+                for p in pucks {
+                    let v = v0 + ws.velocity(m, p);
+                    ws.add_point_force(m, p, -self.drag * v, g);
+                }
+            }
+            if self.tilt != Vec2::zeros() {
+                let f = rotate(-th, self.tilt) * m.total_mass();
+                g.v[0] += f.x;
+                g.v[1] += f.y;
+            }
+        };
+        let law = TorqueLaw::Measured { scale: 1.0 };
+        crate::integrate::integrate_span_with(
+            model,
+            p,
+            &law,
+            tol,
+            if self.has_forces() { Some(&extra) } else { None },
+            first,
+            stop,
+            y0,
+        )
+    }
+
     /// The alternate analysis with the augmented model: `model` built from
     /// [`Augmented::params`], `p` prepared from [`Augmented::recording`]; the
     /// friction, drag and tilt act as extra generalized forces.
@@ -472,6 +513,92 @@ pub fn position_sse(params: &Params, effects: &[Effect], experiment: &Experiment
     }
     for (k, q) in tr.q.iter().enumerate() {
         out.push(rms_pair(&p.q[k][first..first + q.len()], q).0);
+    }
+    Some(out)
+}
+
+/// Lines per short-horizon integration of [`segment_sse`] (~0.3 s).
+pub const SEGMENT_LINES: usize = 30;
+
+/// Short-horizon integrations (multiple shooting) of one run with the
+/// recorded torques and the effects in the model: from the recorded state
+/// at every [`SEGMENT_LINES`]-th line after line 101 (angles from the
+/// encoders and the camera, rates from local straight lines and the gyro),
+/// integrated over the next segment; the sum over segments of the squared
+/// error of each channel at the segment's end (base x, y, θ, then the free
+/// joints). Over 0.3 s the current noise barely drifts the integration, so
+/// an effect on the joints shows at the position level.
+pub fn segment_sse(params: &Params, effects: &[Effect], experiment: &Experiment, rec: &Recording) -> Option<Vec<f64>> {
+    let aug = Augmented::new(params, effects);
+    let (model, _) = run_model(&aug.params, experiment, rec).ok()?;
+    let rec1 = aug.recording(&model, rec);
+    let iopt = IntegrateOptions::default();
+    let p = prepare(&model, &experiment.thrusters, &rec1, &iopt).ok()?;
+    let tol = iopt.tolerances();
+    let n = p.q.len();
+    let d = n + 3;
+    let len = p.t.len();
+    let first = crate::recording::COMMAND_LINE.min(len.saturating_sub(1)) + 5;
+    let slopes: Vec<Vec<f64>> = p.q.iter().map(|q| super::rows::local_slope(&p.t, q, 3)).collect();
+    let (bx, _) = crate::integrate::fill_gaps(&p.base[0]);
+    let (by, _) = crate::integrate::fill_gaps(&p.base[1]);
+    let (bt, _) = crate::integrate::fill_gaps(&p.base[2]);
+    let vx = super::rows::local_slope(&p.t, &bx, 10);
+    let vy = super::rows::local_slope(&p.t, &by, 10);
+    let gyro: Vec<f64> = rec1
+        .gyro_rate
+        .iter()
+        .copied()
+        .chain(std::iter::repeat(f64::NAN))
+        .take(len)
+        .collect();
+    let origin = model.base_origin();
+    let mut ws = Workspace::new();
+    let mut out = vec![0.0; 3 + n];
+    let mut i = first;
+    while i + SEGMENT_LINES < len {
+        let e = i + SEGMENT_LINES;
+        let qs: Vec<f64> = (0..n).map(|k| p.q[k][i]).collect();
+        let qd: Vec<f64> = (0..n).map(|k| slopes[k][i]).collect();
+        let ok = qs.iter().chain(&qd).all(|v| v.is_finite())
+            && [bx[i], by[i], bt[i], vx[i], vy[i], gyro[i]]
+                .iter()
+                .all(|v| v.is_finite());
+        if ok {
+            // The base origin's position and velocity to the CM's.
+            let mut rates = vec![gyro[i]];
+            rates.extend(&qd);
+            ws.update(&model, &qs, &rates);
+            let rho = ws.position(&model, &origin);
+            let rho_dot = ws.velocity(&model, &origin);
+            let r_cm = Vec2::new(bx[i], by[i]) - rotate(bt[i], rho);
+            let v_cm =
+                Vec2::new(vx[i], vy[i]) - rotate(bt[i], rho_dot) - crate::math::perp(rotate(bt[i], rho)) * gyro[i];
+            let mut y0 = vec![0.0; 2 * d];
+            y0[0] = r_cm.x;
+            y0[1] = r_cm.y;
+            y0[2] = bt[i];
+            y0[3..d].copy_from_slice(&qs);
+            y0[d] = v_cm.x;
+            y0[d + 1] = v_cm.y;
+            y0[d + 2] = gyro[i];
+            y0[d + 3..].copy_from_slice(&qd);
+            if let Ok(tr) = aug.integrate_span(&model, &p, &tol, i, e + 1, &y0)
+                && tr.q.first().is_some_and(|q| q.len() == SEGMENT_LINES + 1)
+            {
+                let last = SEGMENT_LINES;
+                for c in 0..3 {
+                    let rec = p.base[c][e];
+                    if rec.is_finite() {
+                        out[c] += (tr.base[c][last] - rec).powi(2);
+                    }
+                }
+                for k in 0..n {
+                    out[3 + k] += (tr.q[k][last] - p.q[k][e]).powi(2);
+                }
+            }
+        }
+        i = e;
     }
     Some(out)
 }

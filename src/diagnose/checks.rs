@@ -136,84 +136,56 @@ pub fn group_checks(
 ) -> Vec<Check> {
     #[derive(Default)]
     struct Acc {
-        moving: Vec<f64>,
-        rest: Vec<f64>,
-        extra_moving: f64,
-        extra_rest: f64,
+        moving: Vec<(f64, f64)>,
+        rest: Vec<(f64, f64)>,
         scale: Vec<f64>,
     }
+    // Each row's residual with the extra variance its own unknown parts
+    // (a censored current, friction in its band) give it.
     let mut groups: BTreeMap<Group, Acc> = BTreeMap::new();
-    let debug = std::env::var_os("SPACEARM_DEBUG_CHECKS").is_some();
     for r in runs {
         for row in &r.rows {
             let e = row.y - row.x.iter().zip(beta).map(|(a, b)| a * b).sum::<f64>();
             let extra = row_extra_variance(row, beta);
-            if debug && after {
-                let nn = noise.get(&(row.group, row.t.1 < 0.0)).copied().unwrap_or(1.0);
-                if (e / nn).abs() > 5.0 {
-                    eprintln!(
-                        "outlier {} {:?} t {:.3}..{:.3} e/noise {:.1} extra {:.2e}",
-                        r.run,
-                        row.group,
-                        row.t.0,
-                        row.t.1,
-                        e / nn,
-                        extra.sqrt() / nn
-                    );
-                }
-            }
             let g = groups.entry(row.group).or_default();
             if row.t.1 < 0.0 {
-                g.rest.push(e);
-                g.extra_rest += extra;
+                g.rest.push((e, extra));
             } else {
-                g.moving.push(e);
-                g.extra_moving += extra;
+                g.moving.push((e, extra));
                 g.scale.push(row.scale);
             }
         }
     }
     let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt();
+    // RMS of the residuals standardised by each row's noise.
+    let standardised = |v: &[(f64, f64)], n: f64| -> f64 {
+        (v.iter().map(|(e, x)| e * e / (n * n + x).max(1e-300)).sum::<f64>() / v.len().max(1) as f64).sqrt()
+    };
     let mut out = Vec::new();
     for (g, acc) in groups {
         if acc.rest.len() < 3 || acc.moving.len() < 3 {
             continue;
         }
         let floor = relative_floor(g) * rms(&acc.scale);
-        let n_m = noise.get(&(g, false)).copied().unwrap_or(0.0);
-        let n_r = noise.get(&(g, true)).copied().unwrap_or(0.0);
-        // The rows' own unknown parts (a censored current, friction in its
-        // band) are noise too.
-        let n_m = (n_m * n_m + acc.extra_moving / acc.moving.len() as f64)
-            .sqrt()
-            .max(floor)
-            .max(1e-300);
-        let n_r = (n_r * n_r + acc.extra_rest / acc.rest.len() as f64)
-            .sqrt()
-            .max(floor)
-            .max(1e-300);
-        let (m, r) = (rms(&acc.moving), rms(&acc.rest));
-        if std::env::var_os("SPACEARM_DEBUG_CHECKS").is_some() {
-            let mut v: Vec<f64> = acc.moving.iter().map(|e| (e / n_m).abs()).collect();
-            v.sort_by(|a, b| a.total_cmp(b));
-            let q = |p: f64| v[((v.len() - 1) as f64 * p) as usize];
-            eprintln!(
-                "{:?} moving n={} q50={:.2} q90={:.2} q99={:.2} max={:.2} rms={:.2}",
-                g,
-                v.len(),
-                q(0.5),
-                q(0.9),
-                q(0.99),
-                q(1.0),
-                m / n_m
-            );
-        }
+        let n_m = noise.get(&(g, false)).copied().unwrap_or(0.0).max(floor).max(1e-300);
+        let n_r = noise.get(&(g, true)).copied().unwrap_or(0.0).max(floor).max(1e-300);
+        let em: Vec<f64> = acc.moving.iter().map(|p| p.0).collect();
+        let er: Vec<f64> = acc.rest.iter().map(|p| p.0).collect();
+        let (m, r) = (rms(&em), rms(&er));
+        let (zm, zr) = (standardised(&acc.moving, n_m), standardised(&acc.rest, n_r));
         let (lim_m, lim_r) = (adequacy_limit(g, acc.moving.len()), adequacy_limit(g, acc.rest.len()));
         // The ratio reported is the worse of the two, scaled to the moving limit.
-        let ratio = (m / n_m).max(r / n_r * lim_m / lim_r);
+        let ratio = zm.max(zr * lim_m / lim_r);
         let limit = lim_m;
-        let bad = m / n_m > lim_m || r / n_r > lim_r;
-        let always = r / n_r > lim_r;
+        let bad = zm > lim_m || zr > lim_r;
+        let always = zr > lim_r;
+        if std::env::var_os("SPACEARM_DEBUG_CHECKS").is_some() {
+            eprintln!(
+                "{g:?} after={after} moving n={} z={zm:.2} (limit {lim_m:.2}); rest n={} z={zr:.2} (limit {lim_r:.2})",
+                acc.moving.len(),
+                acc.rest.len()
+            );
+        }
         let mut verdict: String = match g {
             Group::Momentum(0) if bad => format!(
                 "the angular momentum about the CM is not conserved{}: an external torque acts (drag, a thruster, a tether), or the base's inertia or rate is off; joint friction cannot do this",

@@ -417,7 +417,7 @@ pub fn gate(ctx: &Context) -> Gate {
                 let mut with_all = effects.clone();
                 with_all.extend(extra.iter().copied());
                 let rec = &ctx.runs[r].0;
-                let base = super::augment::position_sse(ctx.params, &with_all, ctx.experiment, rec)?;
+                let base = super::augment::segment_sse(ctx.params, &with_all, ctx.experiment, rec)?;
                 let mut without = Vec::new();
                 for &ci in &joint {
                     let k = h.chosen.iter().position(|&c| c == ci).expect("chosen");
@@ -428,7 +428,7 @@ pub fn gate(ctx: &Context) -> Gate {
                         .map(|(_, e)| *e)
                         .collect();
                     e.extend(extra.iter().copied());
-                    without.push(super::augment::position_sse(ctx.params, &e, ctx.experiment, rec)?);
+                    without.push(super::augment::segment_sse(ctx.params, &e, ctx.experiment, rec)?);
                 }
                 Some((base, without))
             })
@@ -456,7 +456,9 @@ pub fn gate(ctx: &Context) -> Gate {
                     format!("joint {}", ctx.runs[0].1.free_joints()[ch - 3])
                 };
                 e.position = Some(PositionEvidence {
-                    what: format!("the held-out runs' {what}, integrated with the recorded torques (sum of squares)"),
+                    what: format!(
+                        "the held-out runs' {what} at the end of 0.3-s integrations with the recorded torques (sum of squares)"
+                    ),
                     with,
                     without,
                     runs_improved: improved,

@@ -332,10 +332,28 @@ pub fn integrate_run_with(
     tol: &Tolerances,
     extra: Option<ExtraForces>,
 ) -> Result<Trajectory, IntegrationError> {
+    let first = COMMAND_LINE.min(p.t.len() - 1);
+    integrate_span_with(model, p, law, tol, extra, first, p.t.len(), &p.y0)
+}
+
+/// [`integrate_run_with`] over lines `first..stop` only, from the state
+/// `y0` at line `first` (short-horizon integrations, "multiple shooting",
+/// whose drift from the torques' noise stays small).
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_span_with(
+    model: &Model,
+    p: &Prepared,
+    law: &TorqueLaw,
+    tol: &Tolerances,
+    extra: Option<ExtraForces>,
+    first: usize,
+    stop: usize,
+    y0: &[f64],
+) -> Result<Trajectory, IntegrationError> {
     let n = p.q.len();
     let d = n + 3;
-    let first = COMMAND_LINE.min(p.t.len() - 1);
-    let mut y = p.y0.clone();
+    let stop = stop.min(p.t.len());
+    let mut y = y0.to_vec();
     let mut ws = Workspace::new();
     let origin = model.base_origin();
     let mut traj = Trajectory {
@@ -365,7 +383,7 @@ pub fn integrate_run_with(
     // gains, say) fails fast instead of crawling for minutes.
     let budget = STEPS_PER_LINE * p.t.len();
     let mut used = 0usize;
-    for i in first..p.t.len() - 1 {
+    for i in first..stop.saturating_sub(1) {
         let (t0, t1) = (p.t[i], p.t[i + 1]);
         let seg_tol = Tolerances {
             max_steps: budget.saturating_sub(used).clamp(1, tol.max_steps),

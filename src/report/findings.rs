@@ -315,7 +315,13 @@ fn not_explained(e: &Experiment) -> Vec<Inline> {
         .checks
         .iter()
         .filter(|c| !c.pass)
-        .map(|c| format!("{} {:.1}× its level at rest (limit {:.0}×)", c.what, c.ratio, c.limit))
+        .map(|c| {
+            if c.what.starts_with("momentum audit") {
+                format!("{} off by {:.1}σ (limit {:.0}σ)", c.what, c.ratio, c.limit)
+            } else {
+                format!("{} {:.1}× its sensors' noise (limit {:.2}×)", c.what, c.ratio, c.limit)
+            }
+        })
         .collect();
     let spans: Vec<String> = d
         .located

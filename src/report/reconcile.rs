@@ -94,10 +94,13 @@ fn summarize(fits: &[(f64, f64)]) -> Option<ScaleFit> {
 
 /// The effects the diagnosis found, less the torque constants.
 pub fn effects_but_torque_constants(d: &Diagnosis) -> Vec<Effect> {
+    // The model the diagnosis kept: the named effects and the ambiguous
+    // ones beside them (fitted together; ambiguous only in attribution).
     d.identification
         .found
         .iter()
         .map(|f| f.effect)
+        .chain(d.identification.ambiguous.iter().map(|a| a.found.effect))
         .filter(|e| !matches!(e, Effect::TorqueConstant { .. }))
         .collect()
 }
