@@ -178,8 +178,21 @@ fn point_force_matches_virtual_work_and_jacobian_transpose() {
 /// coordinates of H⁺ and C⁺ coincide).
 #[test]
 fn locked_model_equals_full_model_with_joint_held() {
-    for &(n, lock) in &[(2usize, 2usize), (2, 1), (3, 2), (5, 3)] {
-        let params = random_chain(n, 400 + (n * 10 + lock) as u64);
+    for &(n, lock, zeros) in &[
+        (2usize, 2usize, false),
+        (2, 1, false),
+        (3, 2, false),
+        (5, 3, false),
+        (3, 2, true),
+        (3, 1, true),
+    ] {
+        // With `zeros`, joints off the link axes and with joint zeros: the
+        // weld must add the locked joint's zero to its angle.
+        let params = if zeros {
+            off_axis_chain(n, 700 + lock as u64)
+        } else {
+            random_chain(n, 400 + (n * 10 + lock) as u64)
+        };
         let full = Model::new(&params, &Assembly::default()).unwrap();
         let mut r = Rng::new(3);
         for _ in 0..10 {
@@ -401,5 +414,151 @@ fn forces_and_torques_on_any_link_do_their_virtual_work() {
                 }
             }
         }
+    }
+}
+
+/// A random chain whose joints sit far off link x axes (joint 1 at up to
+/// 80° from link 0's x, as SPOT's shoulder at 73°) and whose joints have a
+/// `zero` (the link's rotation from the previous one at a recorded q = 0).
+fn off_axis_chain(n: usize, seed: u64) -> spacearm::params::Params {
+    let mut r = Rng::new(seed);
+    let mut s = String::new();
+    for k in 0..=n {
+        let (len, ang) = (r.range(0.1, 0.3), r.range(-1.4, 1.4));
+        s += &format!(
+            "[[link]]\nmass = {}\ninertia = {}\ncm = [{}, {}]\nnext = [{}, {}]\n",
+            if k == 0 { r.range(5.0, 15.0) } else { r.range(0.1, 2.0) },
+            r.range(0.0005, 0.3),
+            r.range(-0.05, 0.2),
+            r.range(-0.05, 0.05),
+            len * ang.cos(),
+            len * ang.sin()
+        );
+    }
+    for _ in 0..n {
+        s += &format!(
+            "[[joint]]\nzero = {}\ntorque_constant = 1.0\ncurrent_limit = 0.1\n",
+            r.range(-3.0, 3.0)
+        );
+    }
+    s += "[imu]\nat = [0.0, 0.0]\n";
+    spacearm::params::Params::from_str(&s, std::path::Path::new("off-axis.toml")).unwrap()
+}
+
+/// Lagrange's equations with joints off the link axes and non-zero joint
+/// zeros: H⁺, C⁺ and the link CM positions of the barycentric model equal
+/// the independent derivation's, which rotates link k by q_k + zero_k.
+#[test]
+fn joint_zeros_and_off_axis_joints_match_independent_lagrangian() {
+    for &n in &[1usize, 3, 4] {
+        for seed in 0..4u64 {
+            let params = off_axis_chain(n, 900 + 10 * n as u64 + seed);
+            let model = Model::new(&params, &Assembly::default()).unwrap();
+            let direct = Direct::from_params(&params);
+            let mut r = Rng::new(seed + 3);
+            let mut ws = Workspace::new();
+            for _ in 0..5 {
+                let (u, ud) = random_state(&mut r, n);
+                ws.update(&model, &u[3..], &ud[2..]);
+                let h = ws.h_plus(&model);
+                let c = ws.c_plus();
+                let (hl, _) = direct.h_and_hdot(&u, &ud);
+                let cl = direct.c(&u, &ud);
+                let hscale = max_abs(hl.iter().flatten().copied());
+                let herr = max_abs(
+                    (0..n + 3)
+                        .flat_map(|i| (0..n + 3).map(move |j| (i, j)))
+                        .map(|(i, j)| h[(i, j)] - hl[i][j]),
+                );
+                assert!(herr <= 1e-8 * hscale, "N={n} seed={seed}: H⁺ error {herr:e}");
+                let cscale = max_abs(cl.iter().copied()).max(1e-12);
+                let cerr = max_abs((0..n + 3).map(|i| c[i] - cl[i]));
+                assert!(cerr <= 1e-8 * cscale, "N={n} seed={seed}: C⁺ error {cerr:e}");
+                let (p, _, _, _) = direct.velocities(&u, &ud);
+                for k in 0..=n {
+                    let pos = Vec2::new(u[0], u[1]) + rotate(u[2], ws.position(&model, &model.body_cm(k)));
+                    assert!((pos - Vec2::new(p[k][0], p[k][1])).norm() < 1e-12, "link {k}");
+                }
+            }
+        }
+    }
+}
+
+/// The vehicle file of SPOT's RED (params/spot/red.toml) against the lab's
+/// own equations (DynamicEquationDerivation_Symbolic_PSFrame.m): the link
+/// CMs r1, r2, r3 relative to the base CM r0, and the kinetic energy
+/// Σ ½ m_k |ṙ_k|² + ½ I_k ω_k² with the lab's masses and inertias
+/// (Run_Initializer.m), at random poses and rates.
+#[test]
+fn spot_vehicle_file_matches_the_labs_derivation() {
+    let params = spacearm::params::Params::load(&support::repo("params/spot/red.toml")).unwrap();
+    let model = Model::new(&params, &Assembly::default()).unwrap();
+    let d2r = std::f64::consts::PI / 180.0;
+    let (phi, b0) = (73.2749 * d2r, 0.25);
+    let a = [0.196822, 0.198152, 0.062097];
+    let b = [0.107678, 0.106348, 0.025153];
+    let m = [11.211, 0.345, 0.335, 0.111];
+    let inertia = [0.20215, 0.003704, 0.003506, 0.000106];
+    assert!((model.total_mass() - m.iter().sum::<f64>()).abs() < 1e-12);
+    let hp = std::f64::consts::FRAC_PI_2;
+    // r_k − r0 of the derivation, for attitude q0 and joints q.
+    let lab = |q0: f64, q: [f64; 3]| -> [Vec2; 4] {
+        let dir = |ang: f64| Vec2::new(ang.cos(), ang.sin());
+        let s = b0 * dir(phi + q0);
+        let (p1, p2, p3) = (hp + q0 + q[0], hp + q0 + q[0] + q[1], hp + q0 + q[0] + q[1] + q[2]);
+        [
+            Vec2::zeros(),
+            s + a[0] * dir(p1),
+            s + (a[0] + b[0]) * dir(p1) + a[1] * dir(p2),
+            s + (a[0] + b[0]) * dir(p1) + (a[1] + b[1]) * dir(p2) + a[2] * dir(p3),
+        ]
+    };
+    let mut r = Rng::new(73);
+    let mut ws = Workspace::new();
+    for _ in 0..50 {
+        let q0 = r.range(-4.0, 4.0);
+        let q = [r.range(-3.0, 3.0), r.range(-3.0, 3.0), r.range(-3.0, 3.0)];
+        let rates = [
+            r.range(-1.0, 1.0),
+            r.range(-2.0, 2.0),
+            r.range(-2.0, 2.0),
+            r.range(-2.0, 2.0),
+        ];
+        ws.update(&model, &q, &rates);
+        let want = lab(q0, q);
+        let base = rotate(q0, ws.position(&model, &model.body_cm(0)));
+        for k in 1..4 {
+            let got = rotate(q0, ws.position(&model, &model.body_cm(k))) - base;
+            assert!((got - want[k]).norm() < 1e-12, "link {k}: {got:?} vs {:?}", want[k]);
+        }
+        // Kinetic energy: ṙ_k by central differences of the lab's r_k, with
+        // the base CM at rest (ṙ0 = 0, so v_cm = Σ m_k ṙ_k / M).
+        let h = 1e-6;
+        let at = |t: f64| {
+            lab(
+                q0 + rates[0] * t,
+                [q[0] + rates[1] * t, q[1] + rates[2] * t, q[2] + rates[3] * t],
+            )
+        };
+        let (fwd, bwd) = (at(h), at(-h));
+        let mut t_lab = 0.0;
+        let mut p = Vec2::zeros();
+        let mut omega = 0.0;
+        for k in 0..4 {
+            let v = (fwd[k] - bwd[k]) / (2.0 * h);
+            if k > 0 {
+                omega += rates[k];
+            } else {
+                omega = rates[0];
+            }
+            t_lab += 0.5 * m[k] * v.norm_squared() + 0.5 * inertia[k] * omega * omega;
+            p += m[k] * v;
+        }
+        let v_cm = rotate(-q0, p / model.total_mass());
+        let t_model = ws.kinetic_energy(&model, v_cm);
+        assert!(
+            (t_model - t_lab).abs() < 1e-7 * t_lab.max(1e-3),
+            "kinetic energy {t_model} vs the lab's {t_lab}"
+        );
     }
 }

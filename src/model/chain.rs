@@ -11,6 +11,10 @@
 //!    frame never changes. A free joint after a welded link meets it at a
 //!    fixed extra angle, kept as a per-joint angle offset.
 //!
+//! A joint's `zero` (parameter file, rad) adds to its angle: link k's frame
+//! is rotated by q_k + zero_k from link k−1's, for a free joint through the
+//! same per-joint angle offset, for a locked one in the weld.
+//!
 //! The result is a chain of n+1 bodies joined by n free joints. Every point
 //! given on an original link (IMU, pucks, thrusters) is re-expressed on its
 //! reduced body through [`LinkPlacement`].
@@ -111,7 +115,8 @@ pub struct Chain {
     /// Bodies 0..=n; body 0 is the base.
     pub bodies: Vec<ChainBody>,
     /// For each free joint 1..=n (index 0 unused, kept 0): the fixed angle
-    /// added to q between the previous body's frame and this body's frame.
+    /// added to q between the previous body's frame and this body's frame
+    /// (the joint's `zero`, plus the angle of a welded link before it).
     pub joint_offset: Vec<f64>,
     /// For each free joint (0-based position in the reduced chain), the
     /// 1-based joint index of the original vehicle.
@@ -204,17 +209,18 @@ impl Chain {
             } else {
                 let prev: LinkPlacement = placement[k - 1];
                 let joint_at = prev.to_body(v2(f.links[k - 1].next));
+                let zero = f.joints.get(k - 1).map_or(0.0, |j| j.zero);
                 match locked[k] {
                     Some(a) => LinkPlacement {
                         body: prev.body,
-                        angle: prev.angle + a,
+                        angle: prev.angle + a + zero,
                         origin: joint_at,
                     },
                     None => {
                         // A new body starts; the previous one ends at this joint.
                         nexts.push(joint_at);
                         lumps.push(Lump::new());
-                        joint_offset.push(prev.angle);
+                        joint_offset.push(prev.angle + zero);
                         free_joints.push(k);
                         LinkPlacement {
                             body: lumps.len() - 1,

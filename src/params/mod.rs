@@ -8,7 +8,12 @@
 //! * link 0's frame has its origin at the geometric centre of the base and x
 //!   toward joint 1;
 //! * link k's frame (k ≥ 1) has its origin on the axis of joint k, x along
-//!   the link, and is parallel to link k−1's frame when q_k = 0.
+//!   the link, and is parallel to link k−1's frame when q_k = 0; or, with
+//!   `zero = a` in the joint's `[[joint]]` (rad, default 0), rotated by a
+//!   from link k−1's frame when the recorded q_k is 0 (an extension of the
+//!   conventions for logs whose joint zero is not along the previous link,
+//!   such as SPOT's shoulder at π/2). Link 0's x need not point at joint 1:
+//!   `next` of link 0 may be any point.
 //!
 //! Loading is `text → toml table → overrides → typed struct → validation`;
 //! the override step is what parameter sweeps use (see [`apply_override`]).

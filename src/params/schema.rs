@@ -16,6 +16,10 @@ fn point<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
     }
 }
 
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
 /// One parameter file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -74,6 +78,13 @@ pub struct LinkSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct JointSpec {
+    /// The joint's zero (rad, default 0): at a recorded q_k = 0, link k's
+    /// frame is rotated by `zero` (counter-clockwise about +z) from link
+    /// k−1's. The conventions' vehicle has 0 (link k parallel to link k−1
+    /// at q_k = 0); SPOT's shoulder has π/2. An extension of the
+    /// conventions' frames: link k's absolute angle is θ + Σ (q_i + zero_i).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub zero: f64,
     /// Link-side torque constant k_τ (N m/A), gearbox included.
     pub torque_constant: f64,
     /// Motor controller current limit (A).

@@ -97,6 +97,13 @@ pub(super) fn validate(f: &ParamsFile, path: &Path) -> Result<(), ParamsError> {
         ));
     }
     for (i, j) in f.joints.iter().enumerate() {
+        if !j.zero.is_finite() {
+            return Err(c.err(
+                format!("joint[{i}].zero"),
+                fmt(j.zero),
+                "expected a finite angle in rad (the rotation of link k from link k-1 at a recorded q_k = 0)",
+            ));
+        }
         c.positive(format!("joint[{i}].torque_constant"), j.torque_constant)?;
         c.positive(format!("joint[{i}].current_limit"), j.current_limit)?;
         if let Some(s) = j.stall_current {

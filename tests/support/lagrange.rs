@@ -16,6 +16,9 @@ pub struct Direct {
     pub inertia: Vec<f64>,
     pub cm: Vec<[f64; 2]>,
     pub next: Vec<[f64; 2]>,
+    /// Each link's joint zero (0 for the base): link k is rotated by
+    /// q_k + zero_k from link k−1.
+    pub zero: Vec<f64>,
 }
 
 fn rot<S: Scalar>(c: S, s: S, v: [f64; 2]) -> [S; 2] {
@@ -29,6 +32,9 @@ impl Direct {
             inertia: p.file.links.iter().map(|l| l.inertia).collect(),
             cm: p.file.links.iter().map(|l| l.cm).collect(),
             next: p.file.links.iter().map(|l| l.next).collect(),
+            zero: std::iter::once(0.0)
+                .chain(p.file.joints.iter().map(|j| j.zero))
+                .collect(),
         }
     }
 
@@ -46,7 +52,7 @@ impl Direct {
         let mut angles = Vec::with_capacity(nb);
         for k in 0..nb {
             if k > 0 {
-                phi = phi + u[2 + k];
+                phi = phi + u[2 + k] + S::cst(self.zero[k]);
             }
             let (c, s) = (phi.cos(), phi.sin());
             let cmk = rot(c, s, self.cm[k]);
