@@ -53,7 +53,7 @@ fn bench(c: &mut Criterion) {
         })
     });
     c.bench_function("read_30_runs_parallel", |b| {
-        b.iter(|| black_box(read_paths(&paths, &map).runs.len()))
+        b.iter(|| black_box(read_paths(&repo("data"), &paths, &map).runs.len()))
     });
 }
 

@@ -60,12 +60,12 @@ pub const INFER_RUNS: usize = 3;
 /// The first [`INFER_RUNS`] runs of `dir` that can be read (none when the
 /// folder cannot be listed: the command's own reading reports why).
 pub(super) fn sample_runs(dir: &Path, columns: &ColumnMap) -> Vec<Recording> {
-    let Ok(paths) = super::list_runs(dir) else {
+    let Ok(paths) = super::list_runs_for(dir, columns) else {
         return Vec::new();
     };
     paths
         .iter()
-        .filter_map(|p| super::read_run(p, columns).ok())
+        .filter_map(|p| super::read_run_in(dir, p, columns).ok())
         .take(INFER_RUNS)
         .collect()
 }
@@ -128,7 +128,8 @@ fn describe_excursions(ex: &[f64]) -> String {
 }
 
 /// Infer which preset experiment the runs of `dir` come from, with the
-/// reason in words: thrust recorded in any run → `thruster`; joint 2 still
+/// reason in words: runs with another number of joints than the thesis's
+/// two → `custom` (nothing locked, no thruster); thrust recorded in any run → `thruster`; joint 2 still
 /// (within [`STILL_JOINT_RAD`]) in every run while joint 1 moves → `1dof`;
 /// otherwise `2dof`, with the reason saying which joints move (or that
 /// none does). `None` when no run can be read (the command's own reading
@@ -138,7 +139,16 @@ pub fn infer_kind(dir: &Path, columns: &ColumnMap) -> Option<(ExperimentKind, St
 }
 
 pub(super) fn infer_from(runs: &[Recording]) -> Option<(ExperimentKind, String)> {
-    runs.first()?;
+    let first = runs.first()?;
+    if first.n_joints() != 2 {
+        return Some((
+            ExperimentKind::Custom,
+            format!(
+                "the runs have {} joint(s), and the presets (1dof, 2dof, thruster) are the thesis's two-joint experiments: nothing is locked and no thruster is fired (a base wrench the log records is used as it is)",
+                first.n_joints()
+            ),
+        ));
+    }
     if let Some(r) = runs
         .iter()
         .find(|r| r.thrust.iter().any(|f| f.is_finite() && *f != 0.0))
@@ -218,8 +228,13 @@ impl Experiment {
             for (j, x) in ex.iter().enumerate() {
                 let joint = j + 1;
                 if *x <= STILL_JOINT_RAD && !self.locks.iter().any(|l| l.joint == joint) {
+                    let hint = if ex.len() == 2 {
+                        format!("--lock {joint}, or --experiment 1dof for the thesis's brace of joint 2")
+                    } else {
+                        format!("--lock {joint}")
+                    };
                     w.push(format!(
-                        "joint {joint} is free in the {} experiment but stays within {:.2}° {of_runs} while another joint moves: if it was locked or braced, say so (--lock {joint}, or --experiment 1dof for the thesis's brace of joint 2), or its inertia is modelled wrong",
+                        "joint {joint} is free in the {} experiment but stays within {:.2}° {of_runs} while another joint moves: if it was locked or braced, say so ({hint}), or its inertia is modelled wrong",
                         self.kind.name(),
                         x.to_degrees()
                     ));

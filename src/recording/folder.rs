@@ -1,16 +1,21 @@
 //! Folders of runs.
 //!
-//! A run folder holds one file per run: every `*.txt` file directly in it,
-//! plus every subdirectory that holds a `Data.txt` (the thesis's layout, one
-//! `Data.txt` per run folder). `experiment.toml`, `truth.json` and hidden
-//! files (names starting with `.`) are never runs.
+//! By default a run folder holds one file per run: every `*.txt` file
+//! directly in it, plus every subdirectory that holds a `Data.txt` (the
+//! thesis's layout, one `Data.txt` per run folder). A column map with a
+//! `[runs] pattern` instead makes every file whose name matches the pattern,
+//! at any depth below the folder, a run, named by its path relative to the
+//! folder (`ExperimentData_RED_2023_3_25_11_0/ExpLog3`, SPOT's `Saved
+//! Data/` layout); files that do not match (`Untitled.m`) are not runs.
+//! `experiment.toml`, `truth.json` and hidden files and folders (names
+//! starting with `.`) are never runs.
 
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
 use super::Recording;
-use super::columns::ColumnMap;
+use super::columns::{ColumnMap, RunPattern};
 use super::reader::{RecordingError, read_run};
 
 /// File name of a run inside a per-run subdirectory.
@@ -44,11 +49,24 @@ pub enum FolderError {
         source: std::io::Error,
     },
     /// The folder holds no run.
-    #[error("{dir}: no runs (expected *.txt files, or subfolders holding a Data.txt)")]
+    #[error("{dir}: no runs (expected {expected})")]
     NoRuns {
         /// The folder.
         dir: PathBuf,
+        /// What a run is, in words.
+        expected: String,
     },
+}
+
+/// What a run of a folder is, in words, for messages.
+fn expected_runs(pattern: Option<&RunPattern>) -> String {
+    match pattern {
+        None => "*.txt files, or subfolders holding a Data.txt".into(),
+        Some(p) => format!(
+            "files named like `{}` at any depth below it, the column map's [runs] pattern",
+            p.as_str()
+        ),
+    }
 }
 
 /// The runs of a folder, read.
@@ -79,7 +97,16 @@ fn excluded(name: &str) -> bool {
 /// counted and reported as a bad run instead of vanishing. `dir` may be a
 /// built-in folder (`bundled:/data/2dof`, see [`crate::bundled`]).
 pub fn list_runs(dir: &Path) -> Result<Vec<PathBuf>, FolderError> {
+    list_runs_for(dir, &ColumnMap::data_txt())
+}
+
+/// The run files of `dir` for the layout `map`: by its `[runs] pattern` at
+/// any depth, sorted by relative path, or else as [`list_runs`].
+pub fn list_runs_for(dir: &Path, map: &ColumnMap) -> Result<Vec<PathBuf>, FolderError> {
     crate::io::register_input(dir);
+    if let Some(pattern) = map.run_pattern() {
+        return list_matching(dir, pattern);
+    }
     let is_txt = |p: &Path| {
         p.extension()
             .and_then(|e| e.to_str())
@@ -142,17 +169,118 @@ pub fn list_runs(dir: &Path) -> Result<Vec<PathBuf>, FolderError> {
         }
     }
     if found.is_empty() {
-        return Err(FolderError::NoRuns { dir: dir.to_path_buf() });
+        return Err(FolderError::NoRuns {
+            dir: dir.to_path_buf(),
+            expected: expected_runs(None),
+        });
     }
     found.sort();
     Ok(found.into_iter().map(|(_, p)| p).collect())
 }
 
-/// Read the given run files in parallel (order preserved), collecting the
-/// runs that fail instead of stopping at the first.
-pub fn read_paths(paths: &[PathBuf], map: &ColumnMap) -> FolderRuns {
-    let results: Vec<(PathBuf, Result<Recording, RecordingError>)> =
-        paths.par_iter().map(|p| (p.clone(), read_run(p, map))).collect();
+/// The folder `dir` checked as a folder of runs (built in or on disk).
+fn check_folder(dir: &Path) -> Result<(), FolderError> {
+    if crate::bundled::is_dir(dir) {
+        return Ok(());
+    }
+    if crate::bundled::is_file(dir) {
+        let parent = match dir.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.display().to_string(),
+            _ => ".".to_string(),
+        };
+        return Err(FolderError::NotAFolder {
+            dir: dir.to_path_buf(),
+            parent,
+        });
+    }
+    Err(FolderError::NotFound { dir: dir.to_path_buf() })
+}
+
+/// Every file below `dir`, at any depth, whose name matches `pattern`,
+/// sorted by relative path. Links to nothing named like a run are listed
+/// too (reading them fails, so they are reported, not lost); links to
+/// folders are not followed (a loop would never end).
+fn list_matching(dir: &Path, pattern: &RunPattern) -> Result<Vec<PathBuf>, FolderError> {
+    check_folder(dir)?;
+    let mut found: Vec<PathBuf> = Vec::new();
+    let mut stack: Vec<PathBuf> = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        if let Some(entries) = crate::bundled::entries(&d) {
+            for (name, sub) in entries {
+                if excluded(&name) {
+                    continue;
+                }
+                let path = d.join(&name);
+                if sub {
+                    stack.push(path);
+                } else if pattern.matches(&name) {
+                    found.push(path);
+                }
+            }
+            continue;
+        }
+        let io = |source| FolderError::Io { dir: d.clone(), source };
+        for entry in std::fs::read_dir(&d).map_err(io)? {
+            let entry = entry.map_err(io)?;
+            let Some(name) = entry.file_name().to_str().map(str::to_string) else {
+                continue;
+            };
+            if excluded(&name) {
+                continue;
+            }
+            let path = entry.path();
+            let kind = entry.file_type().map_err(io)?;
+            if kind.is_dir() {
+                stack.push(path);
+            } else if pattern.matches(&name) && (kind.is_file() || kind.is_symlink()) {
+                if kind.is_symlink() && path.is_dir() {
+                    continue;
+                }
+                found.push(path);
+            }
+        }
+    }
+    if found.is_empty() {
+        return Err(FolderError::NoRuns {
+            dir: dir.to_path_buf(),
+            expected: expected_runs(Some(pattern)),
+        });
+    }
+    found.sort();
+    Ok(found)
+}
+
+/// The name of the run `path` of the folder `dir` under `map`: its path
+/// relative to `dir` (with `/`) when the map discovers runs by a pattern,
+/// else the file stem (or the folder of a `Data.txt`).
+pub fn run_name_in(dir: &Path, path: &Path, map: &ColumnMap) -> String {
+    if map.run_pattern().is_some()
+        && let Ok(rel) = path.strip_prefix(dir)
+    {
+        return rel
+            .components()
+            .map(|c| c.as_os_str().to_string_lossy())
+            .collect::<Vec<_>>()
+            .join("/");
+    }
+    super::default_run_name(path)
+}
+
+/// Read the run `path` of the folder `dir`, named as [`run_name_in`] says.
+pub fn read_run_in(dir: &Path, path: &Path, map: &ColumnMap) -> Result<Recording, RecordingError> {
+    let mut rec = read_run(path, map)?;
+    rec.name = run_name_in(dir, path, map);
+    Ok(rec)
+}
+
+/// Read the given run files of the folder `dir` in parallel (order
+/// preserved), collecting the runs that fail instead of stopping at the
+/// first.
+pub fn read_paths(dir: &Path, paths: &[PathBuf], map: &ColumnMap) -> FolderRuns {
+    let results: Vec<(PathBuf, Result<Recording, RecordingError>)> = paths
+        .par_iter()
+        .map(|p| (p.clone(), read_run_in(dir, p, map)))
+        .collect();
     let mut runs = Vec::with_capacity(results.len());
     let mut failures = Vec::new();
     for (path, r) in results {
@@ -169,7 +297,7 @@ pub fn read_paths(paths: &[PathBuf], map: &ColumnMap) -> FolderRuns {
 /// [`FolderRuns::failures`], so that the caller can report and skip it (or
 /// refuse the folder when strict).
 pub fn read_runs(dir: &Path, map: &ColumnMap) -> Result<FolderRuns, FolderError> {
-    Ok(read_paths(&list_runs(dir)?, map))
+    Ok(read_paths(dir, &list_runs_for(dir, map)?, map))
 }
 
 /// Why run `path` failed, starting with its path once: `e`'s message is

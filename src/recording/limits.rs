@@ -16,6 +16,11 @@
 //! | `accel_x`, `accel_y` | 16 g (156.9 m/s²) | the full scale of the widest common MEMS accelerometer range |
 //! | `thrust` | 100 N | the ABV's thrusters give 0.38 N each; cold-gas thrusters on a table give a few newtons |
 //! | `current` | 50 A | the ABV's drives limit the current to ±0.9 A; a table-top arm's drives are rated at a few amperes |
+//! | `base_force_x`, `base_force_y` | 100 N | as `thrust` |
+//! | `base_torque` | 100 N m | a few newtons at a metre's lever arm, far beyond it |
+//!
+//! `joint_command` and `command_mode` have no bound: what a command holds
+//! depends on its mode, and a mode must be one the map names.
 //!
 //! A column map may set its own bound for a column with `limit`, in that
 //! column's unit (`limit = 5000` on a current column in mA), or switch the
@@ -34,16 +39,18 @@ use super::quantity::Quantity;
 use super::units::{RAD_PER_DEG, STANDARD_GRAVITY};
 
 /// The default bound on |value| of a quantity, in SI units, or `None` for
-/// time (whose steps are checked instead, [`StepLimits`]).
+/// time (whose steps are checked instead, [`StepLimits`]) and for the joint
+/// commands and the mode column (no bound).
 pub fn default_limit(q: Quantity) -> Option<f64> {
     Some(match q {
-        Quantity::Time => return None,
+        Quantity::Time | Quantity::JointCommand | Quantity::CommandMode => return None,
         Quantity::BaseX | Quantity::BaseY => 10.0,
         Quantity::Theta | Quantity::JointAngle => 100.0,
         Quantity::GyroRate => 2000.0 * RAD_PER_DEG,
         Quantity::JointRate => 1000.0,
         Quantity::AccelX | Quantity::AccelY => 16.0 * STANDARD_GRAVITY,
-        Quantity::Thrust => 100.0,
+        Quantity::Thrust | Quantity::BaseForceX | Quantity::BaseForceY => 100.0,
+        Quantity::BaseTorque => 100.0,
         Quantity::Current => 50.0,
     })
 }
@@ -167,7 +174,8 @@ mod tests {
     #[test]
     fn every_quantity_but_time_has_a_bound() {
         for q in super::super::quantity::ALL_QUANTITIES {
-            assert_eq!(default_limit(q).is_none(), q == Quantity::Time, "{q:?}");
+            let unbounded = matches!(q, Quantity::Time | Quantity::JointCommand | Quantity::CommandMode);
+            assert_eq!(default_limit(q).is_none(), unbounded, "{q:?}");
         }
         assert!((default_limit(Quantity::AccelX).unwrap() - 156.9064).abs() < 1e-9);
     }

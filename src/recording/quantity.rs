@@ -76,10 +76,23 @@ pub enum Quantity {
     JointRate,
     /// Motor current.
     Current,
+    /// Base force, x component (a commanded or measured wrench on the
+    /// base, acting at the link 0 origin).
+    BaseForceX,
+    /// Base force, y component.
+    BaseForceY,
+    /// Base torque about +z (up).
+    BaseTorque,
+    /// A joint's commanded quantity; what it is (an angle, a rate, a
+    /// current, a torque…) comes from the map's `[command]` table and, per
+    /// line, from the `command_mode` column.
+    JointCommand,
+    /// The control mode of a line: which meaning the joint commands have.
+    CommandMode,
 }
 
 /// Every quantity, in `Recording` order.
-pub(crate) const ALL_QUANTITIES: [Quantity; 11] = [
+pub(crate) const ALL_QUANTITIES: [Quantity; 16] = [
     Quantity::Time,
     Quantity::BaseX,
     Quantity::BaseY,
@@ -91,6 +104,11 @@ pub(crate) const ALL_QUANTITIES: [Quantity; 11] = [
     Quantity::JointAngle,
     Quantity::JointRate,
     Quantity::Current,
+    Quantity::BaseForceX,
+    Quantity::BaseForceY,
+    Quantity::BaseTorque,
+    Quantity::JointCommand,
+    Quantity::CommandMode,
 ];
 
 impl Quantity {
@@ -108,6 +126,11 @@ impl Quantity {
             Quantity::JointAngle => "joint_angle",
             Quantity::JointRate => "joint_rate",
             Quantity::Current => "current",
+            Quantity::BaseForceX => "base_force_x",
+            Quantity::BaseForceY => "base_force_y",
+            Quantity::BaseTorque => "base_torque",
+            Quantity::JointCommand => "joint_command",
+            Quantity::CommandMode => "command_mode",
         }
     }
 
@@ -116,22 +139,29 @@ impl Quantity {
         ALL_QUANTITIES.into_iter().find(|q| q.name() == name)
     }
 
-    /// The quantity's physical dimension.
-    pub fn dimension(self) -> Dimension {
-        match self {
+    /// The quantity's physical dimension; `None` for the joint commands
+    /// (whose unit comes from their mode, `[command]`) and the mode column
+    /// (a code).
+    pub fn dimension(self) -> Option<Dimension> {
+        Some(match self {
             Quantity::Time => Dimension::Time,
             Quantity::BaseX | Quantity::BaseY => Dimension::Length,
             Quantity::Theta | Quantity::JointAngle => Dimension::Angle,
             Quantity::GyroRate | Quantity::JointRate => Dimension::Rate,
             Quantity::AccelX | Quantity::AccelY => Dimension::Acceleration,
-            Quantity::Thrust => Dimension::Force,
+            Quantity::Thrust | Quantity::BaseForceX | Quantity::BaseForceY => Dimension::Force,
+            Quantity::BaseTorque => Dimension::Torque,
             Quantity::Current => Dimension::Current,
-        }
+            Quantity::JointCommand | Quantity::CommandMode => return None,
+        })
     }
 
     /// True for the quantities that exist once per joint.
     pub fn per_joint(self) -> bool {
-        matches!(self, Quantity::JointAngle | Quantity::JointRate | Quantity::Current)
+        matches!(
+            self,
+            Quantity::JointAngle | Quantity::JointRate | Quantity::Current | Quantity::JointCommand
+        )
     }
 
     /// True for the vision (ARToolkit) quantities, the only ones that may be
@@ -140,14 +170,36 @@ impl Quantity {
         matches!(self, Quantity::BaseX | Quantity::BaseY | Quantity::Theta)
     }
 
-    /// True for the quantities that may be left out of a map (read as 0.0).
+    /// True for the quantities that may be left out of a map: `thrust` and
+    /// `joint_rate` then read as 0.0; `current` is then not recorded
+    /// ([`Recording::current_recorded`](super::Recording::current_recorded));
+    /// the base wrench and the joint commands are then absent.
     pub fn optional(self) -> bool {
-        matches!(self, Quantity::Thrust | Quantity::JointRate)
+        matches!(
+            self,
+            Quantity::Thrust
+                | Quantity::JointRate
+                | Quantity::Current
+                | Quantity::BaseForceX
+                | Quantity::BaseForceY
+                | Quantity::BaseTorque
+                | Quantity::JointCommand
+                | Quantity::CommandMode
+        )
     }
 
     /// True when a `frame` key is meaningful for this quantity.
     pub fn has_frame(self) -> bool {
-        matches!(self, Quantity::GyroRate | Quantity::AccelX | Quantity::AccelY)
+        matches!(
+            self,
+            Quantity::GyroRate | Quantity::AccelX | Quantity::AccelY | Quantity::BaseForceX | Quantity::BaseForceY
+        )
+    }
+
+    /// True for the base force components, written in the Table frame or
+    /// in link 0's (`frame = "table"` or `"link0"`).
+    pub fn is_base_force(self) -> bool {
+        matches!(self, Quantity::BaseForceX | Quantity::BaseForceY)
     }
 
     /// True when the IMU frame's value is the negated link-0 value (IMU
@@ -165,6 +217,9 @@ pub enum Frame {
     Link0,
     /// The IMU's axes: x along link 0 x, z into the floor.
     Imu,
+    /// The Table frame (inertial, z up): only for the base force, which a
+    /// [`Recording`](super::Recording) keeps in this frame.
+    Table,
 }
 
 impl Frame {
@@ -173,6 +228,7 @@ impl Frame {
         match self {
             Frame::Link0 => "link0",
             Frame::Imu => "imu",
+            Frame::Table => "table",
         }
     }
 }

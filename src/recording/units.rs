@@ -38,6 +38,8 @@ pub enum Dimension {
     Force,
     /// Electric current (A).
     Current,
+    /// Torque (N m).
+    Torque,
 }
 
 impl Dimension {
@@ -52,6 +54,7 @@ impl Dimension {
             Dimension::Acceleration => &[MPerS2, G, MilliG],
             Dimension::Force => &[N, Lbf],
             Dimension::Current => &[A, MilliA],
+            Dimension::Torque => &[Nm, NMm],
         }
     }
 
@@ -100,10 +103,14 @@ pub enum Unit {
     A,
     /// Milliampere.
     MilliA,
+    /// Newton metre.
+    Nm,
+    /// Newton millimetre.
+    NMm,
 }
 
 /// Every unit, for name lookup.
-const ALL_UNITS: [Unit; 18] = [
+const ALL_UNITS: [Unit; 20] = [
     Unit::S,
     Unit::Ms,
     Unit::Us,
@@ -122,6 +129,8 @@ const ALL_UNITS: [Unit; 18] = [
     Unit::Lbf,
     Unit::A,
     Unit::MilliA,
+    Unit::Nm,
+    Unit::NMm,
 ];
 
 impl Unit {
@@ -146,6 +155,8 @@ impl Unit {
             Unit::Lbf => "lbf",
             Unit::A => "A",
             Unit::MilliA => "mA",
+            Unit::Nm => "N m",
+            Unit::NMm => "N mm",
         }
     }
 
@@ -164,14 +175,15 @@ impl Unit {
             Unit::MPerS2 | Unit::G | Unit::MilliG => Dimension::Acceleration,
             Unit::N | Unit::Lbf => Dimension::Force,
             Unit::A | Unit::MilliA => Dimension::Current,
+            Unit::Nm | Unit::NMm => Dimension::Torque,
         }
     }
 
     /// The conversion of a value in this unit to SI.
     pub fn scale(self) -> Scale {
         let (mul, div) = match self {
-            Unit::S | Unit::M | Unit::Rad | Unit::RadPerS | Unit::MPerS2 | Unit::N | Unit::A => (1.0, 1.0),
-            Unit::Ms | Unit::Mm | Unit::MilliA => (1.0, 1000.0),
+            Unit::S | Unit::M | Unit::Rad | Unit::RadPerS | Unit::MPerS2 | Unit::N | Unit::A | Unit::Nm => (1.0, 1.0),
+            Unit::Ms | Unit::Mm | Unit::MilliA | Unit::NMm => (1.0, 1000.0),
             Unit::Us => (1.0, 1.0e6),
             Unit::Cm => (1.0, 100.0),
             Unit::In => (METRES_PER_INCH, 1.0),

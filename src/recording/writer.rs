@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::Recording;
-use super::columns::{ColumnMap, Quantity};
+use super::columns::{Column, ColumnMap, CommandKind, Frame, Quantity};
 
 /// Errors from writing a run.
 #[derive(Debug, thiserror::Error)]
@@ -39,6 +39,16 @@ pub enum WriteError {
         expected: usize,
         /// Samples (or joints) in this channel.
         found: usize,
+    },
+    /// The layout has a column the recording has no channel for.
+    #[error("{path}: the layout has a {channel} column, and the recording has no {channel}: {why}")]
+    MissingChannel {
+        /// The recording's source or destination.
+        path: PathBuf,
+        /// The channel.
+        channel: String,
+        /// Why, and what to do.
+        why: String,
     },
     /// The file could not be written.
     #[error("{path}: cannot write recording: {source}")]
@@ -108,10 +118,13 @@ fn push_number(out: &mut String, v: f64, missing: &str) {
     }
 }
 
-/// The SI value of a mapped quantity at sample `i`.
+/// The SI value of a mapped quantity at sample `i` (NaN for the quantities
+/// written by [`raw_value`] instead).
 fn value(rec: &Recording, quantity: Quantity, joint: Option<usize>, i: usize) -> f64 {
     let j = joint.unwrap_or(1).saturating_sub(1);
     match quantity {
+        Quantity::BaseForceX | Quantity::BaseForceY | Quantity::JointCommand | Quantity::CommandMode => f64::NAN,
+        Quantity::BaseTorque => rec.wrench.as_ref().map_or(f64::NAN, |w| w.tz[i]),
         Quantity::Time => rec.t[i],
         Quantity::BaseX => rec.base_x[i],
         Quantity::BaseY => rec.base_y[i],
@@ -124,6 +137,75 @@ fn value(rec: &Recording, quantity: Quantity, joint: Option<usize>, i: usize) ->
         Quantity::JointRate => rec.q_rate_reported[j][i],
         Quantity::Current => rec.current[j][i],
     }
+}
+
+/// The raw field of column `c` at sample `i`, in the column's unit, sign
+/// and frame.
+fn raw_value(rec: &Recording, map: &ColumnMap, c: &Column, i: usize) -> f64 {
+    match c.quantity {
+        Quantity::BaseForceX | Quantity::BaseForceY => {
+            let Some(w) = &rec.wrench else { return f64::NAN };
+            let (fx, fy) = if c.frame == Frame::Table {
+                (w.fx[i], w.fy[i])
+            } else {
+                let (s, co) = rec.theta[i].sin_cos();
+                (co * w.fx[i] + s * w.fy[i], -s * w.fx[i] + co * w.fy[i])
+            };
+            let v = if c.quantity == Quantity::BaseForceX { fx } else { fy };
+            c.conversion().from_si(v)
+        }
+        Quantity::JointCommand | Quantity::CommandMode => {
+            let (Some(cmd), Some(cm)) = (&rec.command, map.command_map()) else {
+                return f64::NAN;
+            };
+            let kind = cmd.kind[i];
+            let mode = cm.modes.iter().find(|m| m.kind == kind).unwrap_or(&cm.fallback);
+            if c.quantity == Quantity::CommandMode {
+                return mode.value as f64;
+            }
+            let v = cmd.value[c.joint.unwrap_or(1) - 1][i];
+            if kind == CommandKind::None {
+                0.0
+            } else {
+                mode.conversion.from_si(v)
+            }
+        }
+        q => c.conversion().from_si(value(rec, q, c.joint, i)),
+    }
+}
+
+/// Check that the recording has every channel the layout writes.
+fn check_channels(rec: &Recording, map: &ColumnMap) -> Result<(), WriteError> {
+    let missing = |channel: &str, why: &str| {
+        Err(WriteError::MissingChannel {
+            path: rec.source.clone(),
+            channel: channel.into(),
+            why: why.into(),
+        })
+    };
+    if map.maps_current() && !rec.current_recorded {
+        return missing(
+            "current",
+            "its log records no current; write it with a column map that maps none",
+        );
+    }
+    if map.column(Quantity::BaseForceX, None).is_some() && rec.wrench.is_none() {
+        return missing("base wrench", "write it with a column map that maps none");
+    }
+    if let Some(cm) = map.command_map() {
+        let Some(cmd) = &rec.command else {
+            return missing("joint command", "write it with a column map that maps none");
+        };
+        if map.column(Quantity::CommandMode, None).is_some()
+            && let Some(k) = cmd.kind.iter().find(|k| !cm.modes.iter().any(|m| m.kind == **k))
+        {
+            return missing(
+                &format!("command mode for `{}` commands", k.name()),
+                "the layout's [[command.mode]] lists no mode of that meaning",
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Format a recording in any column map's layout: the map's delimiter (a
@@ -139,12 +221,13 @@ pub fn format_run(rec: &Recording, map: &ColumnMap) -> Result<String, WriteError
         });
     }
     check_lengths(rec)?;
+    check_channels(rec, map)?;
     let d = map.delimiter().byte() as char;
     let n_fields = map.field_count();
     // Field k (0-based) → the column mapped to it, if any.
-    let mut by_field: Vec<Option<(Quantity, Option<usize>, super::units::Scale)>> = vec![None; n_fields];
+    let mut by_field: Vec<Option<&Column>> = vec![None; n_fields];
     for c in map.columns() {
-        by_field[c.index - 1] = Some((c.quantity, c.joint, c.scale()));
+        by_field[c.index - 1] = Some(c);
     }
     let mut out = String::with_capacity((rec.len() + map.header_lines()) * n_fields * 22);
     for h in 0..map.header_lines() {
@@ -154,10 +237,12 @@ pub fn format_run(rec: &Recording, map: &ColumnMap) -> Result<String, WriteError
                     out.push(d);
                 }
                 match f {
-                    Some((q, Some(j), _)) => {
-                        let _ = write!(out, "{}{j}", q.name());
-                    }
-                    Some((q, None, _)) => out.push_str(q.name()),
+                    Some(c) => match c.joint {
+                        Some(j) => {
+                            let _ = write!(out, "{}{j}", c.quantity.name());
+                        }
+                        None => out.push_str(c.quantity.name()),
+                    },
                     None => out.push_str("ignored"),
                 }
             }
@@ -172,7 +257,7 @@ pub fn format_run(rec: &Recording, map: &ColumnMap) -> Result<String, WriteError
                 out.push(d);
             }
             match f {
-                Some((q, j, s)) => push_number(&mut out, s.from_si(value(rec, *q, *j, i)), map.missing()),
+                Some(c) => push_number(&mut out, raw_value(rec, map, c, i), map.missing()),
                 None => out.push('0'),
             }
         }

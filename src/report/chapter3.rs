@@ -199,7 +199,7 @@ pub fn recording_section(map: &crate::recording::ColumnMap) -> Section {
                     Some(j) => format!("{} (joint {j})", c.quantity.name()),
                     None => c.quantity.name().to_string(),
                 },
-                c.unit.to_string(),
+                c.unit_name().to_string(),
                 c.frame.name().to_string(),
                 format!("{:.6}", scale.to_si(1.0)),
             ]

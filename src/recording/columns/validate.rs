@@ -1,0 +1,794 @@
+//! Checking a column map file and building the [`ColumnMap`]: every error
+//! names the file, the key (0-based array positions, as in parameter
+//! files), the value and what was expected.
+
+use std::collections::HashSet;
+use std::path::Path;
+
+use super::file::{AlignFile, ColumnFile, ColumnMapFile, CommandFile, TimeFile};
+use super::options::{
+    AlignRule, CommandKind, CommandMap, CommandMode, Conversion, OnGap, Repeated, RunPattern, TimePolicy,
+};
+use super::{Column, ColumnMap, ColumnMapError, Delimiter, Frame, MAX_FIELDS, MAX_JOINTS, Quantity};
+use crate::recording::limits::StepLimits;
+use crate::recording::quantity::ALL_QUANTITIES;
+use crate::recording::units::{Dimension, Unit};
+
+/// An error naming `path`, `key`, `value` and what was `expected`.
+type Err = Box<dyn Fn(String, String, String) -> ColumnMapError>;
+
+fn err_fn(path: &Path) -> Err {
+    let path = path.to_path_buf();
+    Box::new(move |key, value, expected| ColumnMapError::Invalid {
+        path: path.clone(),
+        key,
+        value,
+        expected,
+    })
+}
+
+/// A finite number, or the error for `key`.
+fn finite(err: &Err, key: String, v: f64, what: &str) -> Result<f64, ColumnMapError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(err(key, v.to_string(), format!("expected a finite number ({what})")))
+    }
+}
+
+/// A unit of `dim` by name, or the error for `key` listing the allowed ones.
+fn unit_of(err: &Err, key: String, name: &str, dim: Dimension, what: &str) -> Result<Unit, ColumnMapError> {
+    Unit::from_name(name).filter(|u| u.dimension() == dim).ok_or_else(|| {
+        err(
+            key,
+            format!("\"{name}\""),
+            format!("expected one of {} (the units of {what})", dim.unit_list()),
+        )
+    })
+}
+
+/// Check a parsed file and build the map.
+pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, ColumnMapError> {
+    let err = err_fn(path);
+    let delimiter = match &f.delimiter {
+        None => Delimiter::Tab,
+        Some(d) => Delimiter::from_name(d).ok_or_else(|| {
+            err(
+                "delimiter".into(),
+                format!("\"{d}\""),
+                "expected one of tab, comma, semicolon, whitespace".into(),
+            )
+        })?,
+    };
+    if f.joints > MAX_JOINTS {
+        return Err(err(
+            "joints".into(),
+            f.joints.to_string(),
+            format!("expected at most {MAX_JOINTS} joints"),
+        ));
+    }
+    let missing = f.missing.clone().unwrap_or_else(|| "NaN".into());
+    if missing
+        .bytes()
+        .any(|b| b == b'\n' || b == b'\r' || b == delimiter.byte())
+        || (delimiter == Delimiter::Whitespace && missing.bytes().any(|b| b == b' '))
+    {
+        return Err(err(
+            "missing".into(),
+            format!("{missing:?}"),
+            "the missing-value marker cannot contain the delimiter or a line break".into(),
+        ));
+    }
+    if missing.is_empty() && delimiter == Delimiter::Whitespace {
+        return Err(err(
+            "missing".into(),
+            "\"\"".into(),
+            "an empty missing-value marker cannot be told apart from a delimiter with delimiter = \"whitespace\""
+                .into(),
+        ));
+    }
+
+    let mut used: HashSet<usize> = HashSet::new();
+    let mut ignore = Vec::with_capacity(f.ignore.len());
+    for (i, &idx) in f.ignore.iter().enumerate() {
+        if idx == 0 || idx > MAX_FIELDS {
+            return Err(err(
+                format!("ignore[{i}]"),
+                idx.to_string(),
+                format!("expected a 1-based field number from 1 to {MAX_FIELDS}"),
+            ));
+        }
+        if !used.insert(idx) {
+            return Err(err(
+                format!("ignore[{i}]"),
+                idx.to_string(),
+                "this field is already ignored".into(),
+            ));
+        }
+        ignore.push(idx);
+    }
+
+    let mut seen: HashSet<(Quantity, Option<usize>)> = HashSet::new();
+    let mut columns = Vec::with_capacity(f.columns.len());
+    for (i, c) in f.columns.iter().enumerate() {
+        let col = column(&err, i, c, f.joints, &mut used)?;
+        if !seen.insert((col.quantity, col.joint)) {
+            return Err(err(
+                format!("column[{i}].quantity"),
+                format!("\"{}\"", col.quantity.name()),
+                format!("{} is already mapped to another field", col.describe()),
+            ));
+        }
+        columns.push(col);
+    }
+    // The two base force components are written in one frame.
+    if let (Some(x), Some(y)) = (
+        columns.iter().position(|c| c.quantity == Quantity::BaseForceX),
+        columns.iter().position(|c| c.quantity == Quantity::BaseForceY),
+    ) && columns[x].frame != columns[y].frame
+    {
+        return Err(err(
+            format!("column[{y}].frame"),
+            format!("\"{}\"", columns[y].frame.name()),
+            format!(
+                "base_force_y must be in the frame of base_force_x (\"{}\")",
+                columns[x].frame.name()
+            ),
+        ));
+    }
+
+    let largest = used.iter().copied().max().unwrap_or(0);
+    let field_counts = match &f.field_counts {
+        None => vec![largest],
+        Some(list) => {
+            let mut counts = Vec::with_capacity(list.len());
+            for (i, &n) in list.iter().enumerate() {
+                if n == 0 || n > MAX_FIELDS {
+                    return Err(err(
+                        format!("field_counts[{i}]"),
+                        n.to_string(),
+                        format!("expected a number of fields from 1 to {MAX_FIELDS}"),
+                    ));
+                }
+                if counts.contains(&n) {
+                    return Err(err(
+                        format!("field_counts[{i}]"),
+                        n.to_string(),
+                        "this field count is already listed".into(),
+                    ));
+                }
+                counts.push(n);
+            }
+            if counts.is_empty() {
+                return Err(err(
+                    "field_counts".into(),
+                    "[]".into(),
+                    "expected at least one field count".into(),
+                ));
+            }
+            counts.sort_unstable();
+            let max = *counts.last().expect("not empty");
+            if largest > max {
+                return Err(err(
+                    "field_counts".into(),
+                    format!("{list:?}"),
+                    format!("field {largest} is mapped or ignored, past the largest layout of {max} fields"),
+                ));
+            }
+            counts
+        }
+    };
+    let max = *field_counts.last().expect("at least one layout");
+    if let Some(gap) = (1..=max).find(|i| !used.contains(i)) {
+        return Err(err(
+            "ignore".into(),
+            format!("{:?}", f.ignore),
+            format!("field {gap} is neither a [[column]] nor ignored; add it to `ignore` if it is to be skipped"),
+        ));
+    }
+    for &n in &field_counts {
+        let present: Vec<&Column> = columns.iter().filter(|c| c.index <= n).collect();
+        complete(&err, &present, f.joints, n, field_counts.len() > 1)?;
+    }
+
+    let mut steps = StepLimits::default();
+    if let Some(l) = &f.limits {
+        let positive = |k: &str, v: f64, min: f64, what: &str| {
+            if v > min {
+                Ok(v)
+            } else {
+                Err(err(format!("limits.{k}"), v.to_string(), what.into()))
+            }
+        };
+        if let Some(v) = l.max_step_s {
+            steps.max_step = positive(
+                "max_step_s",
+                v,
+                0.0,
+                "expected a positive time step in s (or inf for none)",
+            )?;
+        }
+        if let Some(v) = l.max_step_ratio {
+            steps.max_ratio = positive(
+                "max_step_ratio",
+                v,
+                1.0,
+                "expected a number of median steps above 1 (or inf for none)",
+            )?;
+        }
+    }
+    let runs = match &f.runs {
+        None => None,
+        Some(r) => Some(RunPattern::new(&r.pattern).ok_or_else(|| {
+            err(
+                "runs.pattern".into(),
+                format!("\"{}\"", r.pattern),
+                "expected a file-name pattern (`*` any characters, `?` one), without a path separator".into(),
+            )
+        })?),
+    };
+    let time = time_policy(&err, f.time.as_ref())?;
+    let align = align_rule(&err, f.align.as_ref(), f.joints)?;
+    let has_commands = columns.iter().any(|c| c.quantity == Quantity::JointCommand);
+    let has_mode = columns.iter().any(|c| c.quantity == Quantity::CommandMode);
+    let command = match (&f.command, has_commands) {
+        (None, false) => None,
+        (None, true) => {
+            return Err(err(
+                "command".into(),
+                "(missing)".into(),
+                "joint_command columns need a [command] table saying what they hold".into(),
+            ));
+        }
+        (Some(_), false) => {
+            return Err(err(
+                "command".into(),
+                "[command]".into(),
+                "there is no joint_command column for [command] to describe; remove it or map the commands".into(),
+            ));
+        }
+        (Some(c), true) => Some(command_map(&err, c, has_mode)?),
+    };
+    columns.sort_by_key(|c| c.index);
+    ignore.sort_unstable();
+    Ok(ColumnMap {
+        delimiter,
+        header_lines: f.header_lines,
+        missing,
+        joints: f.joints,
+        field_counts,
+        columns,
+        ignore,
+        steps,
+        runs,
+        time,
+        align,
+        command,
+    })
+}
+
+/// Check and build one `[[column]]` (the `i`-th), marking its field used.
+fn column(
+    err: &Err,
+    i: usize,
+    c: &ColumnFile,
+    joints: usize,
+    used: &mut HashSet<usize>,
+) -> Result<Column, ColumnMapError> {
+    let key = |k: &str| format!("column[{i}].{k}");
+    if c.index == 0 || c.index > MAX_FIELDS {
+        return Err(err(
+            key("index"),
+            c.index.to_string(),
+            format!("expected a 1-based field number from 1 to {MAX_FIELDS}"),
+        ));
+    }
+    if !used.insert(c.index) {
+        return Err(err(
+            key("index"),
+            c.index.to_string(),
+            "this field is already mapped or ignored".into(),
+        ));
+    }
+    let quantity = Quantity::from_name(&c.quantity).ok_or_else(|| {
+        err(
+            key("quantity"),
+            format!("\"{}\"", c.quantity),
+            format!(
+                "expected one of {}",
+                ALL_QUANTITIES.iter().map(|q| q.name()).collect::<Vec<_>>().join(", ")
+            ),
+        )
+    })?;
+    let unit = match (quantity.dimension(), &c.unit) {
+        (Some(dim), Some(name)) => Some(unit_of(err, key("unit"), name, dim, quantity.name())?),
+        (Some(dim), None) => {
+            return Err(err(
+                key("unit"),
+                "(missing)".into(),
+                format!("expected one of {} (the units of {})", dim.unit_list(), quantity.name()),
+            ));
+        }
+        (None, Some(name)) => {
+            return Err(err(
+                key("unit"),
+                format!("\"{name}\""),
+                format!(
+                    "{} takes no unit: {}",
+                    quantity.name(),
+                    if quantity == Quantity::JointCommand {
+                        "a command's unit comes from its mode ([command])"
+                    } else {
+                        "it holds the mode's code"
+                    }
+                ),
+            ));
+        }
+        (None, None) => None,
+    };
+    let frame = match c.frame.as_deref() {
+        None => Frame::Link0,
+        Some(name) if quantity.is_base_force() => match name {
+            "link0" => Frame::Link0,
+            "table" => Frame::Table,
+            _ => {
+                return Err(err(
+                    key("frame"),
+                    format!("\"{name}\""),
+                    "expected one of table, link0".into(),
+                ));
+            }
+        },
+        Some(name) if quantity.has_frame() => match name {
+            "link0" => Frame::Link0,
+            "imu" => Frame::Imu,
+            _ => {
+                return Err(err(
+                    key("frame"),
+                    format!("\"{name}\""),
+                    "expected one of imu, link0".into(),
+                ));
+            }
+        },
+        Some(name) => {
+            return Err(err(
+                key("frame"),
+                format!("\"{name}\""),
+                format!(
+                    "a frame applies only to gyro_rate, accel_x, accel_y, base_force_x and base_force_y, not to {}",
+                    quantity.name()
+                ),
+            ));
+        }
+    };
+    let sign = match &c.sign {
+        None => 1.0,
+        Some(v) => {
+            let s = match v {
+                toml::Value::Integer(1) => Some(1.0),
+                toml::Value::Integer(-1) => Some(-1.0),
+                toml::Value::Float(x) if *x == 1.0 || *x == -1.0 => Some(*x),
+                _ => None,
+            };
+            match s {
+                Some(s) => s,
+                None => return Err(err(key("sign"), v.to_string(), "expected 1 or -1".into())),
+            }
+        }
+    };
+    if quantity == Quantity::Time && sign != 1.0 {
+        return Err(err(
+            key("sign"),
+            "-1".into(),
+            "time cannot be negated (time stamps must increase)".into(),
+        ));
+    }
+    let factor = match c.scale {
+        None => 1.0,
+        Some(s) => finite(
+            err,
+            key("scale"),
+            s,
+            "the factor on the raw value, in the column's unit",
+        )?,
+    };
+    if factor == 0.0 || (quantity == Quantity::Time && factor < 0.0) {
+        return Err(err(
+            key("scale"),
+            factor.to_string(),
+            if quantity == Quantity::Time {
+                "expected a positive factor (time stamps must increase)".into()
+            } else {
+                "expected a non-zero factor (0 would erase the column)".into()
+            },
+        ));
+    }
+    let offset = match c.offset {
+        None => 0.0,
+        Some(o) => finite(err, key("offset"), o, "added to the value, in the column's unit")?,
+    };
+    if unit.is_none() && (c.scale.is_some() || c.offset.is_some()) {
+        return Err(err(
+            key(if c.scale.is_some() { "scale" } else { "offset" }),
+            format!("{}", c.scale.or(c.offset).unwrap_or_default()),
+            format!(
+                "{} takes no scale or offset (a command's conversion is its mode's, in [command])",
+                quantity.name()
+            ),
+        ));
+    }
+    let joint = match (quantity.per_joint(), c.joint) {
+        (true, Some(j)) if (1..=joints).contains(&j) => Some(j),
+        (true, Some(j)) => {
+            return Err(err(
+                key("joint"),
+                j.to_string(),
+                format!("expected a joint from 1 to joints = {joints}"),
+            ));
+        }
+        (true, None) => {
+            return Err(err(
+                key("joint"),
+                "(missing)".into(),
+                format!("{} needs the 1-based joint it belongs to", quantity.name()),
+            ));
+        }
+        (false, Some(j)) => {
+            return Err(err(
+                key("joint"),
+                j.to_string(),
+                format!("{} does not belong to a joint; remove `joint`", quantity.name()),
+            ));
+        }
+        (false, None) => None,
+    };
+    let limit = match c.limit {
+        None => None,
+        Some(_) if quantity == Quantity::Time => {
+            return Err(err(
+                key("limit"),
+                format!("{}", c.limit.unwrap_or_default()),
+                "time has no value limit; its steps are limited by [limits] max_step_s and max_step_ratio".into(),
+            ));
+        }
+        Some(l) if unit.is_none() => {
+            return Err(err(
+                key("limit"),
+                l.to_string(),
+                format!("{} has no value limit", quantity.name()),
+            ));
+        }
+        Some(l) if l > 0.0 => Some(l),
+        Some(l) => {
+            return Err(err(
+                key("limit"),
+                l.to_string(),
+                format!(
+                    "expected a positive bound on |{}| in {} (or inf for none)",
+                    quantity.name(),
+                    unit.map_or("", |u| u.name())
+                ),
+            ));
+        }
+    };
+    Ok(Column {
+        index: c.index,
+        quantity,
+        unit,
+        frame,
+        sign,
+        factor,
+        offset,
+        joint,
+        limit,
+    })
+}
+
+/// Check that the columns `present` in a layout of `n` fields make a
+/// complete map: every required quantity (per joint), the current and the
+/// joint commands for every joint or none, the base wrench whole or not at
+/// all, the mode only with the commands.
+fn complete(err: &Err, present: &[&Column], joints: usize, n: usize, layouts: bool) -> Result<(), ColumnMapError> {
+    let has = |q: Quantity, j: Option<usize>| present.iter().any(|c| c.quantity == q && c.joint == j);
+    let in_layout = if layouts {
+        format!(" in the {n}-field layout (field_counts)")
+    } else {
+        String::new()
+    };
+    let missing = |what: String, why: &str| {
+        err(
+            "column".into(),
+            "(missing)".into(),
+            format!("expected a [[column]] with {what}{in_layout}{why}"),
+        )
+    };
+    for q in ALL_QUANTITIES {
+        if q.optional() {
+            continue;
+        }
+        let js: Vec<Option<usize>> = if q.per_joint() {
+            (1..=joints).map(Some).collect()
+        } else {
+            vec![None]
+        };
+        for j in js {
+            if !has(q, j) {
+                let what = match j {
+                    Some(j) => format!("quantity = \"{}\", joint = {j}", q.name()),
+                    None => format!("quantity = \"{}\"", q.name()),
+                };
+                return Err(missing(what, ""));
+            }
+        }
+    }
+    for q in [Quantity::Current, Quantity::JointCommand] {
+        let mapped: Vec<usize> = (1..=joints).filter(|&j| has(q, Some(j))).collect();
+        if !mapped.is_empty()
+            && let Some(j) = (1..=joints).find(|j| !mapped.contains(j))
+        {
+            return Err(missing(
+                format!("quantity = \"{}\", joint = {j}", q.name()),
+                &format!(
+                    ": {} is mapped for some joints, so it must be for every joint",
+                    q.name()
+                ),
+            ));
+        }
+    }
+    let wrench = [Quantity::BaseForceX, Quantity::BaseForceY, Quantity::BaseTorque];
+    if wrench.iter().any(|&q| has(q, None))
+        && let Some(q) = wrench.iter().find(|&&q| !has(q, None))
+    {
+        return Err(missing(
+            format!("quantity = \"{}\"", q.name()),
+            ": the base wrench needs base_force_x, base_force_y and base_torque",
+        ));
+    }
+    if has(Quantity::CommandMode, None) && !has(Quantity::JointCommand, Some(1)) {
+        return Err(missing(
+            "quantity = \"joint_command\"".into(),
+            ": a command_mode column says what the joint commands mean",
+        ));
+    }
+    Ok(())
+}
+
+/// `[time]`.
+fn time_policy(err: &Err, t: Option<&TimeFile>) -> Result<TimePolicy, ColumnMapError> {
+    let Some(t) = t else {
+        return Ok(TimePolicy::default());
+    };
+    let no_stamp = match t.no_stamp {
+        None => None,
+        Some(v) => Some(finite(
+            err,
+            "time.no_stamp".into(),
+            v,
+            "the time field of a line without a stamp",
+        )?),
+    };
+    let repeated = match t.repeated.as_deref() {
+        None | Some("error") => Repeated::Error,
+        Some("held_pose") => Repeated::HeldPose,
+        Some(o) => {
+            return Err(err(
+                "time.repeated".into(),
+                format!("\"{o}\""),
+                "expected one of error, held_pose".into(),
+            ));
+        }
+    };
+    let on_gap = match t.on_gap.as_deref() {
+        None | Some("error") => OnGap::Error,
+        Some("truncate") => OnGap::Truncate,
+        Some(o) => {
+            return Err(err(
+                "time.on_gap".into(),
+                format!("\"{o}\""),
+                "expected one of error, truncate".into(),
+            ));
+        }
+    };
+    Ok(TimePolicy {
+        no_stamp,
+        repeated,
+        on_gap,
+    })
+}
+
+/// `[align]`: exactly one rule.
+fn align_rule(err: &Err, a: Option<&AlignFile>, joints: usize) -> Result<AlignRule, ColumnMapError> {
+    let Some(a) = a else {
+        return Ok(AlignRule::default());
+    };
+    let given = [a.line.is_some(), a.time.is_some(), a.event.is_some()];
+    if given.iter().filter(|g| **g).count() != 1 {
+        return Err(err(
+            "align".into(),
+            format!(
+                "{{{}}}",
+                ["line", "time", "event"]
+                    .iter()
+                    .zip(given)
+                    .filter(|(_, g)| *g)
+                    .map(|(k, _)| *k)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            "expected exactly one of line (a 1-based data line), time (s) or event = \"power_on\"".into(),
+        ));
+    }
+    if let Some(l) = a.line {
+        if l < 1 {
+            return Err(err(
+                "align.line".into(),
+                l.to_string(),
+                "expected a 1-based data line".into(),
+            ));
+        }
+        return Ok(AlignRule::Line(l as usize - 1));
+    }
+    if let Some(t) = a.time {
+        return Ok(AlignRule::Time(finite(err, "align.time".into(), t, "a time in s")?));
+    }
+    match a.event.as_deref() {
+        Some("power_on") if joints > 0 => Ok(AlignRule::PowerOn),
+        Some("power_on") => Err(err(
+            "align.event".into(),
+            "\"power_on\"".into(),
+            "the arm powering on is seen in the joint angles, and the map has no joint".into(),
+        )),
+        Some(o) => Err(err(
+            "align.event".into(),
+            format!("\"{o}\""),
+            "expected \"power_on\" (the first line on which the joint angles are not all exactly 0)".into(),
+        )),
+        None => unreachable!("one key is given"),
+    }
+}
+
+/// One meaning with its unit, scale and offset, at `key`.
+fn meaning(
+    err: &Err,
+    key: &str,
+    value: i64,
+    name: &str,
+    unit: Option<&str>,
+    scale: Option<f64>,
+    offset: Option<f64>,
+) -> Result<CommandMode, ColumnMapError> {
+    let kind = CommandKind::from_name(name).ok_or_else(|| {
+        err(
+            format!("{key}.meaning"),
+            format!("\"{name}\""),
+            format!(
+                "expected one of {}",
+                CommandKind::ALL.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ")
+            ),
+        )
+    })?;
+    match kind.dimension() {
+        Some(dim) => {
+            let Some(u) = unit else {
+                return Err(err(
+                    format!("{key}.unit"),
+                    "(missing)".into(),
+                    format!(
+                        "expected one of {} (the units of a {} command)",
+                        dim.unit_list(),
+                        kind.name()
+                    ),
+                ));
+            };
+            let u = unit_of(
+                err,
+                format!("{key}.unit"),
+                u,
+                dim,
+                &format!("a {} command", kind.name()),
+            )?;
+            let s = match scale {
+                None => 1.0,
+                Some(s) => finite(err, format!("{key}.scale"), s, "the factor on the raw command")?,
+            };
+            if s == 0.0 {
+                return Err(err(
+                    format!("{key}.scale"),
+                    "0".into(),
+                    "expected a non-zero factor".into(),
+                ));
+            }
+            let o = match offset {
+                None => 0.0,
+                Some(o) => finite(err, format!("{key}.offset"), o, "added to the command, in its unit")?,
+            };
+            Ok(CommandMode {
+                value,
+                kind,
+                conversion: Conversion {
+                    unit: u.scale(),
+                    scale: s,
+                    offset: o,
+                },
+                unit: Some(u),
+            })
+        }
+        None => {
+            if let Some((k, v)) = [
+                ("unit", unit.map(|u| format!("\"{u}\""))),
+                ("scale", scale.map(|s| s.to_string())),
+                ("offset", offset.map(|o| o.to_string())),
+            ]
+            .into_iter()
+            .find_map(|(k, v)| v.map(|v| (k, v)))
+            {
+                return Err(err(
+                    format!("{key}.{k}"),
+                    v,
+                    format!(
+                        "a `{}` command takes no unit, scale or offset (it is {})",
+                        kind.name(),
+                        match kind {
+                            CommandKind::None => "not a value: nothing is commanded",
+                            _ => "kept as written",
+                        }
+                    ),
+                ));
+            }
+            Ok(CommandMode {
+                value,
+                kind,
+                conversion: Conversion::IDENTITY,
+                unit: None,
+            })
+        }
+    }
+}
+
+/// `[command]`.
+fn command_map(err: &Err, c: &CommandFile, has_mode: bool) -> Result<CommandMap, ColumnMapError> {
+    let fallback = meaning(
+        err,
+        "command",
+        0,
+        c.meaning.as_deref().unwrap_or("unknown"),
+        c.unit.as_deref(),
+        c.scale,
+        c.offset,
+    )?;
+    let mut modes: Vec<CommandMode> = Vec::with_capacity(c.modes.len());
+    for (i, m) in c.modes.iter().enumerate() {
+        let key = format!("command.mode[{i}]");
+        if modes.iter().any(|o| o.value == m.value) {
+            return Err(err(
+                format!("{key}.value"),
+                m.value.to_string(),
+                "this mode is already listed".into(),
+            ));
+        }
+        modes.push(meaning(
+            err,
+            &key,
+            m.value,
+            &m.meaning,
+            m.unit.as_deref(),
+            m.scale,
+            m.offset,
+        )?);
+    }
+    if has_mode && modes.is_empty() {
+        return Err(err(
+            "command.mode".into(),
+            "(missing)".into(),
+            "a command_mode column needs the [[command.mode]] values it may hold".into(),
+        ));
+    }
+    if !has_mode && !modes.is_empty() {
+        return Err(err(
+            "command.mode".into(),
+            format!("[{} mode(s)]", modes.len()),
+            "[[command.mode]] needs a command_mode column to select the mode line by line".into(),
+        ));
+    }
+    Ok(CommandMap { fallback, modes })
+}
