@@ -4,7 +4,7 @@
 use super::stats::{ChannelStats, run_stats};
 use super::{AnalysisOptions, RunAnalysis, analyze_run, run_model};
 use crate::params::Params;
-use crate::recording::{Experiment, ExperimentKind, ExperimentOverrides, list_runs, read_run, resolve};
+use crate::recording::{Experiment, ExperimentKind, ExperimentOverrides, list_runs_for, read_run_in, resolve};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -55,12 +55,12 @@ pub fn analyze_folder(
 ) -> anyhow::Result<FolderAnalysis> {
     let experiment = resolve(dir, overrides, default_params)?;
     let params = experiment.load_params(dir)?;
-    let paths = list_runs(dir)?;
+    let paths = list_runs_for(dir, &experiment.columns)?;
     let results: Vec<(PathBuf, Result<RunAnalysis, String>)> = paths
         .par_iter()
         .map(|p| {
             let r = (|| -> Result<RunAnalysis, String> {
-                let rec = read_run(p, &experiment.columns).map_err(|e| e.to_string())?;
+                let rec = read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
                 let (model, locks) =
                     run_model(&params, &experiment, &rec).map_err(|e| crate::recording::run_error(p, e))?;
                 analyze_run(&model, &locks, &experiment.thrusters, &rec, options)

@@ -200,6 +200,15 @@ pub enum AnalysisError {
         /// Filter window.
         window: usize,
     },
+    /// The run records no motor current: the calculated accelerations need
+    /// the joint torques k_τ × current.
+    #[error(
+        "{path}: the log records no motor current (the column map maps no current column), and the chapter-4 analysis calculates the accelerations from the joint torques k_τ × current; this run cannot be compared this way"
+    )]
+    NoCurrent {
+        /// File.
+        path: String,
+    },
     /// The run does not fit its experiment (a locked joint moves, or no
     /// thrust is recorded in a thruster experiment).
     #[error(transparent)]
@@ -241,7 +250,8 @@ pub fn analyze_run(
 pub type ExtraForces<'a> = &'a (dyn Fn(&Model, &Workspace, usize, &mut crate::model::GenForce) + Sync);
 
 /// Check that a run fits its model: the joints the recording has are the
-/// model's free ones plus the `n_locks` locked ones, and every thruster fired exists.
+/// model's free ones plus the `n_locks` locked ones, every thruster fired
+/// exists, and the run records the currents the joint torques come from.
 pub(crate) fn check_run(
     model: &Model,
     n_locks: usize,
@@ -260,6 +270,11 @@ pub(crate) fn check_run(
         if model.thruster(*id).is_none() {
             return Err(AnalysisError::NoSuchThruster { id: *id });
         }
+    }
+    if !rec.current_recorded {
+        return Err(AnalysisError::NoCurrent {
+            path: rec.source.display().to_string(),
+        });
     }
     Ok(())
 }
@@ -285,7 +300,7 @@ pub(crate) fn derivatives(rec: &Recording, st: &Stencil, free: &[usize], opt: &A
     if opt.mask_command_step {
         // q̈ jumps at the command line c: q̇ estimates at c−1..c+1 straddle it,
         // and q̈ estimates use q̇ two lines either side; θ̈ uses the gyro rate directly.
-        let c = crate::recording::COMMAND_LINE;
+        let c = rec.align;
         for v in qdd.iter_mut() {
             for x in v.iter_mut().take((c + 4).min(len)).skip(c.saturating_sub(3)) {
                 *x = f64::NAN;
@@ -481,7 +496,7 @@ pub fn analyze_run_with(
         qd_raw.iter().map(|v| filt(v)).collect()
     };
     Ok(RunAnalysis {
-        name: run_name(&rec.source),
+        name: rec.name.clone(),
         source: rec.source.display().to_string(),
         t,
         q: rec.q.clone(),
@@ -498,16 +513,9 @@ pub fn analyze_run_with(
     })
 }
 
-/// A run's display name: the file stem, or the folder name for `…/Data.txt`.
+/// A run's default display name: the file stem, or the folder name for
+/// `…/Data.txt` ([`crate::recording::default_run_name`]; a recording's own
+/// name is [`Recording::name`]).
 pub fn run_name(path: &std::path::Path) -> String {
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_default();
-    if stem.eq_ignore_ascii_case("data")
-        && let Some(p) = path.parent().and_then(|p| p.file_name())
-    {
-        return p.to_string_lossy().to_string();
-    }
-    stem
+    crate::recording::default_run_name(path)
 }

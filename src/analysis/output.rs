@@ -234,7 +234,7 @@ pub fn write_tables(
 ) -> anyhow::Result<()> {
     crate::io::create_dir_all(dir)?;
     for a in runs {
-        let p = dir.join(format!("{}.csv", a.name));
+        let p = dir.join(format!("{}.csv", crate::recording::file_safe_name(&a.name)));
         atomic_write(&p, &run_csv(a)?).with_context(|| format!("cannot write {}", p.display()))?;
     }
     let p = dir.join("summary.csv");

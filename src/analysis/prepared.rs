@@ -18,7 +18,7 @@
 //! so that a prepared run evaluated with the run's own model gives the same
 //! numbers (tests/sweep.rs checks it).
 
-use super::{AnalysisError, AnalysisOptions, Channel, FilterStage, run_name};
+use super::{AnalysisError, AnalysisOptions, Channel, FilterStage};
 use crate::math::Vec2;
 use crate::model::{MAX_BODIES, MAX_JOINTS, Model, Workspace};
 use crate::recording::Recording;
@@ -88,7 +88,7 @@ pub fn fit(observed: &[f64], calculated: &[f64]) -> Fit {
 /// One run with its parameter-independent analysis done.
 #[derive(Debug, Clone)]
 pub struct PreparedRun {
-    /// Run name (as [`super::run_name`]).
+    /// Run name (the recording's [`Recording::name`]).
     pub name: String,
     /// Source file.
     pub source: PathBuf,
@@ -165,7 +165,7 @@ impl PreparedRun {
             }
         }
         Ok(PreparedRun {
-            name: run_name(&rec.source),
+            name: rec.name.clone(),
             source: rec.source.clone(),
             t: rec.realigned_time(),
             free_joints: free.clone(),

@@ -63,9 +63,20 @@ impl RunsArgs {
     /// How many run files the folders hold (for the progress bar; unreadable folders count 0
     /// here and are reported when they are read).
     pub fn run_count(&self) -> usize {
+        // The --columns map decides which files are runs ([runs] pattern);
+        // a map that cannot be read is reported when the folders are read.
+        let map = self
+            .columns
+            .as_ref()
+            .and_then(|p| spacearm::recording::ColumnMap::load(p).ok())
+            .unwrap_or_else(spacearm::recording::ColumnMap::data_txt);
         self.dirs
             .iter()
-            .map(|d| spacearm::recording::list_runs(d).map(|v| v.len()).unwrap_or(0))
+            .map(|d| {
+                spacearm::recording::list_runs_for(d, &map)
+                    .map(|v| v.len())
+                    .unwrap_or(0)
+            })
             .sum()
     }
 

@@ -29,7 +29,7 @@ use super::select::{self, Fit, NoiseKey, Thresholds};
 use super::{Clip, MAX_DELAY, adc_step, detect_clip, parameter_names, signals, term_name};
 use crate::effects::Effect;
 use crate::model::Model;
-use crate::recording::{COMMAND_LINE, Recording};
+use crate::recording::Recording;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -505,7 +505,7 @@ pub fn identify(inp: &Inputs) -> Identification {
     // ---------------------------------------------------------------- adequacy
     let noise: Vec<SensorNoise> = sigs
         .iter()
-        .map(|s| SensorNoise::measure(s, 0..COMMAND_LINE.saturating_sub(best.delay)))
+        .map(|s| SensorNoise::measure(s, 0..s.align.saturating_sub(best.delay)))
         .collect();
     let bf = |r: usize, s: &RunSignals| rows::build(&runs[r].1, thrusters, s, &cands, &form);
     // (the numerical columns do not change a row's y, so the noise needs none)

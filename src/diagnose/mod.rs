@@ -40,7 +40,7 @@ pub mod select;
 
 use crate::effects::Effect;
 use crate::model::Model;
-use crate::recording::{COMMAND_LINE, Recording};
+use crate::recording::Recording;
 use crate::signal::{Differencing, Stencil};
 pub use checks::Check;
 pub use identify::{Ambiguous, Found, Hypothesis, Identification, Inputs, identify};
@@ -121,7 +121,8 @@ pub fn signals(model: &Model, rec: &Recording, delay: usize, clip: Option<Clip>)
         imputed,
         censor,
         v_cm: None,
-        name: crate::analysis::run_name(&rec.source),
+        name: rec.name.clone(),
+        align: rec.align,
         t,
         q,
         qd,
@@ -245,8 +246,6 @@ pub fn parameter_names(e: &Effect) -> Vec<String> {
     }
 }
 
-const _: () = assert!(COMMAND_LINE > 10);
-
 /// Options of a diagnosis.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct Options {
@@ -308,13 +307,13 @@ pub fn diagnose_folder(
     use rayon::prelude::*;
     let experiment = crate::recording::resolve(dir, overrides, default_params)?;
     let params = experiment.load_params(dir)?;
-    let paths = crate::recording::list_runs(dir)?;
+    let paths = crate::recording::list_runs_for(dir, &experiment.columns)?;
     type ReadRun = (std::path::PathBuf, Result<(Recording, Model), String>);
     let read: Vec<ReadRun> = paths
         .par_iter()
         .map(|p| {
             let r = (|| -> Result<(Recording, Model), String> {
-                let rec = crate::recording::read_run(p, &experiment.columns).map_err(|e| e.to_string())?;
+                let rec = crate::recording::read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
                 let (m, _) = crate::analysis::run_model(&params, &experiment, &rec)
                     .map_err(|e| format!("{}: {e}", p.display()))?;
                 Ok((rec, m))
@@ -444,7 +443,7 @@ pub fn diagnose_folder(
     let thrusting: Vec<String> = runs
         .iter()
         .filter(|(r, _)| r.thrust.iter().any(|f| f.is_finite() && *f != 0.0))
-        .map(|(r, _)| crate::analysis::run_name(&r.source))
+        .map(|(r, _)| r.name.clone())
         .collect();
     if experiment.thrusters.is_empty() && !thrusting.is_empty() {
         warnings.push(format!(
@@ -457,7 +456,7 @@ pub fn diagnose_folder(
         dir: dir.to_path_buf(),
         experiment,
         params,
-        runs: runs.iter().map(|(r, _)| crate::analysis::run_name(&r.source)).collect(),
+        runs: runs.iter().map(|(r, _)| r.name.clone()).collect(),
         failures,
         identification: id,
         located,

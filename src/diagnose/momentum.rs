@@ -805,7 +805,7 @@ impl BasePath {
             .map(|f| if f.is_finite() { *f } else { 0.0 })
             .collect();
         BasePath {
-            name: crate::analysis::run_name(&rec.source),
+            name: rec.name.clone(),
             t: rec.t.clone(),
             q: free_joints.iter().map(|&j| rec.q[j - 1].clone()).collect(),
             pose: [

@@ -21,7 +21,6 @@
 use super::candidates::{Candidate, Kind};
 use crate::math::{Vec2, perp, rotate};
 use crate::model::{BodyPoint, MAX_BODIES, Model, Workspace};
-use crate::recording::COMMAND_LINE;
 
 /// How the rows are built: the window of the weak form, and how the
 /// Coulomb friction's sign is read at low speed. The diagnosis builds the
@@ -138,6 +137,8 @@ pub struct RunRows {
 pub struct RunSignals {
     /// Run name.
     pub name: String,
+    /// 0-based index of the alignment line (the recording's `align`).
+    pub align: usize,
     /// Time from line 101 (s).
     pub t: Vec<f64>,
     /// Free-joint angles.
@@ -323,7 +324,7 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
     // falling; zero at both ends. For dp/dt = F: −∫φ'p dt = ∫φF dt, so the
     // momentum enters only as ramp averages (its noise cut by √RAMP) and
     // never differenced again.
-    let cmd = COMMAND_LINE;
+    let cmd = s.align;
     // φ is linear in time on each ramp, so φ' is constant there, and every
     // integral is taken with Simpson's rule on the (irregular) time stamps
     // over even numbers of intervals: the ramps and the flat part each span

@@ -5,7 +5,7 @@ use super::{
     IntegrateOptions, PdLaw, PdVariant, Prepared, TorqueLaw, Trajectory, fill_gaps, integrate_run, prepare, thesis_pd,
 };
 use crate::analysis::run_model;
-use crate::recording::{Experiment, ExperimentOverrides, list_runs, read_run, resolve};
+use crate::recording::{Experiment, ExperimentOverrides, list_runs_for, read_run_in, resolve};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -153,15 +153,23 @@ pub fn integrate_recording(
     rec: &crate::recording::Recording,
     s: &Settings,
 ) -> anyhow::Result<RunIntegration> {
+    // Measured torques are k_τ × the recorded current: a log without
+    // currents has none to integrate with.
+    anyhow::ensure!(
+        rec.current_recorded || !s.choices.contains(&Choice::Measured),
+        "{}: the log records no motor current (the column map maps no current column), so there are no measured torques (k_τ × current) to integrate with; leave `measured` out of --torque (e.g. --torque fitted)",
+        rec.source.display()
+    );
     // A span longer than the recording before the command would silently
     // be cut to it.
-    let c = crate::recording::COMMAND_LINE.min(rec.len().saturating_sub(1));
+    let c = rec.align.min(rec.len().saturating_sub(1));
     let before = rec.t[c] - rec.t[0];
     anyhow::ensure!(
         s.options.span <= before,
-        "{}: the span of {} s for the initial state (--span) is longer than the {before:.3} s this run records before line 101, where the maneuver is commanded; expected at most {before:.3} s (the default is 0.3 s)",
+        "{}: the span of {} s for the initial state (--span) is longer than the {before:.3} s this run records before its alignment line (line {}), where the maneuver starts; expected at most {before:.3} s (the default is 0.3 s)",
         rec.source.display(),
-        s.options.span
+        s.options.span,
+        c + 1
     );
     let p = prepare(model, thrusters, rec, &s.options)?;
     let tol = s.options.tolerances();
@@ -214,7 +222,7 @@ pub fn integrate_recording(
         });
     }
     Ok(RunIntegration {
-        name: crate::analysis::run_name(&rec.source),
+        name: rec.name.clone(),
         t: p.t.clone(),
         base_filled,
         filled,
@@ -241,12 +249,12 @@ pub fn integrate_folder(
 ) -> anyhow::Result<FolderIntegration> {
     let experiment = resolve(dir, overrides, default_params)?;
     let params = experiment.load_params(dir)?;
-    let paths = list_runs(dir)?;
+    let paths = list_runs_for(dir, &experiment.columns)?;
     let results: Vec<(PathBuf, Result<RunIntegration, String>)> = paths
         .par_iter()
         .map(|p| {
             let r = (|| -> Result<RunIntegration, String> {
-                let rec = read_run(p, &experiment.columns).map_err(|e| e.to_string())?;
+                let rec = read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
                 let (model, _) =
                     run_model(&params, &experiment, &rec).map_err(|e| crate::recording::run_error(p, e))?;
                 integrate_recording(&model, &experiment.thrusters, &rec, s).map_err(|e| format!("{e:#}"))

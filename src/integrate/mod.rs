@@ -22,7 +22,7 @@ pub mod output;
 
 use crate::math::{Vec2, rotate, unwrap_angles};
 use crate::model::{MAX_DOF, MAX_JOINTS, Model, Workspace};
-use crate::recording::{COMMAND_LINE, Recording};
+use crate::recording::Recording;
 use crate::sim::integrator::{IntegrationError, Stats, Tolerances, integrate_from};
 use serde::Serialize;
 
@@ -142,7 +142,10 @@ impl IntegrateOptions {
 /// What the integration needs from a recording, prepared once.
 #[derive(Debug, Clone)]
 pub struct Prepared {
-    /// Time from line 101 (s).
+    /// 0-based index of the alignment line (the recording's `align`), where
+    /// the integration starts.
+    pub align: usize,
+    /// Time from the alignment line (line 101 of `Data.txt`) (s).
     pub t: Vec<f64>,
     /// Free-joint angles, `q[k][i]` (rad).
     pub q: Vec<Vec<f64>>,
@@ -185,7 +188,9 @@ fn line_fit(t: &[f64], v: &[f64], a: f64, b: f64, at: f64) -> Option<(f64, f64)>
 #[derive(Debug, thiserror::Error)]
 pub enum IntegrateError {
     /// Too few samples before the maneuver.
-    #[error("{path}: fewer than 3 usable samples in the {span} s before line 101 for the initial state ({what})")]
+    #[error(
+        "{path}: fewer than 3 usable samples in the {span} s before t = 0 (the run's alignment line: line 101 of a Data.txt run) for the initial state ({what}){why}"
+    )]
     NoInitialState {
         /// File.
         path: String,
@@ -193,6 +198,8 @@ pub enum IntegrateError {
         span: f64,
         /// Which coordinate.
         what: String,
+        /// Why there are none, when it is known (starting with ": ").
+        why: String,
     },
     /// The integrator failed.
     #[error("{path}: {source}")]
@@ -215,6 +222,19 @@ pub fn prepare(
     let free = model.free_joints().to_vec();
     let n = free.len();
     let q: Vec<Vec<f64>> = free.iter().map(|&j| rec.q[j - 1].clone()).collect();
+    // A run aligned on the arm's power-on has no joint angle before it:
+    // the state before the maneuver (the vision CM needs the angles too)
+    // is not known.
+    if rec.align > 0
+        && let Some(k) = (0..n).find(|&k| q[k][..rec.align].iter().all(|v| v.is_nan()))
+    {
+        return Err(IntegrateError::NoInitialState {
+            path: rec.source.display().to_string(),
+            span: opt.span,
+            what: format!("angle of joint {}", free[k]),
+            why: ": the joint angles before the alignment line are not measurements (NaN: the run is aligned on the arm's power-on, before which the servos report no angle), so the state before the maneuver is not known and the equations of motion cannot be integrated from it".into(),
+        });
+    }
     let torque: Vec<Vec<f64>> = free
         .iter()
         .enumerate()
@@ -248,6 +268,7 @@ pub fn prepare(
         path: rec.source.display().to_string(),
         span: opt.span,
         what: what.into(),
+        why: String::new(),
     };
     let mut y0 = vec![0.0; 2 * (n + 3)];
     let d = n + 3;
@@ -279,6 +300,7 @@ pub fn prepare(
         })
         .collect();
     Ok(Prepared {
+        align: rec.align,
         t,
         q,
         torque,
@@ -334,7 +356,7 @@ pub fn integrate_run_with(
 ) -> Result<Trajectory, IntegrationError> {
     let n = p.q.len();
     let d = n + 3;
-    let first = COMMAND_LINE.min(p.t.len() - 1);
+    let first = p.align.min(p.t.len() - 1);
     let mut y = p.y0.clone();
     let mut ws = Workspace::new();
     let origin = model.base_origin();

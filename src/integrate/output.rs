@@ -302,7 +302,7 @@ pub fn summary_markdown(title: &str, f: &FolderIntegration) -> String {
 pub fn write_tables(dir: &Path, title: &str, f: &FolderIntegration) -> anyhow::Result<()> {
     crate::io::create_dir_all(dir)?;
     for r in &f.runs {
-        let p = dir.join(format!("{}.csv", r.name));
+        let p = dir.join(format!("{}.csv", crate::recording::file_safe_name(&r.name)));
         atomic_write(&p, &run_csv(r)?).with_context(|| format!("cannot write {}", p.display()))?;
     }
     atomic_write(&dir.join("summary.csv"), &summary_csv(f)?)?;

@@ -9,14 +9,14 @@
 //! a folder whose lock angles are bitwise equal share one model.
 
 use super::position::PositionRun;
+use crate::analysis::AnalysisOptions;
 use crate::analysis::folder::experiment_label;
 use crate::analysis::prepared::PreparedRun;
-use crate::analysis::{AnalysisOptions, run_name};
 use crate::integrate::IntegrateOptions;
 use crate::integrate::folder::Choice;
 use crate::model::{Assembly, Lock, Model, ModelError};
 use crate::params::Params;
-use crate::recording::{Experiment, ExperimentOverrides, Recording, list_runs, read_run, resolve};
+use crate::recording::{Experiment, ExperimentOverrides, Recording, list_runs_for, read_run_in, resolve};
 use anyhow::{Context, bail};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -156,8 +156,10 @@ pub fn load(
     for dir in dirs {
         let check = resolve(dir, overrides, default_params)
             .map_err(anyhow::Error::from)
-            .and_then(|e| e.load_params(dir).map(|_| ()))
-            .and_then(|_| list_runs(dir).map(|_| ()).map_err(anyhow::Error::from));
+            .and_then(|e| {
+                e.load_params(dir)?;
+                list_runs_for(dir, &e.columns).map(|_| ()).map_err(anyhow::Error::from)
+            });
         match check {
             Ok(()) => usable.push(dir.clone()),
             Err(e) if strict => return Err(e),
@@ -213,13 +215,13 @@ pub fn load(
             }
         };
         let nominal = &params[pidx].nominal;
-        let paths = list_runs(dir)?;
+        let paths = list_runs_for(dir, &experiment.columns)?;
         type Prepared = (Recording, Vec<(usize, f64, Option<String>)>, Model, PreparedRun);
         let read: Vec<(PathBuf, Result<Prepared, String>)> = paths
             .par_iter()
             .map(|p| {
                 let r = (|| -> Result<Prepared, String> {
-                    let rec = read_run(p, &experiment.columns).map_err(|e| e.to_string())?;
+                    let rec = read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
                     experiment
                         .check_run(&rec)
                         .map_err(|e| crate::recording::run_error(p, e))?;
@@ -255,7 +257,7 @@ pub fn load(
                     runs.push(Run {
                         folder: fidx,
                         group: g,
-                        label: format!("{short}/{}", run_name(&rec.source)),
+                        label: format!("{short}/{}", rec.name),
                         recording: rec,
                         accel: prepared,
                         position: None,
