@@ -454,7 +454,10 @@ impl<'a> Iterator for Fields<'a> {
 
 /// `x` with at most six significant digits, trailing zeros dropped.
 fn significant(x: f64) -> String {
-    let digits = (5 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let digits = (5 - (x.abs().log10().floor() as i32).clamp(-100, 100)).clamp(0, 12) as usize;
     let s = format!("{x:.digits$}");
     if s.contains('.') {
         s.trim_end_matches('0').trim_end_matches('.').to_string()
