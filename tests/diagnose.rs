@@ -445,6 +445,7 @@ fn output_error_refinement_returns_to_the_truth_on_noise_free_runs() {
             delta_chi2: f64::NAN,
             cv: (f64::NAN, f64::NAN),
             label: String::new(),
+            evidence: Default::default(),
         })
         .collect();
     let r = refine::refine(&runs, &params, &experiment, &found).expect("refinement");

@@ -23,6 +23,7 @@ fn sim(
         params: abv(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),
         effects: effects.to_vec(),
+        extras: Vec::new(),
         seed,
         noise_free,
         tol: Default::default(),

@@ -16,7 +16,7 @@
 mod support;
 
 use rayon::prelude::*;
-use spacearm::diagnose::{Identification, identify, select::Thresholds};
+use spacearm::diagnose::{Identification, Inputs, identify, select::Thresholds};
 use spacearm::effects::Effect;
 use spacearm::recording::{ColumnMap, Experiment, ExperimentKind, Recording};
 use spacearm::sim::scenario::Scenario;
@@ -84,7 +84,12 @@ fn identify_case(c: &Case, scenario: &Scenario) -> Identification {
             (r.recording, m)
         })
         .collect();
-    identify(&pairs, &params, &exp.thrusters, &Thresholds::default())
+    identify(&Inputs {
+        runs: &pairs,
+        params: &params,
+        experiment: &exp,
+        thresholds: &Thresholds::default(),
+    })
 }
 
 fn judge(c: &Case, id: &Identification) -> Outcome {
