@@ -166,7 +166,7 @@ pub fn integrate_recording(
     let before = rec.t[c] - rec.t[0];
     anyhow::ensure!(
         s.options.span <= before,
-        "{}: the span of {} s for the initial state (--span) is longer than the {before:.3} s this run records before its alignment line (line {}), where the maneuver starts; expected at most {before:.3} s (the default is 0.3 s)",
+        "{}: the span of {} s for the initial state (--span) is longer than the {before:.3} s this run records before line {}, its alignment line, where the maneuver starts; expected at most {before:.3} s (the default is 0.3 s)",
         rec.source.display(),
         s.options.span,
         c + 1
