@@ -222,12 +222,13 @@ mod tests {
         );
         assert!(is_dir(Path::new("bundled:/data")));
         assert!(is_dir(Path::new("bundled:/data/2dof")));
-        assert!(!is_dir(Path::new("bundled:/data/clean")));
+        // data/clean is built in too (the reconciliation reads it).
+        assert!(is_dir(Path::new("bundled:/data/clean/2dof")));
         assert!(is_file(Path::new("bundled:/data/2dof/run01.txt")));
         let e = entries(Path::new("bundled:/data")).unwrap();
         let names: Vec<&str> = e.iter().map(|(n, _)| n.as_str()).collect();
-        assert_eq!(names, ["1dof", "2dof", "thruster"]);
-        let err = read(Path::new("bundled:/data/clean/2dof/run01.txt")).unwrap_err();
+        assert_eq!(names, ["1dof", "2dof", "clean", "thruster"]);
+        let err = read(Path::new("bundled:/data/spot/ExpLog")).unwrap_err();
         assert_eq!(err.kind(), std::io::ErrorKind::NotFound);
         assert!(err.to_string().contains("bundled:/data/2dof"), "{err}");
     }

@@ -123,13 +123,11 @@ fn built_in_folders_can_be_named_and_are_read_only() {
         .failure();
     let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
     assert!(err.contains("cannot be written"), "{err}");
+    // data/spot is not built in (data/clean is, for the reconciliation).
     let out = spacearm_in(w.path())
-        .args(["analyze", "bundled:/data/clean/2dof", "--out", "a2"])
+        .args(["analyze", "bundled:/data/spot", "--out", "a2"])
         .assert()
         .failure();
     let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
-    assert!(
-        err.contains("bundled:/data/clean/2dof: no such folder of runs"),
-        "{err}"
-    );
+    assert!(err.contains("bundled:/data/spot: no such folder of runs"), "{err}");
 }
