@@ -47,7 +47,7 @@ pub enum RecordingError {
         hint: String,
     },
     /// A value beyond the plausible range of its quantity
-    /// ([`limits`](super::limits)).
+    /// ([`limits`](crate::recording::limits)).
     #[error("{path}, line {line}, field {field} ({quantity}): {detail}")]
     OutOfRange {
         /// The file.

@@ -138,7 +138,7 @@ pub(super) struct RawRun {
 /// recording and in messages. Never panics, whatever the bytes. Bytes that
 /// are not UTF-8 are replaced by U+FFFD (and so are never numbers). The
 /// lines are then made a time base and aligned as the map's `[time]` and
-/// `[align]` say ([`timebase`]).
+/// `[align]` say (the reader's `timebase` module).
 pub fn parse_run(bytes: &[u8], path: &Path, map: &ColumnMap) -> Result<Recording, RecordingError> {
     let raw = parse_lines(bytes, path, map)?;
     timebase::finish(raw, path, map)
