@@ -222,6 +222,7 @@ mod tests {
         );
         assert!(is_dir(Path::new("bundled:/data")));
         assert!(is_dir(Path::new("bundled:/data/2dof")));
+        // data/clean is built in too (the reconciliation reads it).
         assert!(is_dir(Path::new("bundled:/data/clean/2dof")));
         assert!(is_file(Path::new("bundled:/data/2dof/run01.txt")));
         let e = entries(Path::new("bundled:/data")).unwrap();

@@ -538,7 +538,7 @@ pub fn segment_sse(params: &Params, effects: &[Effect], experiment: &Experiment,
     let n = p.q.len();
     let d = n + 3;
     let len = p.t.len();
-    let first = crate::recording::COMMAND_LINE.min(len.saturating_sub(1)) + 5;
+    let first = p.align.min(len.saturating_sub(1)) + 5;
     let slopes: Vec<Vec<f64>> = p.q.iter().map(|q| super::rows::local_slope(&p.t, q, 3)).collect();
     let (bx, _) = crate::integrate::fill_gaps(&p.base[0]);
     let (by, _) = crate::integrate::fill_gaps(&p.base[1]);
