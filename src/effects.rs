@@ -105,6 +105,29 @@ pub enum Effect {
         /// Dimensionless, > 0.
         k: f64,
     },
+    /// The true position of a joint on the link before it (joint 1: the
+    /// shoulder on the base), in that link's frame; the parameters hold the
+    /// nominal one. (An entry spacearm adds to the conventions' vocabulary,
+    /// in its style: another lab's arm is mounted where its drawings say,
+    /// or not.)
+    JointPosition {
+        /// Joint, 1..N.
+        joint: usize,
+        /// m, in the frame of link `joint` − 1.
+        x: f64,
+        /// m.
+        y: f64,
+    },
+    /// Friction between the base and the table: a force −c v_cm on the CM
+    /// and a torque −c_rot θ̇ about it, as when the air bearings do not
+    /// float the base freely (they are switching on, or a pad touches).
+    /// (Added by spacearm to the vocabulary, in its style.)
+    BaseFriction {
+        /// N s/m, ≥ 0.
+        c: f64,
+        /// N m s/rad, ≥ 0.
+        c_rot: f64,
+    },
 }
 
 /// Errors in an effects file.
@@ -236,6 +259,8 @@ impl Effect {
             Effect::MassError { .. } => "mass_error",
             Effect::JointOffset { .. } => "joint_offset",
             Effect::ThrustScale { .. } => "thrust_scale",
+            Effect::JointPosition { .. } => "joint_position",
+            Effect::BaseFriction { .. } => "base_friction",
         }
     }
 
@@ -307,6 +332,12 @@ impl Effect {
                 Err(format!("`angle` = {angle}: expected a finite angle in (−π, π) rad"))
             }),
             Effect::ThrustScale { k } => positive("k", k),
+            Effect::JointPosition { joint, x, y } => joint_ok(joint).and(if x.is_finite() && y.is_finite() && x.hypot(y) < 10.0 {
+                Ok(())
+            } else {
+                Err(format!("(x, y) = ({x}, {y}): expected a finite position within 10 m"))
+            }),
+            Effect::BaseFriction { c, c_rot } => finite_nonneg("c", c).and(finite_nonneg("c_rot", c_rot)),
         }
     }
 }

@@ -27,7 +27,6 @@ fn sim(
         seed,
         noise_free,
         tol: Default::default(),
-        extras: Vec::new(),
     };
     simulate(&cfg, runs).unwrap().into_iter().map(|r| r.recording).collect()
 }

@@ -41,6 +41,9 @@ pub struct Augmented {
     pub joint_offset: Vec<(usize, f64)>,
     /// Delivered / recorded thrust (`thrust_scale`; 1 nominal).
     pub thrust_scale: f64,
+    /// Base friction on the table (`base_friction`): (c N s/m on the CM
+    /// velocity, c_rot N m s/rad on θ̇).
+    pub base_friction: (f64, f64),
 }
 
 impl Augmented {
@@ -58,6 +61,7 @@ impl Augmented {
             tilt: Vec2::zeros(),
             joint_offset: vec![],
             thrust_scale: 1.0,
+            base_friction: (0.0, 0.0),
         };
         for e in effects {
             match *e {
@@ -79,6 +83,11 @@ impl Augmented {
                 Effect::MassError { link, mass } => p.file.links[link].mass = mass,
                 Effect::JointOffset { joint, angle } => a.joint_offset.push((joint, angle)),
                 Effect::ThrustScale { k } => a.thrust_scale = k,
+                Effect::JointPosition { joint, x, y } => p.file.links[joint - 1].next = [x, y],
+                Effect::BaseFriction { c, c_rot } => {
+                    a.base_friction.0 += c;
+                    a.base_friction.1 += c_rot;
+                }
             }
         }
         a.params = p;
@@ -186,6 +195,7 @@ impl Augmented {
                 g.v[0] += f.x;
                 g.v[1] += f.y;
             }
+            self.add_base_friction(rotate(-th, Vec2::new(y[d], y[d + 1])), y[d + 2], g);
         };
         let law = TorqueLaw::Measured { scale: 1.0 };
         crate::integrate::integrate_span_with(
@@ -221,6 +231,7 @@ impl Augmented {
                 g.v[0] += f.x;
                 g.v[1] += f.y;
             }
+            self.add_base_friction(rotate(-th, Vec2::new(y[d], y[d + 1])), y[d + 2], g);
         };
         let law = TorqueLaw::Measured { scale: 1.0 };
         integrate_run_with(model, p, &law, tol, if self.has_forces() { Some(&extra) } else { None })
@@ -228,7 +239,22 @@ impl Augmented {
 
     /// Whether any force-like effect is present.
     pub fn has_forces(&self) -> bool {
-        !self.viscous.is_empty() || !self.coulomb.is_empty() || self.drag > 0.0 || self.tilt != Vec2::zeros()
+        !self.viscous.is_empty()
+            || !self.coulomb.is_empty()
+            || self.drag > 0.0
+            || self.tilt != Vec2::zeros()
+            || self.base_friction != (0.0, 0.0)
+    }
+
+    /// The base's friction on the table, as generalized forces: −c v_cm on
+    /// the CM (`v_cm` in the base frame, as the generalized forces are) and
+    /// −c_rot θ̇ about it.
+    pub fn add_base_friction(&self, v_cm: Vec2, theta_dot: f64, g: &mut GenForce) {
+        if self.base_friction != (0.0, 0.0) {
+            g.v[0] -= self.base_friction.0 * v_cm.x;
+            g.v[1] -= self.base_friction.0 * v_cm.y;
+            g.v[2] -= self.base_friction.1 * theta_dot;
+        }
     }
 }
 
@@ -372,6 +398,7 @@ pub fn compare_run(
                 ws.add_point_force(m, p, -aug.drag * v, g);
             }
         }
+        aug.add_base_friction(rotate(-theta[i], v_cm), om[0], g);
     };
     let mut augmented = analyze_run_with(
         &model1,

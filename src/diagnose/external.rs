@@ -94,6 +94,7 @@ fn run_normals(model: &Model, thrusters: &[u32], p: &BasePath, c: f64) -> Option
         tilt: Vec2::zeros(),
         thrusters: thrusters.to_vec(),
         thrust_scale: 0.0,
+        base_friction: (0.0, 0.0),
     };
     let zero = (0.0, 0.0, Vec2::zeros(), Vec2::zeros());
     let t = &p.t;

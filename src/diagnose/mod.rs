@@ -214,7 +214,8 @@ pub fn term_index(e: &Effect) -> Option<usize> {
         Effect::JointViscous { joint, .. }
         | Effect::JointCoulomb { joint, .. }
         | Effect::TorqueConstant { joint, .. }
-        | Effect::JointOffset { joint, .. } => Some(joint),
+        | Effect::JointOffset { joint, .. }
+        | Effect::JointPosition { joint, .. } => Some(joint),
         Effect::InertiaError { link, .. } | Effect::MassError { link, .. } => Some(link),
         _ => None,
     }
@@ -245,6 +246,8 @@ pub fn parameter_names(e: &Effect) -> Vec<String> {
         Effect::MassError { .. } => vec!["mass".into()],
         Effect::JointOffset { .. } => vec!["angle".into()],
         Effect::ThrustScale { .. } => vec!["k".into()],
+        Effect::JointPosition { .. } => vec!["x".into(), "y".into()],
+        Effect::BaseFriction { .. } => vec!["c".into(), "c_rot".into()],
     }
 }
 

@@ -39,6 +39,9 @@ pub struct ExternalModel {
     pub thrusters: Vec<u32>,
     /// Delivered over commanded thrust.
     pub thrust_scale: f64,
+    /// Base friction on the table: (c N s/m, c_rot N m s/rad), a force
+    /// −c v_cm and a torque −c_rot θ̇.
+    pub base_friction: (f64, f64),
 }
 
 impl ExternalModel {
@@ -50,6 +53,7 @@ impl ExternalModel {
             tilt: Vec2::zeros(),
             thrusters: self.thrusters.clone(),
             thrust_scale: 0.0,
+            base_friction: self.base_friction,
         }
     }
 }
@@ -61,6 +65,7 @@ impl Default for ExternalModel {
             tilt: Vec2::zeros(),
             thrusters: Vec::new(),
             thrust_scale: 1.0,
+            base_friction: (0.0, 0.0),
         }
     }
 }
@@ -388,6 +393,12 @@ pub(crate) fn propagate(
             }
             f_ext += rotate(thr_rot, Vec2::new(g.v[0], g.v[1]));
             n_ext += g.v[2];
+        }
+        if ext.base_friction != (0.0, 0.0) && dt > 0.0 {
+            // The CM's own velocity and the base's rate at the start of the
+            // step: linear in the state, as the propagation must be.
+            f_ext -= ext.base_friction.0 * v;
+            n_ext -= ext.base_friction.1 * (l + dpath / dt) / a_th;
         }
         let dth = (l * dt + dpath) / a_th;
         th += dth;
@@ -814,7 +825,20 @@ impl BasePath {
                 rec.base_y.clone(),
                 crate::math::unwrap_angles(&rec.theta),
             ],
-            free: thrust.iter().map(|f| thrusters || *f == 0.0).collect(),
+            // A commanded base wrench (SPOT's thrusters) is an input the
+            // propagation does not know: those lines are not free-floating.
+            free: thrust
+                .iter()
+                .enumerate()
+                .map(|(i, f)| {
+                    (thrusters || *f == 0.0)
+                        && rec.wrench.as_ref().is_none_or(|w| {
+                            [&w.fx, &w.fy, &w.tz]
+                                .iter()
+                                .all(|c| c.get(i).is_none_or(|x| *x == 0.0 || !x.is_finite()))
+                        })
+                })
+                .collect(),
             thrust: if thrusters { thrust } else { vec![0.0; rec.len()] },
         }
     }
@@ -936,6 +960,11 @@ pub fn audit_with_effects(
             Effect::MassError { link, mass } => p.file.links[link].mass = mass,
             Effect::JointOffset { joint, angle } => offsets.push((joint, angle)),
             Effect::EncoderDelay { samples } => delay = samples as usize,
+            Effect::JointPosition { joint, x, y } => p.file.links[joint - 1].next = [x, y],
+            Effect::BaseFriction { c, c_rot } => {
+                ext.base_friction.0 += c;
+                ext.base_friction.1 += c_rot;
+            }
             _ => {}
         }
     }
@@ -992,5 +1021,7 @@ pub fn moves_audit(e: &crate::effects::Effect) -> bool {
             | Effect::MassError { .. }
             | Effect::JointOffset { .. }
             | Effect::EncoderDelay { .. }
+            | Effect::JointPosition { .. }
+            | Effect::BaseFriction { .. }
     )
 }

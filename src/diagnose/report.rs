@@ -43,11 +43,15 @@ pub fn channels_of(e: &Effect, free: &[usize]) -> Vec<String> {
         // accelerations) and the CM's response to external forces; an
         // encoder zero error puts the model at the wrong configuration; a
         // thrust scale changes the base wrench.
-        Effect::MassError { .. } | Effect::JointOffset { .. } | Effect::ThrustScale { .. } => {
+        Effect::MassError { .. }
+        | Effect::JointOffset { .. }
+        | Effect::ThrustScale { .. }
+        | Effect::JointPosition { .. } => {
             let mut j = vec!["cm_x".to_string(), "cm_y".into(), "theta_dd".into()];
             j.extend(joints.clone());
             j
         }
+        Effect::BaseFriction { .. } => vec!["cm_x".into(), "cm_y".into(), "theta_dd".into()],
     };
     v.dedup();
     v
@@ -143,6 +147,23 @@ pub fn sentence(f: &Found, d: &Diagnosis) -> String {
         Effect::ThrustScale { k } => format!(
             "The thrusters deliver {} times the commanded force{sig}; the log keeps the commanded value.",
             pm(f, "k", k, 3)
+        ),
+        Effect::JointPosition { joint, x, y } => {
+            let n = p.links[joint - 1].next;
+            format!(
+                "Joint {joint} sits at (x, y) = ({}, {}) m in link {}, {:.1} mm from the nominal ({}, {}){sig}: the arm swings the base about another point.",
+                pm(f, "x", x, 4),
+                pm(f, "y", y, 4),
+                joint - 1,
+                1e3 * (x - n[0]).hypot(y - n[1]),
+                n[0],
+                n[1]
+            )
+        }
+        Effect::BaseFriction { c, c_rot } => format!(
+            "The base rubs on the table: a force −c v_cm with c = {} N s/m and a torque −c_rot θ̇ with c_rot = {} N m s/rad{sig}; an external force, so neither momentum is conserved.",
+            pm(f, "c", c, 3),
+            pm(f, "c_rot", c_rot, 4)
         ),
     }
 }

@@ -93,6 +93,7 @@ fn true_params(cfg: &SimConfig) -> anyhow::Result<Params> {
         match *e {
             Effect::InertiaError { link, inertia } => truep.file.links[link].inertia = inertia,
             Effect::MassError { link, mass } => truep.file.links[link].mass = mass,
+            Effect::JointPosition { joint, x, y } => truep.file.links[joint - 1].next = [x, y],
             _ => {}
         }
     }
@@ -206,6 +207,7 @@ pub fn build_plant(cfg: &SimConfig, m: &Maneuver, locks: &[(usize, f64, Option<S
         puck_drag: 0.0,
         tilt: Vec2::zeros(),
         thrust_scale: 1.0,
+        base_friction: (0.0, 0.0),
         extras,
     };
     plant.apply_effects(&cfg.effects);

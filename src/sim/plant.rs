@@ -111,6 +111,8 @@ pub struct Plant {
     pub tilt: Vec2,
     /// Delivered / commanded thruster force (`thrust_scale`; 1 nominal).
     pub thrust_scale: f64,
+    /// Base friction (`base_friction`): −c v_cm (N s/m) and −c_rot θ̇ (N m s/rad).
+    pub base_friction: (f64, f64),
     /// Forces outside the vocabulary (`[[extra]]`), resolved onto the chain.
     pub extras: Vec<ExtraForce>,
 }
@@ -180,6 +182,13 @@ impl Plant {
                 ws.add_point_force(&self.model, p, -self.puck_drag * v, &mut g);
             }
         }
+        if self.base_friction != (0.0, 0.0) {
+            // Friction of the base on the table: on the CM and about it.
+            let f0 = -self.base_friction.0 * v_cm0;
+            g.v[0] += f0.x;
+            g.v[1] += f0.y;
+            g.v[2] -= self.base_friction.1 * y[d + 2];
+        }
         if self.tilt != Vec2::zeros() {
             // Uniform gravity acts at the system CM: translation only.
             let f0 = rotate(-theta, self.tilt) * self.model.total_mass();
@@ -244,7 +253,12 @@ impl Plant {
                     }
                 }
                 Effect::ThrustScale { k } => self.thrust_scale = k,
-                Effect::CurrentClip { .. }
+                Effect::BaseFriction { c, c_rot } => {
+                    self.base_friction.0 += c;
+                    self.base_friction.1 += c_rot;
+                }
+                Effect::JointPosition { .. }
+                | Effect::CurrentClip { .. }
                 | Effect::ImuOffset { .. }
                 | Effect::GyroBias { .. }
                 | Effect::EncoderDelay { .. }

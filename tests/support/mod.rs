@@ -74,7 +74,8 @@ pub fn same_effect_kind(a: &Effect, b: &Effect) -> bool {
         | (TorqueConstant { joint: x, .. }, TorqueConstant { joint: y, .. }) => x == y,
         (InertiaError { link: x, .. }, InertiaError { link: y, .. })
         | (MassError { link: x, .. }, MassError { link: y, .. }) => x == y,
-        (JointOffset { joint: x, .. }, JointOffset { joint: y, .. }) => x == y,
+        (JointOffset { joint: x, .. }, JointOffset { joint: y, .. })
+        | (JointPosition { joint: x, .. }, JointPosition { joint: y, .. }) => x == y,
         _ => a.id() == b.id(),
     }
 }
@@ -96,6 +97,8 @@ pub fn effect_values(e: &Effect) -> Vec<f64> {
         MassError { mass, .. } => vec![mass],
         JointOffset { angle, .. } => vec![angle],
         ThrustScale { k } => vec![k],
+        JointPosition { x, y, .. } => vec![x, y],
+        BaseFriction { c, c_rot } => vec![c, c_rot],
     }
 }
 
@@ -116,6 +119,10 @@ pub fn effect_sizes(e: &Effect, p: &Params) -> Vec<f64> {
             vec![d, d]
         }
         TableTilt { gx, gy } => vec![gx.hypot(gy); 2],
+        JointPosition { joint, x, y } => {
+            let n = p.file.links[joint - 1].next;
+            vec![(x - n[0]).hypot(y - n[1]); 2]
+        }
         _ => effect_values(e).iter().map(|v| v.abs()).collect(),
     }
 }
