@@ -4,7 +4,9 @@ use super::runs_args::{FigureArgs, FolderFailures, RunsArgs, dest_names};
 use super::{progress, resolve_default};
 use anyhow::Context;
 use clap::Args;
-use spacearm::diagnose::{Diagnosis, Options, diagnose_folder, report};
+use spacearm::diagnose::torque_free::{CheckOn, TorqueFree};
+use spacearm::diagnose::torque_free_report as tfr;
+use spacearm::diagnose::{Diagnosis, Options, Outcome, diagnose_any, report};
 use spacearm::io::atomic_write;
 use spacearm::plot::{self, Format};
 use spacearm::report::{Block, Page};
@@ -32,6 +34,12 @@ pub struct DiagnoseArgs {
     /// 10 % better. Slower: seconds per folder.
     #[arg(long)]
     pub output_error: bool,
+    /// Check on other days: evaluate the effects found in each DIR,
+    /// unchanged, on the runs of this folder (the momentum audit with the
+    /// nominal model and with the effects, and the quiet-line residual
+    /// before and after, per run). Read with the same --params/--columns.
+    #[arg(long, value_name = "DIR")]
+    pub check_on: Option<PathBuf>,
     /// Figures.
     #[command(flatten)]
     pub figures: FigureArgs,
@@ -78,9 +86,117 @@ pub fn write_outputs(
     Ok((json, figs))
 }
 
+/// The HTML page of a torque-free diagnosis.
+pub fn torque_free_page(d: &TorqueFree, check: Option<&CheckOn>, figures: &[plot::chapter4::Numbered]) -> Page {
+    let mut blocks = vec![Block::List(tfr::findings(d))];
+    for f in figures {
+        blocks.push(Block::Figure {
+            src: format!("{}.png", f.figure.stem),
+            caption: f.caption.clone(),
+            links: vec![("SVG".into(), format!("{}.svg", f.figure.stem))],
+        });
+    }
+    blocks.push(Block::Pre(tfr::markdown(d, check)));
+    Page {
+        title: format!("spacearm diagnose: {}", d.dir.display()),
+        lead: format!(
+            "{} runs; no motor current is recorded, so the diagnosis is the momentum audit's; the nominal model is {}.",
+            d.runs.len(),
+            d.params.source.display()
+        ),
+        sections: vec![spacearm::report::Section {
+            id: "findings".into(),
+            heading: "Findings".into(),
+            blocks,
+        }],
+    }
+}
+
+/// The audit figures of a torque-free diagnosis and of a check.
+pub fn torque_free_figures(d: &TorqueFree, check: Option<&CheckOn>) -> Vec<plot::chapter4::Numbered> {
+    let best = d.best_supported();
+    let label = tfr::effects_label(&best, !d.selection.found.is_empty());
+    let mut v: Vec<plot::chapter4::Numbered> = plot::audit::figure(
+        "momentum_audit",
+        "Momentum audit: recorded against predicted base rotation",
+        &tfr::audit_points(&d.nominal, &d.after),
+        &label,
+    )
+    .into_iter()
+    .collect();
+    if let Some(c) = check {
+        v.extend(check_figure(c, &label));
+    }
+    v
+}
+
+fn check_figure(c: &CheckOn, label: &str) -> Option<plot::chapter4::Numbered> {
+    plot::audit::figure(
+        "check_momentum_audit",
+        &format!("Check on {}: recorded against predicted base rotation", c.dir.display()),
+        &tfr::check_points(c),
+        label,
+    )
+}
+
+/// Write a torque-free diagnosis's files into `dest`.
+pub fn write_torque_free(
+    d: &TorqueFree,
+    check: Option<&CheckOn>,
+    dest: &Path,
+    formats: &[Format],
+    figures: bool,
+) -> anyhow::Result<serde_json::Value> {
+    spacearm::io::create_dir_all(dest)?;
+    let json = tfr::json(d, check);
+    atomic_write(
+        &dest.join("diagnosis.json"),
+        (serde_json::to_string_pretty(&json)? + "\n").as_bytes(),
+    )?;
+    atomic_write(&dest.join("report.md"), tfr::markdown(d, check).as_bytes())?;
+    let figs = if figures { torque_free_figures(d, check) } else { vec![] };
+    for f in &figs {
+        plot::render(&f.figure, dest, formats)?;
+    }
+    atomic_write(
+        &dest.join("report.html"),
+        spacearm::report::render(&torque_free_page(d, check, &figs)).as_bytes(),
+    )?;
+    Ok(json)
+}
+
+/// The check on another folder of the effects of a diagnosis.
+fn check_other(
+    dir: &Path,
+    overrides: &spacearm::recording::ExperimentOverrides,
+    default_params: &Path,
+    strict: bool,
+    effects: &[spacearm::effects::Effect],
+) -> anyhow::Result<CheckOn> {
+    let f = spacearm::diagnose::read_folder(dir, overrides, default_params, strict)
+        .with_context(|| format!("--check-on {}", dir.display()))?;
+    Ok(spacearm::diagnose::torque_free::check_on(
+        dir,
+        &f.experiment,
+        &f.params,
+        &f.runs,
+        &f.failures,
+        effects,
+    ))
+}
+
 /// Run it.
 pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
     let overrides = a.runs.overrides()?;
+    if let Some(b) = &a.check_on {
+        anyhow::ensure!(
+            b.is_dir(),
+            "--check-on {}: {}; it names a folder of runs to check the effects on",
+            b.display(),
+            if b.exists() { "not a folder" } else { "no such folder" }
+        );
+        spacearm::io::register_input(b);
+    }
     super::runs_args::check_out_dirs(&a.out, &a.runs.dirs)?;
     if let Some(p) = &a.json {
         spacearm::io::check_user_json(p)?;
@@ -91,7 +207,7 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
     let mut jsons = Vec::new();
     let mut failed = FolderFailures::default();
     for (dir, name) in a.runs.dirs.iter().zip(dest_names(&a.runs.dirs)) {
-        let d = match diagnose_folder(
+        let o = match diagnose_any(
             dir,
             &overrides,
             &default_params,
@@ -108,24 +224,75 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
                 continue;
             }
         };
-        super::runs_args::report_experiment(dir, &d.experiment, a.runs.quiet, &pb);
-        for w in &d.warnings {
-            pb.suspend(|| eprintln!("warning: {}: {w}", d.dir.display()));
-        }
-        super::runs_args::report_skipped(&d.failures, &pb);
+        super::runs_args::report_experiment(dir, o.experiment(), a.runs.quiet, &pb);
+        super::runs_args::report_skipped(o.failures(), &pb);
+        let check = match &a.check_on {
+            Some(b) => {
+                let effects = match &o {
+                    Outcome::Full(d) => d.identification.found.iter().map(|f| f.effect).collect(),
+                    Outcome::TorqueFree(d) => d.best_supported(),
+                };
+                Some(check_other(b, &overrides, &default_params, a.runs.strict, &effects)?)
+            }
+            None => None,
+        };
         let dest = a.out.join(name);
         let mut json = serde_json::Value::Null;
-        spacearm::io::build_dir_atomically(&dest, spacearm::io::Contents::Output, |tmp| {
-            json = write_outputs(&d, tmp, &a.figures.format, !a.figures.no_figures)?.0;
-            Ok(())
-        })
-        .with_context(|| format!("cannot write the diagnosis to {}", dest.display()))?;
+        let mut lines: Vec<String> = match &o {
+            Outcome::Full(d) => {
+                for w in &d.warnings {
+                    pb.suspend(|| eprintln!("warning: {}: {w}", d.dir.display()));
+                }
+                spacearm::io::build_dir_atomically(&dest, spacearm::io::Contents::Output, |tmp| {
+                    let (mut j, _) = write_outputs(d, tmp, &a.figures.format, !a.figures.no_figures)?;
+                    if let Some(c) = &check {
+                        j.as_object_mut()
+                            .expect("object")
+                            .insert("check".into(), tfr::check_json(c));
+                        atomic_write(
+                            &tmp.join("diagnosis.json"),
+                            (serde_json::to_string_pretty(&j)? + "\n").as_bytes(),
+                        )?;
+                        let md = report::markdown(d) + "\n" + &tfr::check_markdown(c);
+                        atomic_write(&tmp.join("report.md"), md.as_bytes())?;
+                        let label = tfr::effects_label(&c.effects, true);
+                        if !a.figures.no_figures
+                            && let Some(f) = check_figure(c, &label)
+                        {
+                            plot::render(&f.figure, tmp, &a.figures.format)?;
+                        }
+                    }
+                    json = j;
+                    Ok(())
+                })
+                .with_context(|| format!("cannot write the diagnosis to {}", dest.display()))?;
+                report::findings(d)
+            }
+            Outcome::TorqueFree(d) => {
+                spacearm::io::build_dir_atomically(&dest, spacearm::io::Contents::Output, |tmp| {
+                    json = write_torque_free(d, check.as_ref(), tmp, &a.figures.format, !a.figures.no_figures)?;
+                    Ok(())
+                })
+                .with_context(|| format!("cannot write the diagnosis to {}", dest.display()))?;
+                tfr::findings(d)
+            }
+        };
+        if let Some(c) = &check {
+            lines.push(format!(
+                "Check on {}: recorded/predicted rotation {} nominal, {} with the effects; the quiet-line residual fell on {} of {} audited runs.",
+                c.dir.display(),
+                fmt_pm(c.ratio),
+                fmt_pm(c.ratio_after),
+                c.improved,
+                c.audited
+            ));
+        }
         pb.suspend(|| {
             if a.runs.quiet {
                 return;
             }
-            println!("{} ({} runs) → {}", d.dir.display(), d.runs.len(), dest.display());
-            for line in report::findings(&d) {
+            println!("{} ({} runs) → {}", o.dir().display(), o.run_count(), dest.display());
+            for line in &lines {
                 println!("  {line}");
             }
         });
@@ -141,4 +308,12 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
         spacearm::io::write_user_json(path, &v)?;
     }
     failed.finish(a.runs.dirs.len(), "diagnosed")
+}
+
+fn fmt_pm(v: (f64, f64)) -> String {
+    if v.0.is_finite() && v.1.is_finite() {
+        format!("{:.3} ± {:.3}", v.0, v.1)
+    } else {
+        "—".into()
+    }
 }

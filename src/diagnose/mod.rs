@@ -22,6 +22,7 @@
 //!    integrating the augmented model against the recorded positions,
 //!    adopted only if it predicts held-out runs clearly better.
 
+pub mod audit_fit;
 pub mod augment;
 pub mod candidates;
 pub mod characterise;
@@ -39,6 +40,8 @@ pub mod refine;
 pub mod report;
 pub mod rows;
 pub mod select;
+pub mod torque_free;
+pub mod torque_free_report;
 
 use crate::effects::Effect;
 use crate::model::Model;
@@ -299,16 +302,26 @@ pub struct Diagnosis {
     pub warnings: Vec<String>,
 }
 
-/// Diagnose a folder of runs.
-pub fn diagnose_folder(
+/// A folder's runs, read, with their models.
+pub struct Folder {
+    /// The experiment.
+    pub experiment: crate::recording::Experiment,
+    /// The nominal vehicle.
+    pub params: crate::params::Params,
+    /// Runs read.
+    pub runs: Vec<(Recording, Model)>,
+    /// Runs skipped, with the reason.
+    pub failures: Vec<(std::path::PathBuf, String)>,
+}
+
+/// Read a folder's runs for a diagnosis (in parallel); a run that cannot
+/// be read is skipped with its reason, or fails the folder with `strict`.
+pub fn read_folder(
     dir: &std::path::Path,
     overrides: &crate::recording::ExperimentOverrides,
     default_params: &std::path::Path,
-    opt: &Options,
     strict: bool,
-    progress: &(dyn Fn() + Sync),
-) -> anyhow::Result<Diagnosis> {
-    use anyhow::Context;
+) -> anyhow::Result<Folder> {
     use rayon::prelude::*;
     let experiment = crate::recording::resolve(dir, overrides, default_params)?;
     let params = experiment.load_params(dir)?;
@@ -335,7 +348,7 @@ pub fn diagnose_folder(
         }
     }
     // Only the --strict rule here: the diagnosis's own minimum (two good
-    // runs, with the skipped ones listed) is checked below.
+    // runs, with the skipped ones listed) is checked by the caller.
     if strict {
         crate::recording::check_run_failures(dir, &failures, runs.len(), true, "read")?;
     }
@@ -349,6 +362,108 @@ pub fn diagnose_folder(
             .map(|f| format!("\n  skipped {}", f.1))
             .collect::<String>()
     );
+    Ok(Folder {
+        experiment,
+        params,
+        runs,
+        failures,
+    })
+}
+
+/// What a diagnosis of a folder found: the full one (the runs record
+/// currents) or the momentum audit's (they do not).
+#[derive(Debug, Clone)]
+pub enum Outcome {
+    /// Lagrange's equations, the sensors and the audit.
+    Full(Box<Diagnosis>),
+    /// The momentum audit only.
+    TorqueFree(Box<torque_free::TorqueFree>),
+}
+
+impl Outcome {
+    /// The effects named.
+    pub fn effects(&self) -> Vec<Effect> {
+        match self {
+            Outcome::Full(d) => d.identification.found.iter().map(|f| f.effect).collect(),
+            Outcome::TorqueFree(d) => d.effects(),
+        }
+    }
+    /// The folder.
+    pub fn dir(&self) -> &std::path::Path {
+        match self {
+            Outcome::Full(d) => &d.dir,
+            Outcome::TorqueFree(d) => &d.dir,
+        }
+    }
+    /// The experiment.
+    pub fn experiment(&self) -> &crate::recording::Experiment {
+        match self {
+            Outcome::Full(d) => &d.experiment,
+            Outcome::TorqueFree(d) => &d.experiment,
+        }
+    }
+    /// The runs skipped.
+    pub fn failures(&self) -> &[(std::path::PathBuf, String)] {
+        match self {
+            Outcome::Full(d) => &d.failures,
+            Outcome::TorqueFree(d) => &d.failures,
+        }
+    }
+    /// Runs used.
+    pub fn run_count(&self) -> usize {
+        match self {
+            Outcome::Full(d) => d.runs.len(),
+            Outcome::TorqueFree(d) => d.runs.len(),
+        }
+    }
+}
+
+/// Diagnose a folder: in full when its runs record currents, by the
+/// momentum audit when none does.
+pub fn diagnose_any(
+    dir: &std::path::Path,
+    overrides: &crate::recording::ExperimentOverrides,
+    default_params: &std::path::Path,
+    opt: &Options,
+    strict: bool,
+    progress: &(dyn Fn() + Sync),
+) -> anyhow::Result<Outcome> {
+    let f = read_folder(dir, overrides, default_params, strict)?;
+    if audit_fit::torque_free(&f.runs) {
+        let d = torque_free::diagnose(dir, f.experiment, f.params, &f.runs, f.failures);
+        f.runs.iter().for_each(|_| progress());
+        return Ok(Outcome::TorqueFree(Box::new(d)));
+    }
+    Ok(Outcome::Full(Box::new(diagnose_read(dir, f, opt, progress)?)))
+}
+
+/// Diagnose a folder of runs (that record currents).
+pub fn diagnose_folder(
+    dir: &std::path::Path,
+    overrides: &crate::recording::ExperimentOverrides,
+    default_params: &std::path::Path,
+    opt: &Options,
+    strict: bool,
+    progress: &(dyn Fn() + Sync),
+) -> anyhow::Result<Diagnosis> {
+    let f = read_folder(dir, overrides, default_params, strict)?;
+    diagnose_read(dir, f, opt, progress)
+}
+
+fn diagnose_read(
+    dir: &std::path::Path,
+    f: Folder,
+    opt: &Options,
+    progress: &(dyn Fn() + Sync),
+) -> anyhow::Result<Diagnosis> {
+    use anyhow::Context;
+    use rayon::prelude::*;
+    let Folder {
+        experiment,
+        params,
+        runs,
+        failures,
+    } = f;
     let mut id = identify(&Inputs {
         runs: &runs,
         params: &params,

@@ -440,6 +440,8 @@ pub struct Fitted {
     pub audit: RunAudit,
     /// The least-squares fit of the quiet lines.
     pub fit: LinFit,
+    /// Rows of the fit that are attitudes (the first ones); the others are positions.
+    pub n_theta: usize,
 }
 
 /// Which lines of the span enter the fit.
@@ -464,31 +466,58 @@ pub const PROPAGATION_PRECISION: f64 = 2e-5;
 /// motion is "too small to measure" whatever the camera's noise.
 pub const MIN_ROTATION: f64 = 2e-3;
 
-/// Audit one run with the model and the external forces `ext`.
-pub fn audit_run(model: &Model, ext: &ExternalModel, p: &BasePath, lines: Lines) -> Option<Fitted> {
+/// The audit's least-squares problem of one run, or why it has none.
+struct Design {
+    span: Span,
+    q: Vec<Vec<f64>>,
+    t: Vec<f64>,
+    pose: [Vec<f64>; 3],
+    forced: Response,
+    resp_l: Response,
+    resp_vx: Response,
+    resp_vy: Response,
+    m0: usize,
+    m1: usize,
+    len: usize,
+    noise_theta: f64,
+    noise_position: f64,
+    predicted_rotation: f64,
+    predicted_translation: f64,
+    xs: Vec<Vec<f64>>,
+    ys: Vec<f64>,
+    brk: Vec<bool>,
+    n_theta: usize,
+}
+
+/// Build the audit's problem. Unknowns θ0, L0, r0x, r0y, v0x, v0y, ρ, κ;
+/// the quiet lines leave `margin` lines out on either side of the motion.
+fn design(model: &Model, ext: &ExternalModel, p: &BasePath, lines: Lines, margin: usize) -> Result<Design, Box<Fitted>> {
     let Some(span) = find_span(p) else {
-        return Some(Fitted {
+        return Err(Box::new(Fitted {
             audit: RunAudit::nothing(&p.name, "no free-floating line with known joint angles".into(), None),
             fit: empty_fit(),
-        });
+            n_theta: 0,
+        }));
     };
     let q = held_joints(p, &span);
     let t: Vec<f64> = p.t[span.start..span.end].to_vec();
     let len = t.len();
     if q.iter().any(|v| v.iter().any(|x| !x.is_finite())) || len < 10 {
-        return Some(Fitted {
+        return Err(Box::new(Fitted {
             audit: RunAudit::nothing(&p.name, format!("only {len} usable lines"), Some(span)),
             fit: empty_fit(),
-        });
+            n_theta: 0,
+        }));
     }
     let pose: [Vec<f64>; 3] = [0, 1, 2].map(|c| p.pose[c][span.start..span.end].to_vec());
     let thrust = p.thrust[span.start..span.end].to_vec();
     let theta_ref = crate::integrate::fill_gaps(&pose[2]).0;
     if theta_ref.iter().any(|x| !x.is_finite()) {
-        return Some(Fitted {
+        return Err(Box::new(Fitted {
             audit: RunAudit::nothing(&p.name, "the camera saw no attitude in the span".into(), Some(span)),
             fit: empty_fit(),
-        });
+            n_theta: 0,
+        }));
     }
     let zero = (0.0, 0.0, Vec2::zeros(), Vec2::zeros());
     // The path and known forces from rest, and the responses to a unit
@@ -536,7 +565,7 @@ pub fn audit_run(model: &Model, ext: &ExternalModel, p: &BasePath, lines: Lines)
     };
     let predicted_translation = (moved(m1.min(len - 1)) - moved(m0.min(len - 1))).norm();
     if predicted_rotation.abs() < MIN_ROTATION || m1 <= m0 {
-        return Some(Fitted {
+        return Err(Box::new(Fitted {
             audit: RunAudit::nothing(
                 &p.name,
                 format!(
@@ -547,7 +576,8 @@ pub fn audit_run(model: &Model, ext: &ExternalModel, p: &BasePath, lines: Lines)
                 Some(span),
             ),
             fit: empty_fit(),
-        });
+            n_theta: 0,
+        }));
     }
     // The camera's noise from the scatter of consecutive readings on the
     // quiet lines (the base moves slowly there; in motion it does not).
@@ -561,7 +591,7 @@ pub fn audit_run(model: &Model, ext: &ExternalModel, p: &BasePath, lines: Lines)
     let noise_position =
         (0.5 * (difference_noise(&quiet_only(&pose[0])) + difference_noise(&quiet_only(&pose[1])))).max(1e-7);
     let use_line = |i: usize| match lines {
-        Lines::Quiet => i < m0 || i >= m1,
+        Lines::Quiet => i + margin < m0 || i >= m1 + margin,
         Lines::All => true,
     };
     // Unknowns: θ0, L0, r0x, r0y, v0x, v0y, ρ, κ.
@@ -609,12 +639,73 @@ pub fn audit_run(model: &Model, ext: &ExternalModel, p: &BasePath, lines: Lines)
             last = i;
         }
     }
-    let before = (0..m0).filter(|&i| pose[2][i].is_finite()).count();
-    let after = (m1..len).filter(|&i| pose[2][i].is_finite()).count();
+    let before = (0..m0.saturating_sub(margin)).filter(|&i| pose[2][i].is_finite()).count();
+    let after = ((m1 + margin).min(len)..len).filter(|&i| pose[2][i].is_finite()).count();
     if lines == Lines::Quiet && (before < 3 || after < 3) {
         // No quiet line on one side: the whole span is fitted instead.
-        return audit_run(model, ext, p, Lines::All);
+        return design(model, ext, p, Lines::All, 0);
     }
+    Ok(Design {
+        span,
+        q,
+        t,
+        pose,
+        forced,
+        resp_l,
+        resp_vx,
+        resp_vy,
+        m0,
+        m1,
+        len,
+        noise_theta,
+        noise_position,
+        predicted_rotation,
+        predicted_translation,
+        xs,
+        ys,
+        brk,
+        n_theta,
+    })
+}
+
+/// Audit one run with the model and the external forces `ext`.
+pub fn audit_run(model: &Model, ext: &ExternalModel, p: &BasePath, lines: Lines) -> Option<Fitted> {
+    audit_run_with_margin(model, ext, p, lines, 0)
+}
+
+/// [`audit_run`] with `margin` lines beside the motion left out of the quiet lines.
+pub fn audit_run_with_margin(
+    model: &Model,
+    ext: &ExternalModel,
+    p: &BasePath,
+    lines: Lines,
+    margin: usize,
+) -> Option<Fitted> {
+    let d = match design(model, ext, p, lines, margin) {
+        Ok(d) => d,
+        Err(f) => return Some(*f),
+    };
+    let Design {
+        span,
+        q,
+        t,
+        pose,
+        forced,
+        resp_l,
+        resp_vx,
+        resp_vy,
+        m0,
+        m1,
+        len,
+        noise_theta,
+        noise_position,
+        predicted_rotation,
+        predicted_translation,
+        xs,
+        ys,
+        brk,
+        n_theta,
+    } = d;
     let Some(fit) = lstsq(&xs, &ys, &brk) else {
         return Some(Fitted {
             audit: RunAudit::nothing(
@@ -623,6 +714,7 @@ pub fn audit_run(model: &Model, ext: &ExternalModel, p: &BasePath, lines: Lines)
                 Some(span),
             ),
             fit: empty_fit(),
+            n_theta: 0,
         });
     };
     let b = &fit.beta;
@@ -702,7 +794,70 @@ pub fn audit_run(model: &Model, ext: &ExternalModel, p: &BasePath, lines: Lines)
         translation_mismatch: zk > 3.0 && predicted_translation > 3.0 * noise_position,
         series,
     };
-    Some(Fitted { audit, fit })
+    Some(Fitted { audit, fit, n_theta })
+}
+
+/// How far a run's quiet lines are from the model with the ratios held at
+/// the model's (ρ = κ = 1): the likelihood of the audit-only diagnosis.
+#[derive(Debug, Clone)]
+pub struct Misfit {
+    /// Residuals over the camera noise, attitude rows first.
+    pub residual: Vec<f64>,
+    /// Attitude rows.
+    pub n_theta: usize,
+    /// Camera attitude noise (rad) of the run.
+    pub noise_theta: f64,
+    /// Camera position noise (m).
+    pub noise_position: f64,
+}
+
+impl Misfit {
+    /// Sum of squares.
+    pub fn chi2(&self) -> f64 {
+        self.residual.iter().map(|e| e * e).sum()
+    }
+    /// RMS attitude residual (rad).
+    pub fn rms_theta(&self) -> f64 {
+        let r = &self.residual[..self.n_theta];
+        self.noise_theta * (r.iter().map(|e| e * e).sum::<f64>() / r.len().max(1) as f64).sqrt()
+    }
+    /// RMS position residual (m).
+    pub fn rms_position(&self) -> f64 {
+        let r = &self.residual[self.n_theta..];
+        self.noise_position * (r.iter().map(|e| e * e).sum::<f64>() / r.len().max(1) as f64).sqrt()
+    }
+}
+
+/// The quiet-line misfit of a run with the model's ratios (ρ = κ = 1): the
+/// run's initial attitude, angular momentum, CM position and velocity are
+/// fitted; what the model says about the arm's effect on the base is not.
+/// `noise` fixes the weights (attitude, position) so that misfits of
+/// different models of the same run compare; `None` uses the run's own.
+/// `None` when the run has nothing to audit.
+pub fn misfit(
+    model: &Model,
+    ext: &ExternalModel,
+    p: &BasePath,
+    margin: usize,
+    noise: Option<(f64, f64)>,
+) -> Option<Misfit> {
+    let d = design(model, ext, p, Lines::Quiet, margin).ok()?;
+    let (nt, np) = noise.unwrap_or((d.noise_theta, d.noise_position));
+    let (ft, fp) = (d.noise_theta / nt, d.noise_position / np);
+    let mut xs = Vec::with_capacity(d.xs.len());
+    let mut ys = Vec::with_capacity(d.ys.len());
+    for (k, (x, y)) in d.xs.iter().zip(&d.ys).enumerate() {
+        let f = if k < d.n_theta { ft } else { fp };
+        xs.push(x[..6].iter().map(|v| v * f).collect::<Vec<f64>>());
+        ys.push((y - x[6] - x[7]) * f);
+    }
+    let fit = lstsq(&xs, &ys, &d.brk)?;
+    Some(Misfit {
+        residual: fit.residual,
+        n_theta: d.n_theta,
+        noise_theta: nt,
+        noise_position: np,
+    })
 }
 
 #[allow(non_snake_case)]
@@ -944,27 +1099,13 @@ pub fn audit_with_effects(
     effects: &[crate::effects::Effect],
 ) -> FolderAudit {
     use crate::effects::Effect;
-    let mut p = params.clone();
-    let mut ext = ExternalModel {
-        thrusters: experiment.thrusters.clone(),
-        ..Default::default()
-    };
+    let (p, ext) = effect_model(params, experiment, effects);
     let mut offsets: Vec<(usize, f64)> = Vec::new();
     let mut delay = 0usize;
     for e in effects {
         match *e {
-            Effect::PuckDrag { c } => ext.drag += c,
-            Effect::TableTilt { gx, gy } => ext.tilt += Vec2::new(gx, gy),
-            Effect::ThrustScale { k } => ext.thrust_scale = k,
-            Effect::InertiaError { link, inertia } => p.file.links[link].inertia = inertia,
-            Effect::MassError { link, mass } => p.file.links[link].mass = mass,
             Effect::JointOffset { joint, angle } => offsets.push((joint, angle)),
             Effect::EncoderDelay { samples } => delay = samples as usize,
-            Effect::JointPosition { joint, x, y } => p.file.links[joint - 1].next = [x, y],
-            Effect::BaseFriction { c, c_rot } => {
-                ext.base_friction.0 += c;
-                ext.base_friction.1 += c_rot;
-            }
             _ => {}
         }
     }
@@ -1006,6 +1147,37 @@ pub fn audit_with_effects(
         .collect();
     let model_of = |k: usize| models[k].clone().unwrap_or_else(|| runs[k].1.clone());
     audit_folder(&model_of, &ext, &paths)
+}
+
+/// The vehicle and the external forces with the effects that change them
+/// (the sensor effects aside).
+pub fn effect_model(
+    params: &crate::params::Params,
+    experiment: &crate::recording::Experiment,
+    effects: &[crate::effects::Effect],
+) -> (crate::params::Params, ExternalModel) {
+    use crate::effects::Effect;
+    let mut p = params.clone();
+    let mut ext = ExternalModel {
+        thrusters: experiment.thrusters.clone(),
+        ..Default::default()
+    };
+    for e in effects {
+        match *e {
+            Effect::PuckDrag { c } => ext.drag += c,
+            Effect::TableTilt { gx, gy } => ext.tilt += Vec2::new(gx, gy),
+            Effect::ThrustScale { k } => ext.thrust_scale = k,
+            Effect::InertiaError { link, inertia } => p.file.links[link].inertia = inertia,
+            Effect::MassError { link, mass } => p.file.links[link].mass = mass,
+            Effect::JointPosition { joint, x, y } => p.file.links[joint - 1].next = [x, y],
+            Effect::BaseFriction { c, c_rot } => {
+                ext.base_friction.0 += c;
+                ext.base_friction.1 += c_rot;
+            }
+            _ => {}
+        }
+    }
+    (p, ext)
 }
 
 /// Whether an effect changes the momentum audit (external forces, masses,

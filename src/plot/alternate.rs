@@ -120,6 +120,7 @@ pub fn figures(f: &FolderIntegration) -> Vec<Numbered> {
         }
         out.push(Numbered {
             figure: Figure {
+                x_label: None,
                 stem: format!("base_position_{}", c.name()),
                 title: format!("{label} inertial position of the base ({} torques)", c.name()),
                 panels: vec![
@@ -135,6 +136,7 @@ pub fn figures(f: &FolderIntegration) -> Vec<Numbered> {
         });
         out.push(Numbered {
             figure: Figure {
+                x_label: None,
                 stem: format!("base_orientation_{}", c.name()),
                 title: format!("{label} orientation of the base ({} torques)", c.name()),
                 panels: vec![Panel {
@@ -178,6 +180,7 @@ pub fn figures(f: &FolderIntegration) -> Vec<Numbered> {
             .collect();
         out.push(Numbered {
             figure: Figure {
+                x_label: None,
                 stem: format!("joint_position_{}", c.name()),
                 title: format!("{label} joint positions ({} torques)", c.name()),
                 panels,

@@ -123,6 +123,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
         .collect();
     out.push(Numbered {
         figure: Figure {
+            x_label: None,
             stem: "joint_motion".into(),
             title: format!("{label} joint motions"),
             panels,
@@ -137,6 +138,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
     // System CM acceleration.
     out.push(Numbered {
         figure: Figure {
+            x_label: None,
             stem: "cm_acceleration".into(),
             title: format!("{label} system CM acceleration"),
             panels: vec![
@@ -152,6 +154,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
     });
     out.push(Numbered {
         figure: Figure {
+            x_label: None,
             stem: "cm_acceleration_closeup".into(),
             title: format!("{label} system CM x-acceleration, close-up"),
             panels: vec![channel_panel(runs, "cm_x", "x-acceleration of the system CM, close-up", "m/s²", Some(closeup_range(runs)))],
@@ -170,6 +173,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
     // Base angular acceleration.
     out.push(Numbered {
         figure: Figure {
+            x_label: None,
             stem: "base_angular_acceleration".into(),
             title: format!("{label} angular acceleration of the base"),
             panels: vec![channel_panel(
@@ -204,6 +208,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
         .collect();
     out.push(Numbered {
         figure: Figure {
+            x_label: None,
             stem: "joint_acceleration".into(),
             title: format!("{label} angular acceleration of the joints"),
             panels,

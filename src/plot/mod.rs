@@ -6,6 +6,7 @@
 //! figures 4.3–4.14) and, as later analyses land, their own files.
 
 pub mod alternate;
+pub mod audit;
 pub mod chapter4;
 pub mod diagnose;
 pub mod sweep;
@@ -76,6 +77,8 @@ pub struct Figure {
     pub legend: Vec<(Style, String)>,
     /// x range (s).
     pub x_range: (f64, f64),
+    /// x-axis label; `None` for the time from the alignment line.
+    pub x_label: Option<String>,
     /// The runs overlaid, in the order of their shades (empty when the
     /// series are not told apart by run).
     pub runs: Vec<String>,
@@ -284,7 +287,7 @@ where
         chart
             .configure_mesh()
             .y_label_formatter(&y_tick)
-            .x_desc("time from line 101 (s)")
+            .x_desc(fig.x_label.clone().unwrap_or_else(|| "time from the alignment line (s)".into()))
             .y_desc(panel.y_label.clone())
             .label_style(("sans-serif", 18))
             .axis_desc_style(("sans-serif", 20))
