@@ -10,8 +10,16 @@ use std::path::{Path, PathBuf};
 
 /// The folders built in, relative to the package root: the recordings and
 /// their clean twins (`reproduce` fits §4.6's torque scale on both to
-/// reconcile it with the diagnosis), and the parameter files.
-const ROOTS: [&str; 5] = ["data/1dof", "data/2dof", "data/thruster", "data/clean", "params"];
+/// reconcile it with the diagnosis), the SPOT excerpt (287 KB of real logs,
+/// for `reproduce`'s SPOT section), and the parameter files.
+const ROOTS: [&str; 6] = [
+    "data/1dof",
+    "data/2dof",
+    "data/thruster",
+    "data/clean",
+    "data/spot",
+    "params",
+];
 
 fn collect(root: &Path, rel: &Path, out: &mut Vec<(String, PathBuf)>) {
     let dir = root.join(rel);

@@ -123,7 +123,7 @@ fn built_in_folders_can_be_named_and_are_read_only() {
         .failure();
     let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
     assert!(err.contains("cannot be written"), "{err}");
-    // data/spot is not built in (data/clean is, for the reconciliation).
+    // A folder that is not built in.
     let out = spacearm_in(w.path())
         .args(["analyze", "bundled:/data/clean/5dof", "--out", "a2"])
         .assert()

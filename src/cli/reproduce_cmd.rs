@@ -210,6 +210,11 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
             let label = spacearm::analysis::folder::experiment_label(&d.experiment);
             sections.push(report::diagnose::section(d, figs, &format!("diagnose/{e}"), &format!("diagnose-{e}"), &format!("Beyond the thesis: the missing physics, {label}")));
         }
+        // Real recordings: Carleton's SPOT (no currents: the momentum audit).
+        let spot = spot_section(&data, &tmp.join("diagnose").join("spot"), &formats, &|| pb.inc(1))?;
+        if let Some((line, _)) = &spot {
+            lines.push(line.clone());
+        }
         // The findings open the page, then the reconciliation, then the rest.
         let experiments: Vec<report::findings::Experiment> = EXPERIMENTS
             .iter()
@@ -228,8 +233,20 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
             lines.push(format!("§4.6 against the diagnosis: {s}"));
         }
         page.sections.push(report::findings::section(&experiments, reconcile::ID, reconcile::short_sentence(&reconciliations)));
+        if let Some((line, _)) = &spot
+            && let Some(f) = page.sections.last_mut()
+        {
+            f.blocks.push(report::Block::Rich(vec![
+                report::Inline::Strong("Real recordings (Carleton's SPOT, no truth known): ".into()),
+                report::Inline::Text(line.trim_start_matches("SPOT: ").to_string() + " "),
+                report::Inline::Link("The SPOT section".into(), "#spot".into()),
+            ]));
+        }
         page.sections.push(reconcile::section(&reconciliations));
         page.sections.extend(sections);
+        if let Some((_, section)) = spot {
+            page.sections.push(section);
+        }
         atomic_write(&tmp.join("index.html"), report::render(&page).as_bytes())?;
         Ok(())
     })
@@ -242,4 +259,66 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
         println!("open {}", a.out.join("index.html").display());
     }
     Ok(())
+}
+
+/// The SPOT section: the excerpt of real logs in `data/spot`, read with the
+/// built-in vehicle and column map, diagnosed by the momentum audit. `None`
+/// (with nothing written) when the data folder has no `spot` folder.
+fn spot_section(
+    data: &std::path::Path,
+    dest: &std::path::Path,
+    formats: &[Format],
+    progress: &(dyn Fn() + Sync),
+) -> anyhow::Result<Option<(String, report::Section)>> {
+    let dir = spacearm::bundled::join(data, std::path::Path::new("spot"));
+    if !spacearm::bundled::is_dir(&dir) {
+        return Ok(None);
+    }
+    let overrides = spacearm::recording::ExperimentOverrides {
+        params: Some(spacearm::bundled::path("params/spot/red.toml")),
+        columns: Some(spacearm::bundled::path("params/columns/spot-red.toml")),
+        ..Default::default()
+    };
+    let o = spacearm::diagnose::diagnose_any(
+        &dir,
+        &overrides,
+        &spacearm::bundled::path("params/spot/red.toml"),
+        &Default::default(),
+        false,
+        progress,
+    )
+    .with_context(|| format!("the SPOT excerpt ({})", dir.display()))?;
+    let spacearm::diagnose::Outcome::TorqueFree(d) = o else {
+        anyhow::bail!("{}: the SPOT excerpt records currents; expected none", dir.display());
+    };
+    let json = diagnose_cmd::write_torque_free(&d, None, dest, formats, true)?;
+    let _ = json;
+    let findings = spacearm::diagnose::torque_free_report::findings(&d);
+    let headline = findings.get(1).cloned().unwrap_or_else(|| findings[0].clone());
+    let figs = diagnose_cmd::torque_free_figures(&d, None);
+    let mut blocks = vec![
+        report::Block::Paragraph(
+            "Three excerpts of real air-bearing logs from Carleton University's SPOT testbed (a base with a 3-link arm; the lab's format unchanged, read through params/spot/red.toml and params/columns/spot-red.toml; data/spot/README.md names the source). No motor current is logged, so the chapter-4 comparison cannot be made; the momentum audit needs no torque and no trustworthy clock. No truth is known: what the audit finds is a finding about the data, and three runs are too few to name an effect.".into(),
+        ),
+        report::Block::List(findings.clone()),
+    ];
+    for f in &figs {
+        blocks.push(report::Block::Figure {
+            src: format!("diagnose/spot/{}.png", f.figure.stem),
+            caption: f.caption.clone(),
+            links: vec![("SVG".into(), format!("diagnose/spot/{}.svg", f.figure.stem))],
+        });
+    }
+    blocks.push(report::Block::Links(vec![
+        ("report".into(), "diagnose/spot/report.html".into()),
+        ("JSON".into(), "diagnose/spot/diagnosis.json".into()),
+    ]));
+    Ok(Some((
+        format!("SPOT: {headline}"),
+        report::Section {
+            id: "spot".into(),
+            heading: "Real recordings: Carleton's SPOT testbed (momentum audit)".into(),
+            blocks,
+        },
+    )))
 }
