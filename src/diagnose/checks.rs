@@ -179,13 +179,6 @@ pub fn group_checks(
         let limit = lim_m;
         let bad = zm > lim_m || zr > lim_r;
         let always = zr > lim_r;
-        if std::env::var_os("SPACEARM_DEBUG_CHECKS").is_some() {
-            eprintln!(
-                "{g:?} after={after} moving n={} z={zm:.2} (limit {lim_m:.2}); rest n={} z={zr:.2} (limit {lim_r:.2})",
-                acc.moving.len(),
-                acc.rest.len()
-            );
-        }
         let mut verdict: String = match g {
             Group::Momentum(0) if bad => format!(
                 "the angular momentum about the CM is not conserved{}: an external torque acts (drag, a thruster, a tether), or the base's inertia or rate is off; joint friction cannot do this",

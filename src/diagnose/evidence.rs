@@ -215,21 +215,6 @@ pub fn evidence_for(ctx: &Context, forms: &[(String, RowForm)]) -> BTreeMap<usiz
         let stat: Vec<f64> = (0..pos.len())
             .map(|i| sigma_formal[i].max(sigma_jackknife[i]))
             .collect();
-        if std::env::var_os("SPACEARM_DEBUG_FORMS").is_some() {
-            eprintln!(
-                "{}: β {:?} σf {:?} σj {:?} alt {:?}",
-                cands[ci].label,
-                pos.iter().map(|&p| fit.beta[p]).collect::<Vec<_>>(),
-                sigma_formal,
-                sigma_jackknife,
-                alt.iter()
-                    .map(|(n, b)| (
-                        n.chars().take(12).collect::<String>(),
-                        pos.iter().map(|&p| b[p]).collect::<Vec<_>>()
-                    ))
-                    .collect::<Vec<_>>()
-            );
-        }
         for (name, b) in &alt {
             let d: Vec<f64> = pos
                 .iter()
