@@ -227,7 +227,7 @@ mod tests {
         assert!(is_file(Path::new("bundled:/data/2dof/run01.txt")));
         let e = entries(Path::new("bundled:/data")).unwrap();
         let names: Vec<&str> = e.iter().map(|(n, _)| n.as_str()).collect();
-        assert_eq!(names, ["1dof", "2dof", "clean", "thruster"]);
+        assert_eq!(names, ["1dof", "2dof", "clean", "spot", "thruster"]);
         let err = read(Path::new("bundled:/data/2dof/run99.txt")).unwrap_err();
         assert_eq!(err.kind(), std::io::ErrorKind::NotFound);
         assert!(err.to_string().contains("bundled:/data/2dof"), "{err}");

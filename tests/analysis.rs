@@ -226,7 +226,7 @@ fn figures_are_valid_png_and_svg() {
             "{}",
             files[1].display()
         );
-        assert!(svg.contains("time from line 101 (s)"));
+        assert!(svg.contains("time from the alignment line (s)"));
     }
     assert!(figs.iter().any(|f| f.thesis == "4.12(b)"));
 }
