@@ -500,12 +500,13 @@ fn analyze_and_integrate_on_a_spot_folder_say_per_run_why_they_cannot() {
     let o = out.path().join("an");
     let mut args = vec!["analyze", "data/spot", "--out", o.to_str().unwrap()];
     args.extend(SPOT_FLAGS);
-    let a = spacearm(&args).failure();
+    // No current, but the commanded thrust: the thrust check instead
+    // (tests/analysis_thrust.rs), and the excerpt's 16 controlled lines per
+    // run are too few to measure.
+    let a = spacearm(&args).success();
+    let stdout = String::from_utf8_lossy(&a.get_output().stdout).into_owned();
     let err = String::from_utf8_lossy(&a.get_output().stderr).into_owned();
-    assert!(
-        err.contains("records no motor current") && err.contains("(3 runs)"),
-        "{err}"
-    );
+    assert_eq!(stdout.matches("too short to measure").count(), 3, "{stdout}");
     assert!(!err.contains("panicked"), "{err}");
     let o = out.path().join("int");
     let mut args = vec!["integrate", "data/spot", "--out", o.to_str().unwrap()];

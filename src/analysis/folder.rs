@@ -1,8 +1,11 @@
 //! A folder of runs: resolve the experiment, read every run, analyse them in
 //! parallel. A bad run is reported and skipped (or refused with `strict`).
+//! A run that records no motor current but a commanded base wrench (SPOT)
+//! gets the thrust check of [`super::thrust`] instead of failing.
 
 use super::stats::{ChannelStats, run_stats};
-use super::{AnalysisOptions, RunAnalysis, analyze_run, run_model};
+use super::thrust::{FolderThrust, RunThrust, ThrustOptions, analyze_run_thrust};
+use super::{AnalysisError, AnalysisOptions, RunAnalysis, analyze_run, run_model};
 use crate::params::Params;
 use crate::recording::{Experiment, ExperimentKind, ExperimentOverrides, list_runs_for, read_run_in, resolve};
 use rayon::prelude::*;
@@ -25,6 +28,9 @@ pub struct FolderAnalysis {
     pub stats: Vec<ChannelStats>,
     /// Runs that could not be read or analysed, with the reason.
     pub failures: Vec<(PathBuf, String)>,
+    /// The thrust check of the runs without currents but with a commanded
+    /// base wrench (None when there is no such run).
+    pub thrust: Option<FolderThrust>,
 }
 
 impl FolderAnalysis {
@@ -56,30 +62,40 @@ pub fn analyze_folder(
     let experiment = resolve(dir, overrides, default_params)?;
     let params = experiment.load_params(dir)?;
     let paths = list_runs_for(dir, &experiment.columns)?;
-    let results: Vec<(PathBuf, Result<RunAnalysis, String>)> = paths
+    let thrust_options = ThrustOptions::default();
+    let results: Vec<(PathBuf, Result<Outcome, String>)> = paths
         .par_iter()
         .map(|p| {
-            let r = (|| -> Result<RunAnalysis, String> {
+            let r = (|| -> Result<Outcome, String> {
                 let rec = read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
                 let (model, locks) =
                     run_model(&params, &experiment, &rec).map_err(|e| crate::recording::run_error(p, e))?;
-                analyze_run(&model, &locks, &experiment.thrusters, &rec, options)
-                    .map_err(|e| crate::recording::run_error(p, e))
+                match analyze_run(&model, &locks, &experiment.thrusters, &rec, options) {
+                    Ok(a) => Ok(Outcome::Chapter4(Box::new(a))),
+                    // No current, but the commanded thrust: the thrust check.
+                    Err(AnalysisError::NoCurrent { .. }) if rec.wrench.is_some() => Ok(Outcome::Thrust(Box::new(
+                        analyze_run_thrust(&model, &rec, &thrust_options),
+                    ))),
+                    Err(e) => Err(crate::recording::run_error(p, e)),
+                }
             })();
             progress();
             (p.clone(), r)
         })
         .collect();
     let mut runs = Vec::new();
+    let mut thrust_runs = Vec::new();
     let mut failures = Vec::new();
     for (p, r) in results {
         match r {
-            Ok(a) => runs.push(a),
+            Ok(Outcome::Chapter4(a)) => runs.push(*a),
+            Ok(Outcome::Thrust(t)) => thrust_runs.push(*t),
             Err(e) => failures.push((p, e)),
         }
     }
-    crate::recording::check_run_failures(dir, &failures, runs.len(), strict, "analysed")?;
+    crate::recording::check_run_failures(dir, &failures, runs.len() + thrust_runs.len(), strict, "analysed")?;
     let stats = runs.iter().flat_map(run_stats).collect();
+    let thrust = (!thrust_runs.is_empty()).then(|| FolderThrust::new(thrust_runs, &thrust_options));
     Ok(FolderAnalysis {
         dir: dir.to_path_buf(),
         experiment,
@@ -88,5 +104,14 @@ pub fn analyze_folder(
         runs,
         stats,
         failures,
+        thrust,
     })
+}
+
+/// What came of one run.
+enum Outcome {
+    /// The chapter-4 analysis.
+    Chapter4(Box<RunAnalysis>),
+    /// The thrust check (no current, a commanded base wrench).
+    Thrust(Box<RunThrust>),
 }

@@ -22,11 +22,18 @@
 //! By default spacearm applies the *same* zero-lag filter to each observed
 //! channel and to the calculated channel after combining, so that a
 //! residual is a property of the physics, not of the filter.
+//!
+//! **Runs without currents.** A log with no motor current but a commanded
+//! base wrench (SPOT's thrusters) gets the thruster check of [`thrust`]
+//! instead: the system CM acceleration seen by the position system against
+//! the commanded force over the total mass ([`folder::analyze_folder`]
+//! sends each such run there).
 
 pub mod folder;
 pub mod output;
 pub mod prepared;
 pub mod stats;
+pub mod thrust;
 
 use crate::math::{Vec2, unwrap_angles};
 use crate::model::{Assembly, Lock, Model, Workspace};

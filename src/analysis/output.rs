@@ -232,6 +232,21 @@ pub fn write_tables(
     stats: &[ChannelStats],
     skipped: &[(std::path::PathBuf, String)],
 ) -> anyhow::Result<()> {
+    write_tables_with(dir, title, runs, stats, skipped, None)
+}
+
+/// [`write_tables`], and the thrust check of the runs without currents
+/// when there is one: its section in `summary.md` (in place of the
+/// chapter-4 table when no run had that analysis), `thrust.json`, the
+/// per-run `thrust_<run>.csv` and their columns in COLUMNS.md.
+pub fn write_tables_with(
+    dir: &Path,
+    title: &str,
+    runs: &[RunAnalysis],
+    stats: &[ChannelStats],
+    skipped: &[(std::path::PathBuf, String)],
+    thrust: Option<&super::thrust::FolderThrust>,
+) -> anyhow::Result<()> {
     crate::io::create_dir_all(dir)?;
     for a in runs {
         let p = dir.join(format!("{}.csv", crate::recording::file_safe_name(&a.name)));
@@ -239,12 +254,20 @@ pub fn write_tables(
     }
     let p = dir.join("summary.csv");
     atomic_write(&p, &summary_csv(stats)?).with_context(|| format!("cannot write {}", p.display()))?;
+    let mut md = match thrust {
+        Some(_) if runs.is_empty() => format!("# {title}\n\n"),
+        _ => summary_markdown(title, stats),
+    };
+    let mut columns = COLUMNS_MD.to_string();
+    if let Some(ft) = thrust {
+        md += "\n";
+        md += &ft.markdown();
+        columns += super::thrust::COLUMNS_MD;
+        super::thrust::write_files(dir, ft)?;
+    }
+    md += &skipped_section(skipped);
     let p = dir.join("summary.md");
-    atomic_write(
-        &p,
-        (summary_markdown(title, stats) + &skipped_section(skipped)).as_bytes(),
-    )
-    .with_context(|| format!("cannot write {}", p.display()))?;
-    atomic_write(&dir.join("COLUMNS.md"), COLUMNS_MD.as_bytes())?;
+    atomic_write(&p, md.as_bytes()).with_context(|| format!("cannot write {}", p.display()))?;
+    atomic_write(&dir.join("COLUMNS.md"), columns.as_bytes())?;
     Ok(())
 }

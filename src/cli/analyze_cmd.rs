@@ -116,14 +116,22 @@ pub fn analyze_dirs(
 
 /// Tables and figures of one folder.
 pub fn write_outputs(fa: &FolderAnalysis, dest: &Path, formats: &[Format], figures: bool) -> anyhow::Result<()> {
-    output::write_tables(dest, &fa.title(), &fa.runs, &fa.stats, &fa.failures)
+    output::write_tables_with(dest, &fa.title(), &fa.runs, &fa.stats, &fa.failures, fa.thrust.as_ref())
         .with_context(|| format!("cannot write the tables to {}", dest.display()))?;
     if figures {
         use rayon::prelude::*;
-        plot::chapter4::figures(fa)
-            .par_iter()
-            .map(|f| plot::render(&f.figure, dest, formats).map(|_| ()))
-            .collect::<anyhow::Result<Vec<()>>>()?;
+        if !fa.runs.is_empty() {
+            plot::chapter4::figures(fa)
+                .par_iter()
+                .map(|f| plot::render(&f.figure, dest, formats).map(|_| ()))
+                .collect::<anyhow::Result<Vec<()>>>()?;
+        }
+        if let Some(ft) = &fa.thrust {
+            plot::thrust::figures(ft)
+                .par_iter()
+                .map(|f| plot::render_with_x_label(f, dest, formats, plot::thrust::X_LABEL).map(|_| ()))
+                .collect::<anyhow::Result<Vec<()>>>()?;
+        }
     }
     Ok(())
 }
@@ -140,13 +148,27 @@ pub fn cell(v: f64, decimals: usize) -> String {
 
 /// Print the per-channel medians of a folder.
 pub fn print_summary(fa: &FolderAnalysis, dest: &Path) {
+    let thrust = fa.thrust.as_ref().map_or(0, |t| t.runs.len());
     println!(
         "{}: {} run(s) analysed, {} skipped → {}",
         fa.title(),
-        fa.runs.len(),
+        fa.runs.len() + thrust,
         fa.failures.len(),
         dest.display()
     );
+    if let Some(ft) = &fa.thrust {
+        println!(
+            "  thrust check of {} run(s) without currents (delivered/commanded: observed system-CM acceleration from local quadratics over {} s of fresh PhaseSpace stamps against commanded F/M; σ from a block bootstrap; details in thrust.json):",
+            ft.runs.len(),
+            ft.options.window
+        );
+        for l in ft.summary_lines() {
+            println!("  {l}");
+        }
+    }
+    if fa.stats.is_empty() {
+        return;
+    }
     let mut ids: Vec<&str> = Vec::new();
     for s in &fa.stats {
         if !ids.contains(&s.channel.as_str()) {

@@ -10,6 +10,7 @@ pub mod chapter4;
 pub mod diagnose;
 pub mod sweep;
 pub mod text;
+pub mod thrust;
 
 use anyhow::Context;
 use plotters::coord::Shift;
@@ -213,7 +214,12 @@ fn legend_sample<DB: DrawingBackend>(
 const FILLED_WIDTH: u32 = 3;
 const FILLED_MARK: i32 = 3;
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure, raster: bool) -> anyhow::Result<()>
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    fig: &Figure,
+    raster: bool,
+    x_label: &str,
+) -> anyhow::Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -284,7 +290,7 @@ where
         chart
             .configure_mesh()
             .y_label_formatter(&y_tick)
-            .x_desc("time from line 101 (s)")
+            .x_desc(x_label)
             .y_desc(panel.y_label.clone())
             .label_style(("sans-serif", 18))
             .axis_desc_style(("sans-serif", 20))
@@ -379,8 +385,22 @@ pub fn style_color(s: Style, run: Option<usize>, runs: usize) -> (RGBAColor, boo
     }
 }
 
+/// The x axis of the figures' time panels.
+pub const TIME_AXIS: &str = "time from line 101 (s)";
+
 /// Render `fig` into `dir` in each format; returns the files written.
 pub fn render(fig: &Figure, dir: &Path, formats: &[Format]) -> anyhow::Result<Vec<PathBuf>> {
+    render_with_x_label(fig, dir, formats, TIME_AXIS)
+}
+
+/// [`render`] with another label of the x axis (e.g. a time from another
+/// alignment than line 101).
+pub fn render_with_x_label(
+    fig: &Figure,
+    dir: &Path,
+    formats: &[Format],
+    x_label: &str,
+) -> anyhow::Result<Vec<PathBuf>> {
     register_font();
     let height = TITLE_HEIGHT + PANEL_HEIGHT * fig.panels.len().max(1) as u32;
     let mut out = Vec::new();
@@ -391,7 +411,7 @@ pub fn render(fig: &Figure, dir: &Path, formats: &[Format]) -> anyhow::Result<Ve
                 let mut svg = String::new();
                 {
                     let root = SVGBackend::with_string(&mut svg, (WIDTH, height)).into_drawing_area();
-                    draw(root, fig, false).with_context(|| format!("cannot draw {}", path.display()))?;
+                    draw(root, fig, false, x_label).with_context(|| format!("cannot draw {}", path.display()))?;
                 }
                 crate::io::atomic_write(&path, svg.as_bytes())
                     .with_context(|| format!("cannot write {}", path.display()))?;
@@ -401,7 +421,7 @@ pub fn render(fig: &Figure, dir: &Path, formats: &[Format]) -> anyhow::Result<Ve
                 let tmp = dir.join(format!(".{}.{}.tmp.png", fig.stem, std::process::id()));
                 {
                     let root = BitMapBackend::new(&tmp, (WIDTH, height)).into_drawing_area();
-                    draw(root, fig, true).with_context(|| format!("cannot draw {}", path.display()))?;
+                    draw(root, fig, true, x_label).with_context(|| format!("cannot draw {}", path.display()))?;
                 }
                 std::fs::rename(&tmp, &path).with_context(|| format!("cannot write {}", path.display()))?;
             }

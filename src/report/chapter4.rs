@@ -61,7 +61,7 @@ fn channels_of(stem: &str, fa: &FolderAnalysis) -> Vec<String> {
 pub fn section(fa: &FolderAnalysis, figures: &[Numbered], rel: &str, id: &str) -> Section {
     let mut blocks = vec![Block::Paragraph(format!(
         "{} run(s) of {} analysed{}; time is in seconds from line 101. Observed values are solid blue, calculated dashed red, each run its own shade (light for the first run, dark for the last).",
-        fa.runs.len(),
+        fa.runs.len() + fa.thrust.as_ref().map_or(0, |t| t.runs.len()),
         fa.dir.display(),
         if fa.failures.is_empty() {
             String::new()
@@ -115,6 +115,9 @@ pub fn section(fa: &FolderAnalysis, figures: &[Numbered], rel: &str, id: &str) -
             caption: format!("{number}{}", f.caption),
             links: vec![("SVG".into(), format!("{rel}/{}.svg", f.figure.stem))],
         });
+    }
+    if let Some(ft) = &fa.thrust {
+        blocks.extend(super::thrust::blocks(ft, rel));
     }
     Section {
         id: id.into(),

@@ -9,6 +9,7 @@ pub mod diagnose;
 pub mod findings;
 pub mod reconcile;
 pub mod sweep;
+pub mod thrust;
 
 use std::fmt::Write as _;
 
