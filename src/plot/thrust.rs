@@ -44,6 +44,7 @@ pub fn run_figure(r: &RunThrust) -> Option<Figure> {
             (Style::Calculated, format!("commanded F/M, {:.3} s later", a.delay_s)),
         ],
         x_range: if hi > lo { (lo, hi) } else { (lo - 1.0, lo + 1.0) },
+        x_label: Some(X_LABEL.into()),
         runs: Vec::new(),
     })
 }
