@@ -332,11 +332,13 @@ impl Effect {
                 Err(format!("`angle` = {angle}: expected a finite angle in (−π, π) rad"))
             }),
             Effect::ThrustScale { k } => positive("k", k),
-            Effect::JointPosition { joint, x, y } => joint_ok(joint).and(if x.is_finite() && y.is_finite() && x.hypot(y) < 10.0 {
-                Ok(())
-            } else {
-                Err(format!("(x, y) = ({x}, {y}): expected a finite position within 10 m"))
-            }),
+            Effect::JointPosition { joint, x, y } => {
+                joint_ok(joint).and(if x.is_finite() && y.is_finite() && x.hypot(y) < 10.0 {
+                    Ok(())
+                } else {
+                    Err(format!("(x, y) = ({x}, {y}): expected a finite position within 10 m"))
+                })
+            }
             Effect::BaseFriction { c, c_rot } => finite_nonneg("c", c).and(finite_nonneg("c_rot", c_rot)),
         }
     }

@@ -58,7 +58,14 @@ fn a_base_inertia_error_is_found_from_the_base_motion_alone() {
     // rotation turns less for the same joint path, and nothing else changes
     // (the CM and the base origin's offset depend on masses only).
     let truth = abv().file.links[0].inertia * 1.15;
-    let d = diagnose_sim(&[Effect::InertiaError { link: 0, inertia: truth }], 5, 8);
+    let d = diagnose_sim(
+        &[Effect::InertiaError {
+            link: 0,
+            inertia: truth,
+        }],
+        5,
+        8,
+    );
     let best = d.selection.best_supported();
     assert!(!best.is_empty(), "{:#?}", d.selection.steps);
     let f = best[0];
@@ -70,7 +77,11 @@ fn a_base_inertia_error_is_found_from_the_base_motion_alone() {
         f.sigma[0]
     );
     // The pooled ratio moves to 1 with it.
-    assert!((d.after.ratio - 1.0).abs() < 3.0 * d.after.ratio_sigma.max(0.005), "{}", d.after.ratio);
+    assert!(
+        (d.after.ratio - 1.0).abs() < 3.0 * d.after.ratio_sigma.max(0.005),
+        "{}",
+        d.after.ratio
+    );
     // The base is only part of the system's rotational inertia about the
     // CM, so 15 % on it is a few percent of rotation: seen above the noise.
     assert!(
@@ -89,7 +100,11 @@ fn nothing_is_named_on_runs_that_conserve_momentum() {
     assert!(
         d.selection.found.is_empty(),
         "{:?}",
-        d.selection.found.iter().map(|f| (&f.term, &f.value, f.z)).collect::<Vec<_>>()
+        d.selection
+            .found
+            .iter()
+            .map(|f| (&f.term, &f.value, f.z))
+            .collect::<Vec<_>>()
     );
     assert!((d.nominal.ratio - 1.0).abs() < 3.0 * d.nominal.ratio_sigma.max(1e-3));
 }
@@ -134,12 +149,21 @@ fn the_spot_excerpt_is_diagnosed_by_the_audit_and_checked_on_other_runs() {
     let check = j["check"]["momentum_audit"].as_array().unwrap();
     assert_eq!(check.len(), 3);
     for r in check {
-        assert!(r["run"].as_str().unwrap().starts_with("ExperimentData_RED_2023_"), "{r}");
+        assert!(
+            r["run"].as_str().unwrap().starts_with("ExperimentData_RED_2023_"),
+            "{r}"
+        );
         let ratio = r["ratio"].as_f64().unwrap();
         assert!(ratio > 0.5 && ratio < 1.5, "{r}");
         assert!(r["ratio_after"].as_f64().is_some(), "{r}");
     }
-    for f in ["report.md", "report.html", "momentum_audit.png", "momentum_audit.svg", "check_momentum_audit.png"] {
+    for f in [
+        "report.md",
+        "report.html",
+        "momentum_audit.png",
+        "momentum_audit.svg",
+        "check_momentum_audit.png",
+    ] {
         assert!(o.join("spot").join(f).is_file(), "{f}");
     }
     let html = std::fs::read_to_string(o.join("spot/report.html")).unwrap();
@@ -150,10 +174,20 @@ fn the_spot_excerpt_is_diagnosed_by_the_audit_and_checked_on_other_runs() {
 fn check_on_a_folder_that_does_not_exist_is_an_error_naming_it() {
     let out = tempfile::tempdir().unwrap();
     let o = out.path().join("dg");
-    let mut args = vec!["diagnose", "data/spot", "--check-on", "no/such/days", "--out", o.to_str().unwrap()];
+    let mut args = vec![
+        "diagnose",
+        "data/spot",
+        "--check-on",
+        "no/such/days",
+        "--out",
+        o.to_str().unwrap(),
+    ];
     args.extend(SPOT);
     let a = spacearm(&args).failure();
     let err = String::from_utf8_lossy(&a.get_output().stderr).into_owned();
-    assert!(err.contains("--check-on no/such/days") && err.contains("no such folder"), "{err}");
+    assert!(
+        err.contains("--check-on no/such/days") && err.contains("no such folder"),
+        "{err}"
+    );
     assert!(!o.exists());
 }

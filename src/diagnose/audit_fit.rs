@@ -91,7 +91,11 @@ impl Family {
         match *self {
             Family::Inertia { link } => Effect::InertiaError { link, inertia: v[0] },
             Family::Mass { link } => Effect::MassError { link, mass: v[0] },
-            Family::JointPosition { joint } => Effect::JointPosition { joint, x: v[0], y: v[1] },
+            Family::JointPosition { joint } => Effect::JointPosition {
+                joint,
+                x: v[0],
+                y: v[1],
+            },
             Family::BaseFriction => Effect::BaseFriction { c: v[0], c_rot: v[1] },
             Family::TableTilt => Effect::TableTilt { gx: v[0], gy: v[1] },
         }
@@ -176,12 +180,8 @@ impl<'a> AuditProblem<'a> {
         p.weights = (0..runs.len())
             .into_par_iter()
             .map(|r| {
-                p.misfit(r, &[]).map(|m| {
-                    (
-                        m.rms_theta().max(m.noise_theta),
-                        m.rms_position().max(m.noise_position),
-                    )
-                })
+                p.misfit(r, &[])
+                    .map(|m| (m.rms_theta().max(m.noise_theta), m.rms_position().max(m.noise_position)))
             })
             .collect();
         p
@@ -262,6 +262,9 @@ impl CandidateFit {
     }
 }
 
+/// One run's normal equations: JᵀJ and Jᵀe.
+type Normal = (DMatrix<f64>, DVector<f64>);
+
 /// Gauss-Newton fit of one family (with `base` effects already in the
 /// model) to the runs `runs`; returns the parameters and each run's normal
 /// equations (JᵀJ, Jᵀe) at them.
@@ -272,7 +275,7 @@ fn gauss_newton(
     runs: &[usize],
     start: &[f64],
     iterations: usize,
-) -> (Vec<f64>, Vec<(DMatrix<f64>, DVector<f64>)>) {
+) -> (Vec<f64>, Vec<Normal>) {
     let k = start.len();
     let steps = family.steps(prob.params);
     let mut v = start.to_vec();
@@ -344,7 +347,7 @@ fn gauss_newton(
     (v, normals)
 }
 
-fn sum_normals(n: &[(DMatrix<f64>, DVector<f64>)], k: usize) -> (DMatrix<f64>, DVector<f64>) {
+fn sum_normals(n: &[Normal], k: usize) -> (DMatrix<f64>, DVector<f64>) {
     let mut a = DMatrix::zeros(k, k);
     let mut b = DVector::zeros(k);
     for (ai, bi) in n {
@@ -651,7 +654,7 @@ pub fn select(prob: &AuditProblem, alt: &AuditProblem, names: &[String]) -> Sele
                 Some("its fitted parameters are not physical".into())
             } else if let Some(why) = implausible(f) {
                 Some(why)
-            } else if !(f.chi2_held_out < f.chi2_nominal) {
+            } else if f.chi2_held_out.partial_cmp(&f.chi2_nominal) != Some(std::cmp::Ordering::Less) {
                 Some("it does not improve the runs it did not see".into())
             } else if f.improved < need {
                 Some(format!(
@@ -659,7 +662,7 @@ pub fn select(prob: &AuditProblem, alt: &AuditProblem, names: &[String]) -> Sele
                     f.improved,
                     fitted.len()
                 ))
-            } else if !(f.z >= super::evidence::MIN_Z_HONEST) {
+            } else if f.z.is_nan() || f.z < super::evidence::MIN_Z_HONEST {
                 Some(format!(
                     "it lies {:.1}σ from the nominal with the jackknife over runs and the model-form floor, below {:.0}σ",
                     f.z,
@@ -749,11 +752,12 @@ fn unaudited_sentence(prob: &AuditProblem, r: usize) -> Option<(&'static str, St
 fn base_excursion(path: &BasePath) -> (f64, f64) {
     let (mut rot, mut trans) = (0.0f64, 0.0f64);
     if let Some(s) = momentum::find_span(path) {
-        let th: Vec<f64> = path.pose[2][s.start..s.end].iter().copied().filter(|x| x.is_finite()).collect();
-        if let (Some(a), Some(b)) = (
-            th.iter().copied().reduce(f64::min),
-            th.iter().copied().reduce(f64::max),
-        ) {
+        let th: Vec<f64> = path.pose[2][s.start..s.end]
+            .iter()
+            .copied()
+            .filter(|x| x.is_finite())
+            .collect();
+        if let (Some(a), Some(b)) = (th.iter().copied().reduce(f64::min), th.iter().copied().reduce(f64::max)) {
             rot = b - a;
         }
         let pts: Vec<(f64, f64)> = (s.start..s.end)
@@ -779,12 +783,7 @@ fn outlier_sentence(prob: &AuditProblem, r: usize, factor: f64) -> String {
 
 /// Residuals before and after, per run: for a run the fit used, with the
 /// effects refitted without it; for the others, with the effects as found.
-pub fn residuals(
-    prob: &AuditProblem,
-    sel: &Selection,
-    names: &[String],
-    held_out: &[Vec<Effect>],
-) -> Vec<RunResidual> {
+pub fn residuals(prob: &AuditProblem, sel: &Selection, names: &[String], held_out: &[Vec<Effect>]) -> Vec<RunResidual> {
     (0..prob.runs.len())
         .into_par_iter()
         .filter_map(|r| {
@@ -812,7 +811,12 @@ pub fn residuals(
 /// effect's linearised jackknife from the step it was chosen in).
 pub fn held_out_effects(sel: &Selection) -> Vec<Vec<Effect>> {
     (0..sel.fitted_runs.len())
-        .map(|i| sel.best_supported().iter().map(|f| f.family.effect(&f.loo[i])).collect())
+        .map(|i| {
+            sel.best_supported()
+                .iter()
+                .map(|f| f.family.effect(&f.loo[i]))
+                .collect()
+        })
         .collect()
 }
 

@@ -35,6 +35,13 @@ use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
+/// Signals for a delay and a clip, with each run's CM velocities.
+pub type SignalsWith<'a> = dyn Fn(usize, Option<Clip>, &[Option<Vec<Vec2>>]) -> Vec<RunSignals> + Sync + 'a;
+
+/// One run's position-level sums of squares: with every effect, and with
+/// each joint effect left out.
+type RunSse = Option<(Vec<f64>, Vec<Vec<f64>>)>;
+
 /// What the evidence functions read.
 #[derive(Clone, Copy)]
 pub struct Context<'a> {
@@ -57,7 +64,7 @@ pub struct Context<'a> {
     /// Rows from signals in a form.
     pub build: &'a (dyn Fn(&[RunSignals], &RowForm) -> Vec<RunRows> + Sync),
     /// Signals for a delay and a clip, with CM velocities.
-    pub sig_with: &'a (dyn Fn(usize, Option<Clip>, &[Option<Vec<Vec2>>]) -> Vec<RunSignals> + Sync),
+    pub sig_with: &'a SignalsWith<'a>,
     /// The CM velocities the rows use.
     pub v_cm: &'a [Option<Vec<Vec2>>],
     /// Thresholds.
@@ -308,7 +315,7 @@ fn unit_of(c: &Candidate) -> &'static str {
 /// The floor in the report's words.
 fn floor_sentence(c: &Candidate, e: &Evidence) -> Option<String> {
     let f = e.floor.iter().map(|x| x * x).sum::<f64>().sqrt() * FLOOR_FACTOR;
-    if !(f > 0.0) || e.floor_cause.is_empty() {
+    if f.is_nan() || f <= 0.0 || e.floor_cause.is_empty() {
         return None;
     }
     let size = match c.kind {
@@ -393,7 +400,7 @@ pub fn gate(ctx: &Context) -> Gate {
         let n = ctx.runs.len();
         let extra: Vec<Effect> = whole_effects(h);
         // Per run: SSE with all effects, and with each joint effect left out.
-        let per_run: Vec<Option<(Vec<f64>, Vec<Vec<f64>>)>> = (0..n)
+        let per_run: Vec<RunSse> = (0..n)
             .into_par_iter()
             .map(|r| {
                 let others: Vec<usize> = (0..n).filter(|&x| x != r).collect();

@@ -319,7 +319,7 @@ impl ExternalProblem {
         let all: Vec<usize> = (0..self.runs()).collect();
         let (x, beta, chi2) = self.fit_on(set, &all);
         let cols = self.globals(set);
-        let mut full = [if self.thrust_present { 1.0 } else { 1.0 }, 0.0, 0.0];
+        let mut full = [1.0, 0.0, 0.0];
         for (i, &c) in cols.iter().enumerate() {
             full[c] = beta[i];
         }

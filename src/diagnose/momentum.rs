@@ -491,7 +491,13 @@ struct Design {
 
 /// Build the audit's problem. Unknowns θ0, L0, r0x, r0y, v0x, v0y, ρ, κ;
 /// the quiet lines leave `margin` lines out on either side of the motion.
-fn design(model: &Model, ext: &ExternalModel, p: &BasePath, lines: Lines, margin: usize) -> Result<Design, Box<Fitted>> {
+fn design(
+    model: &Model,
+    ext: &ExternalModel,
+    p: &BasePath,
+    lines: Lines,
+    margin: usize,
+) -> Result<Design, Box<Fitted>> {
     let Some(span) = find_span(p) else {
         return Err(Box::new(Fitted {
             audit: RunAudit::nothing(&p.name, "no free-floating line with known joint angles".into(), None),
@@ -559,7 +565,11 @@ fn design(model: &Model, ext: &ExternalModel, p: &BasePath, lines: Lines, margin
     let predicted_rotation = forced.theta[m1.min(len - 1)] - forced.theta[m0.min(len - 1)];
     let moved = |i: usize| {
         R(
-            pose[2][i].is_finite().then_some(pose[2][i]).unwrap_or(forced.theta[i]),
+            if pose[2][i].is_finite() {
+                pose[2][i]
+            } else {
+                forced.theta[i]
+            },
             offs[i],
         )
     };
@@ -639,8 +649,12 @@ fn design(model: &Model, ext: &ExternalModel, p: &BasePath, lines: Lines, margin
             last = i;
         }
     }
-    let before = (0..m0.saturating_sub(margin)).filter(|&i| pose[2][i].is_finite()).count();
-    let after = ((m1 + margin).min(len)..len).filter(|&i| pose[2][i].is_finite()).count();
+    let before = (0..m0.saturating_sub(margin))
+        .filter(|&i| pose[2][i].is_finite())
+        .count();
+    let after = ((m1 + margin).min(len)..len)
+        .filter(|&i| pose[2][i].is_finite())
+        .count();
     if lines == Lines::Quiet && (before < 3 || after < 3) {
         // No quiet line on one side: the whole span is fitted instead.
         return design(model, ext, p, Lines::All, 0);

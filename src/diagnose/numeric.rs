@@ -56,6 +56,7 @@ impl Steps {
 }
 
 /// Fill the numerical columns of one run's rows.
+#[allow(clippy::too_many_arguments)]
 pub fn fill(
     rows: &mut RunRows,
     run: usize,

@@ -27,7 +27,11 @@ fn params_text(f: &CandidateFit) -> String {
             } else {
                 4
             };
-            format!("{n} = {} (nominal {:.d$})", value_pm(f.value[i], f.sigma[i]), f.nominal[i])
+            format!(
+                "{n} = {} (nominal {:.d$})",
+                value_pm(f.value[i], f.sigma[i]),
+                f.nominal[i]
+            )
         })
         .collect::<Vec<_>>()
         .join(", ")
@@ -161,8 +165,11 @@ pub fn json(d: &TorqueFree, check: Option<&CheckOn>) -> Value {
         .map(|f| {
             let mut e = serde_json::to_value(f.effect()).expect("effect serialises");
             let names = super::parameter_names(&f.effect());
-            let unc: serde_json::Map<String, Value> =
-                names.iter().enumerate().map(|(i, n)| (n.clone(), json!(f.sigma[i]))).collect();
+            let unc: serde_json::Map<String, Value> = names
+                .iter()
+                .enumerate()
+                .map(|(i, n)| (n.clone(), json!(f.sigma[i])))
+                .collect();
             let o = e.as_object_mut().expect("object");
             o.insert("uncertainty".into(), Value::Object(unc));
             o.insert("z".into(), json!(f.z));
@@ -225,7 +232,11 @@ pub fn check_json(c: &CheckOn) -> Value {
 }
 
 fn f(x: f64, d: usize) -> String {
-    if x.is_finite() { format!("{x:.d$}") } else { "—".into() }
+    if x.is_finite() {
+        format!("{x:.d$}")
+    } else {
+        "—".into()
+    }
 }
 
 /// The check in lines of Markdown.
@@ -320,7 +331,10 @@ pub fn markdown(d: &TorqueFree, check: Option<&CheckOn>) -> String {
                 s,
                 "- {}{}",
                 candidate_sentence(c),
-                c.rejected.as_ref().map(|r| format!(" — not named: {r}")).unwrap_or_default()
+                c.rejected
+                    .as_ref()
+                    .map(|r| format!(" — not named: {r}"))
+                    .unwrap_or_default()
             );
         }
         let _ = writeln!(s);
