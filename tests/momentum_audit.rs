@@ -50,6 +50,21 @@ fn model_for(
     spacearm::analysis::run_model(params, &e, rec).unwrap().0
 }
 
+/// The audit of a run with the nominal model and no external force.
+fn nominal_audit(
+    m: &spacearm::model::Model,
+    rec: &spacearm::recording::Recording,
+) -> spacearm::diagnose::momentum::RunAudit {
+    audit_run(
+        m,
+        &ExternalModel::default(),
+        &BasePath::from_recording(m, rec, false),
+        Lines::Quiet,
+    )
+    .unwrap()
+    .audit
+}
+
 #[test]
 fn conservation_predicts_the_recorded_rotation_on_noise_free_runs() {
     for exp in ["1dof", "2dof", "thruster"] {
@@ -122,14 +137,7 @@ fn clean_runs_pass_the_audit() {
     let mut seen = 0;
     for rec in sim("2dof", &[], false, 31, 4) {
         let m = model_for(&rec, "2dof", &abv());
-        let a = audit_run(
-            &m,
-            &ExternalModel::default(),
-            &BasePath::from_recording(&m, &rec, false),
-            Lines::Quiet,
-        )
-        .unwrap()
-        .audit;
+        let a = nominal_audit(&m, &rec);
         eprintln!("ours: ratio {:.4} ± {:.4}", a.ratio, a.ratio_sigma);
         assert!(a.z < 4.0, "ratio {} ± {}", a.ratio, a.ratio_sigma);
         seen += 1;
@@ -210,4 +218,26 @@ fn puck_drag_breaks_conservation_and_the_propagation_with_it_restores_it() {
         assert!(!with.rotation_mismatch && !with.drift_mismatch);
         assert!(with.z < 4.0, "{} ± {}", with.ratio, with.ratio_sigma);
     }
+}
+
+#[test]
+fn a_stretch_with_no_arm_motion_is_nothing_to_audit_not_a_perfect_ratio() {
+    // With the joints still, conservation predicts no rotation at all: a
+    // ratio of recorded to predicted would be 0/0, so there is nothing to
+    // audit, and it must say so rather than report 1 ± 0.
+    let mut rec = sim("2dof", &[], false, 41, 1).remove(0);
+    for q in rec.q.iter_mut() {
+        let first = q.iter().copied().find(|x| x.is_finite()).unwrap();
+        q.iter_mut().for_each(|x| *x = first);
+    }
+    let m = model_for(&rec, "2dof", &abv());
+    let a = nominal_audit(&m, &rec);
+    assert!(!a.audited());
+    match &a.status {
+        spacearm::diagnose::momentum::AuditStatus::NothingToAudit { reason } => {
+            assert!(reason.contains("too small to measure"), "{reason}")
+        }
+        s => panic!("{s:?}"),
+    }
+    assert!(a.ratio.is_nan() && !a.rotation_mismatch);
 }
