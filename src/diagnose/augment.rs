@@ -168,6 +168,28 @@ impl Augmented {
         }
     }
 
+    /// The effects' generalized forces at an integration state `y`
+    /// (x_cm, y_cm, θ, q, then their rates): joint friction, puck drag
+    /// from every puck's velocity, the tilt, the base's friction.
+    fn state_forces(&self, m: &Model, ws: &Workspace, y: &[f64], g: &mut GenForce) {
+        let d = m.n_dof();
+        self.friction(m, &y[d + 3..2 * d], g);
+        let th = y[2];
+        let v_cm = rotate(-th, Vec2::new(y[d], y[d + 1]));
+        if self.drag > 0.0 {
+            for p in m.pucks() {
+                let v = v_cm + ws.velocity(m, p);
+                ws.add_point_force(m, p, -self.drag * v, g);
+            }
+        }
+        if self.tilt != Vec2::zeros() {
+            let f = rotate(-th, self.tilt) * m.total_mass();
+            g.v[0] += f.x;
+            g.v[1] += f.y;
+        }
+        self.add_base_friction(v_cm, y[d + 2], g);
+    }
+
     /// [`Augmented::integrate`] over lines `first..stop` from the state `y0`.
     pub fn integrate_span(
         &self,
@@ -178,25 +200,7 @@ impl Augmented {
         stop: usize,
         y0: &[f64],
     ) -> Result<Trajectory, IntegrationError> {
-        let pucks = model.pucks();
-        let extra = |m: &Model, ws: &Workspace, y: &[f64], g: &mut GenForce| {
-            let d = m.n_dof();
-            self.friction(m, &y[d + 3..2 * d], g);
-            let th = y[2];
-            if self.drag > 0.0 {
-                let v0 = rotate(-th, Vec2::new(y[d], y[d + 1]));
-                for p in pucks {
-                    let v = v0 + ws.velocity(m, p);
-                    ws.add_point_force(m, p, -self.drag * v, g);
-                }
-            }
-            if self.tilt != Vec2::zeros() {
-                let f = rotate(-th, self.tilt) * m.total_mass();
-                g.v[0] += f.x;
-                g.v[1] += f.y;
-            }
-            self.add_base_friction(rotate(-th, Vec2::new(y[d], y[d + 1])), y[d + 2], g);
-        };
+        let extra = |m: &Model, ws: &Workspace, y: &[f64], g: &mut GenForce| self.state_forces(m, ws, y, g);
         let law = TorqueLaw::Measured { scale: 1.0 };
         crate::integrate::integrate_span_with(
             model,
@@ -214,25 +218,7 @@ impl Augmented {
     /// [`Augmented::params`], `p` prepared from [`Augmented::recording`]; the
     /// friction, drag and tilt act as extra generalized forces.
     pub fn integrate(&self, model: &Model, p: &Prepared, tol: &Tolerances) -> Result<Trajectory, IntegrationError> {
-        let pucks = model.pucks();
-        let extra = |m: &Model, ws: &Workspace, y: &[f64], g: &mut GenForce| {
-            let d = m.n_dof();
-            self.friction(m, &y[d + 3..2 * d], g);
-            let th = y[2];
-            if self.drag > 0.0 {
-                let v0 = rotate(-th, Vec2::new(y[d], y[d + 1]));
-                for p in pucks {
-                    let v = v0 + ws.velocity(m, p);
-                    ws.add_point_force(m, p, -self.drag * v, g);
-                }
-            }
-            if self.tilt != Vec2::zeros() {
-                let f = rotate(-th, self.tilt) * m.total_mass();
-                g.v[0] += f.x;
-                g.v[1] += f.y;
-            }
-            self.add_base_friction(rotate(-th, Vec2::new(y[d], y[d + 1])), y[d + 2], g);
-        };
+        let extra = |m: &Model, ws: &Workspace, y: &[f64], g: &mut GenForce| self.state_forces(m, ws, y, g);
         let law = TorqueLaw::Measured { scale: 1.0 };
         integrate_run_with(model, p, &law, tol, if self.has_forces() { Some(&extra) } else { None })
     }
