@@ -241,3 +241,42 @@ fn a_stretch_with_no_arm_motion_is_nothing_to_audit_not_a_perfect_ratio() {
     }
     assert!(a.ratio.is_nan() && !a.rotation_mismatch);
 }
+
+#[test]
+fn base_friction_in_the_simulator_and_in_the_propagation_agree() {
+    // Two implementations of the same physics: the simulator integrates
+    // −c v_cm and −c_rot θ̇ as generalized forces; the audit's propagation
+    // changes L and v_cm line by line. With the true friction in the
+    // propagation, conservation's prediction is the recording again.
+    let (c, c_rot) = (0.5, 0.05);
+    for rec in sim("2dof", &[Effect::BaseFriction { c, c_rot }], false, 43, 2) {
+        let m = model_for(&rec, "2dof", &abv());
+        let p = BasePath::from_recording(&m, &rec, false);
+        let nominal = audit_run(&m, &ExternalModel::default(), &p, Lines::Quiet)
+            .unwrap()
+            .audit;
+        let with = audit_run(
+            &m,
+            &ExternalModel {
+                base_friction: (c, c_rot),
+                ..Default::default()
+            },
+            &p,
+            Lines::Quiet,
+        )
+        .unwrap()
+        .audit;
+        assert!(
+            nominal.rotation_mismatch || nominal.drift_mismatch,
+            "friction must break conservation: {} ± {}",
+            nominal.ratio,
+            nominal.ratio_sigma
+        );
+        assert!(
+            !with.drift_mismatch,
+            "quiet rms {:.2e} noise {:.2e}",
+            with.quiet_rms, with.noise_theta
+        );
+        assert!(with.z < 4.0, "{} ± {}", with.ratio, with.ratio_sigma);
+    }
+}
