@@ -201,7 +201,13 @@ pub fn report_experiment(
 /// Say on stderr which runs were skipped and why (also with `--quiet`).
 pub fn report_skipped(failures: &[(PathBuf, String)], pb: &indicatif::ProgressBar) {
     for (p, e) in failures {
-        pb.suspend(|| eprintln!("warning: skipped {}: {e}", p.display()));
+        // Most reasons already start with the file (and line): not twice.
+        let path = p.display().to_string();
+        if e.starts_with(&path) {
+            pb.suspend(|| eprintln!("warning: skipped {e}"));
+        } else {
+            pb.suspend(|| eprintln!("warning: skipped {path}: {e}"));
+        }
     }
 }
 
