@@ -414,9 +414,19 @@ pub fn fit_candidate(
         .collect();
     let sigma: Vec<f64> = (0..k).map(|c| cov[(c, c)].sqrt()).collect();
     let d = DVector::from_iterator(k, value.iter().zip(&nominal).map(|(a, b)| a - b));
-    let z = match (&cov + DMatrix::identity(k, k) * 1e-300).try_inverse() {
-        Some(ci) => (d.transpose() * ci * &d)[(0, 0)].max(0.0).sqrt(),
-        None => f64::NAN,
+    // Only the parameters the runs move: one that no jackknife replicate
+    // changes sits on its bound (friction at 0) and carries no evidence;
+    // dividing by its zero variance would print an impossible σ.
+    let free: Vec<usize> = (0..k).filter(|&c| cov[(c, c)] > 0.0).collect();
+    let z = if free.is_empty() {
+        0.0
+    } else {
+        let sub = DMatrix::from_fn(free.len(), free.len(), |i, j| cov[(free[i], free[j])]);
+        let ds = DVector::from_iterator(free.len(), free.iter().map(|&c| d[c]));
+        match sub.try_inverse() {
+            Some(ci) => (ds.transpose() * ci * &ds)[(0, 0)].max(0.0).sqrt(),
+            None => f64::NAN,
+        }
     };
     // Held-out misfits: each run with the fit that did not see it.
     let held_out: Vec<f64> = runs
