@@ -191,3 +191,42 @@ fn check_on_a_folder_that_does_not_exist_is_an_error_naming_it() {
     );
     assert!(!o.exists());
 }
+
+#[test]
+fn check_on_works_for_a_full_diagnosis_too() {
+    // The effects found on the thesis's 1-DOF runs, evaluated unchanged on
+    // the same runs: the JSON, the Markdown and the HTML all carry the check.
+    let out = tempfile::tempdir().unwrap();
+    let o = out.path().join("dg");
+    spacearm(&[
+        "diagnose",
+        "data/1dof",
+        "--check-on",
+        "data/1dof",
+        "--out",
+        o.to_str().unwrap(),
+        "-q",
+    ])
+    .success();
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(o.join("1dof/diagnosis.json")).unwrap()).unwrap();
+    assert!(!j["effects"].as_array().unwrap().is_empty());
+    let check = j["check"]["momentum_audit"].as_array().unwrap();
+    assert_eq!(check.len(), 10);
+    assert!(
+        check
+            .iter()
+            .all(|r| r["ratio_after"].is_number() || r["ratio_after"].is_null())
+    );
+    assert!(
+        std::fs::read_to_string(o.join("1dof/report.md"))
+            .unwrap()
+            .contains("## Check on data/1dof")
+    );
+    let html = std::fs::read_to_string(o.join("1dof/report.html")).unwrap();
+    assert!(
+        html.contains("id=\"check\"") && html.contains("check_momentum_audit.png"),
+        "check section"
+    );
+    assert!(o.join("1dof/check_momentum_audit.svg").is_file());
+}

@@ -64,25 +64,54 @@ pub fn page(d: &Diagnosis, figures: &[plot::chapter4::Numbered]) -> Page {
 /// Write a diagnosis's files into `dest`; returns the JSON report and the figures.
 pub fn write_outputs(
     d: &Diagnosis,
+    check: Option<&CheckOn>,
     dest: &Path,
     formats: &[Format],
     figures: bool,
 ) -> anyhow::Result<(serde_json::Value, Vec<plot::chapter4::Numbered>)> {
     spacearm::io::create_dir_all(dest)?;
-    let json = report::json(d);
+    let mut json = report::json(d);
+    let mut md = report::markdown(d);
+    if let Some(c) = check {
+        json.as_object_mut()
+            .expect("object")
+            .insert("check".into(), tfr::check_json(c));
+        md = md + "\n" + &tfr::check_markdown(c);
+    }
     atomic_write(
         &dest.join("diagnosis.json"),
         (serde_json::to_string_pretty(&json)? + "\n").as_bytes(),
     )?;
-    atomic_write(&dest.join("report.md"), report::markdown(d).as_bytes())?;
+    atomic_write(&dest.join("report.md"), md.as_bytes())?;
     let figs = if figures { plot::diagnose::figures(d) } else { vec![] };
     for f in &figs {
         plot::render(&f.figure, dest, formats)?;
     }
-    atomic_write(
-        &dest.join("report.html"),
-        spacearm::report::render(&page(d, &figs)).as_bytes(),
-    )?;
+    let check_fig = match check {
+        Some(c) if figures => check_figure(c, &tfr::effects_label(&c.effects, true)),
+        _ => None,
+    };
+    if let Some(f) = &check_fig {
+        plot::render(&f.figure, dest, formats)?;
+    }
+    let mut page = page(d, &figs);
+    if let Some(c) = check {
+        let mut blocks: Vec<Block> = check_fig
+            .iter()
+            .map(|f| Block::Figure {
+                src: format!("{}.png", f.figure.stem),
+                caption: f.caption.clone(),
+                links: vec![("SVG".into(), format!("{}.svg", f.figure.stem))],
+            })
+            .collect();
+        blocks.push(Block::Pre(tfr::check_markdown(c)));
+        page.sections.push(spacearm::report::Section {
+            id: "check".into(),
+            heading: format!("Check on {}", c.dir.display()),
+            blocks,
+        });
+    }
+    atomic_write(&dest.join("report.html"), spacearm::report::render(&page).as_bytes())?;
     Ok((json, figs))
 }
 
@@ -244,24 +273,7 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
                     pb.suspend(|| eprintln!("warning: {}: {w}", d.dir.display()));
                 }
                 spacearm::io::build_dir_atomically(&dest, spacearm::io::Contents::Output, |tmp| {
-                    let (mut j, _) = write_outputs(d, tmp, &a.figures.format, !a.figures.no_figures)?;
-                    if let Some(c) = &check {
-                        j.as_object_mut()
-                            .expect("object")
-                            .insert("check".into(), tfr::check_json(c));
-                        atomic_write(
-                            &tmp.join("diagnosis.json"),
-                            (serde_json::to_string_pretty(&j)? + "\n").as_bytes(),
-                        )?;
-                        let md = report::markdown(d) + "\n" + &tfr::check_markdown(c);
-                        atomic_write(&tmp.join("report.md"), md.as_bytes())?;
-                        let label = tfr::effects_label(&c.effects, true);
-                        if !a.figures.no_figures
-                            && let Some(f) = check_figure(c, &label)
-                        {
-                            plot::render(&f.figure, tmp, &a.figures.format)?;
-                        }
-                    }
+                    let (j, _) = write_outputs(d, check.as_ref(), tmp, &a.figures.format, !a.figures.no_figures)?;
                     json = j;
                     Ok(())
                 })

@@ -158,7 +158,7 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
             let dir = data.join(e);
             let d = spacearm::diagnose::diagnose_folder(&dir, &overrides, &params_path, &Default::default(), false, &|| pb.inc(1))?;
             skipped(&d.failures, "diagnosis");
-            let (_, figs) = diagnose_cmd::write_outputs(&d, &tmp.join("diagnose").join(e), &formats, true)?;
+            let (_, figs) = diagnose_cmd::write_outputs(&d, None, &tmp.join("diagnose").join(e), &formats, true)?;
             let named: Vec<String> = d.identification.found.iter().map(|f| f.label.clone()).collect();
             lines.push(format!(
                 "missing physics, {}: {}",

@@ -684,18 +684,7 @@ fn design(
 
 /// Audit one run with the model and the external forces `ext`.
 pub fn audit_run(model: &Model, ext: &ExternalModel, p: &BasePath, lines: Lines) -> Option<Fitted> {
-    audit_run_with_margin(model, ext, p, lines, 0)
-}
-
-/// [`audit_run`] with `margin` lines beside the motion left out of the quiet lines.
-pub fn audit_run_with_margin(
-    model: &Model,
-    ext: &ExternalModel,
-    p: &BasePath,
-    lines: Lines,
-    margin: usize,
-) -> Option<Fitted> {
-    let d = match design(model, ext, p, lines, margin) {
+    let d = match design(model, ext, p, lines, 0) {
         Ok(d) => d,
         Err(f) => return Some(*f),
     };
