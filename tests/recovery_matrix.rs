@@ -41,7 +41,10 @@ const TOLERANCE: f64 = 0.15;
 /// Runs per folder.
 const RUNS: usize = 6;
 
-/// The model forms, as `--form` overrides of the scenario.
+/// The model forms, as `--form` overrides of the scenario. A lab describes
+/// its own vehicle, so where a form moves the pucks, the analysis is given
+/// a parameter file with that layout (the layout left out of the parameters
+/// is a parameter error outside the vocabulary: `puck_layout_mismatch`).
 fn forms() -> Vec<(&'static str, Vec<&'static str>)> {
     vec![
         ("default", vec![]),
@@ -72,6 +75,9 @@ struct Case {
     effects: Vec<Effect>,
     extras: Vec<Extra>,
     seed: u64,
+    /// The pucks are moved by the form but the analysis is given the
+    /// nominal layout.
+    layout_unknown: bool,
 }
 
 struct Outcome {
@@ -99,10 +105,32 @@ fn experiment(kind: &str) -> Experiment {
     }
 }
 
+/// The nominal parameters with one puck under the CM of every link, as the
+/// simulator's `pucks=link_cms` form lays them out.
+fn params_with_pucks_at_link_cms() -> spacearm::params::Params {
+    let mut p = abv();
+    p.file.pucks = (p.file.links.iter().enumerate())
+        .map(|(link, l)| spacearm::params::PointSpec {
+            name: Some(format!("under the CM of link {link}")),
+            link,
+            at: l.cm,
+        })
+        .collect();
+    p
+}
+
 fn identify_case(c: &Case, scenario: &Scenario) -> Identification {
+    let form = &forms()[c.form].1;
+    // The analysis is told the vehicle's puck layout, unless the case is one
+    // of the layout left out of the parameters.
+    let analysis_params = if form.contains(&"pucks=link_cms") && !c.layout_unknown {
+        params_with_pucks_at_link_cms()
+    } else {
+        abv()
+    };
     let params = abv();
     let mut s = scenario.clone();
-    let overrides: Vec<String> = forms()[c.form].1.iter().map(|x| x.to_string()).collect();
+    let overrides: Vec<String> = form.iter().map(|x| x.to_string()).collect();
     s.forms = s.forms.with_overrides(&overrides).expect("form");
     let cfg = SimConfig {
         experiment: c.experiment.into(),
@@ -119,13 +147,13 @@ fn identify_case(c: &Case, scenario: &Scenario) -> Identification {
     let pairs: Vec<(Recording, spacearm::model::Model)> = runs
         .into_iter()
         .map(|r| {
-            let (m, _) = spacearm::analysis::run_model(&params, &exp, &r.recording).expect("model");
+            let (m, _) = spacearm::analysis::run_model(&analysis_params, &exp, &r.recording).expect("model");
             (r.recording, m)
         })
         .collect();
     identify(&Inputs {
         runs: &pairs,
-        params: &params,
+        params: &analysis_params,
         experiment: &exp,
         thresholds: &Thresholds::default(),
     })
@@ -362,6 +390,7 @@ fn cases(all_forms: bool, seeds: u64) -> Vec<Case> {
                     effects: e,
                     extras: vec![],
                     seed: 10 * seed + form as u64,
+                    layout_unknown: false,
                 });
             }
             for (name, x) in extras() {
@@ -372,6 +401,7 @@ fn cases(all_forms: bool, seeds: u64) -> Vec<Case> {
                     effects: vec![],
                     extras: x,
                     seed: 10 * seed + form as u64,
+                    layout_unknown: false,
                 });
             }
             for exp in ["1dof", "2dof", "thruster"] {
@@ -382,6 +412,7 @@ fn cases(all_forms: bool, seeds: u64) -> Vec<Case> {
                     effects: vec![],
                     extras: vec![],
                     seed: 10 * seed + form as u64,
+                    layout_unknown: false,
                 });
             }
         }
@@ -389,8 +420,22 @@ fn cases(all_forms: bool, seeds: u64) -> Vec<Case> {
     v
 }
 
+/// `RECOVERY_MATRIX_ONLY=text` keeps the cases whose group contains `text`.
+fn only_group() -> Option<String> {
+    std::env::var("RECOVERY_MATRIX_ONLY").ok()
+}
+
 /// Run the cases and write the table; returns (right, false positives, cases).
+///
+/// [`only_group`] may keep a few rows (the table then covers only those).
 fn run_matrix(cases: &[Case], out_name: &str) -> (usize, usize, usize, String) {
+    let only = only_group();
+    let kept: Vec<Case> = cases
+        .iter()
+        .filter(|c| only.as_ref().is_none_or(|o| c.group.contains(o.as_str())))
+        .cloned()
+        .collect();
+    let cases = &kept[..];
     let scenario = Scenario::load(&repo("params/scenario.toml")).expect("scenario");
     let t0 = std::time::Instant::now();
     let outcomes: Vec<Outcome> = cases
@@ -478,12 +523,85 @@ fn recovery_matrix_smoke() {
     assert!(right as f64 >= 0.85 * n as f64, "fewer than 85 % right:\n{table}");
 }
 
-/// The whole matrix: every form, two seeds (`scripts/recovery-matrix.sh`).
+/// The drag cases with the pucks at the link CMs while the analysis is
+/// given the nominal layout: a parameter error outside the vocabulary. The
+/// diagnosis cannot recover c within 15 % without the layout (the drag's
+/// regressor is wrong), so what is asked is that it names nothing wrong:
+/// no effect that is not there, and no drag coefficient off by more than
+/// 15 %. Returns the table and the number of folders with a wrong name.
+fn layout_mismatch_table(seeds: u64) -> (String, usize) {
+    let scenario = Scenario::load(&repo("params/scenario.toml")).expect("scenario");
+    let form = forms()
+        .iter()
+        .position(|f| f.1.contains(&"pucks=link_cms"))
+        .expect("form");
+    let cases: Vec<Case> = (1..=seeds)
+        .flat_map(|seed| {
+            strong_effects()
+                .into_iter()
+                .filter(|(_, _, e)| e.iter().any(|x| matches!(x, Effect::PuckDrag { .. })))
+                .map(move |(exp, name, e)| Case {
+                    group: name.into(),
+                    form,
+                    experiment: exp,
+                    effects: e,
+                    extras: vec![],
+                    seed: 100 + 10 * seed + form as u64,
+                    layout_unknown: true,
+                })
+        })
+        .filter(|c: &Case| only_group().is_none_or(|o| c.group.contains(o.as_str())))
+        .collect();
+    let outcomes: Vec<(Outcome, Identification)> = cases
+        .par_iter()
+        .map(|c| {
+            let id = identify_case(c, &scenario);
+            (judge(c, &id), id)
+        })
+        .collect();
+    let mut t = String::from(
+        "\n### The puck layout left out of the parameters\n\n| case | seed | outcome | unexplained on |\n|---|---:|---|---|\n",
+    );
+    let mut wrong = 0;
+    for (c, (o, id)) in cases.iter().zip(&outcomes) {
+        let bad = o.false_positive || (!o.missed && o.worst_error > TOLERANCE);
+        wrong += bad as usize;
+        let outcome = if o.right {
+            "recovered within 15 %".to_string()
+        } else if bad {
+            format!("**wrong**: {}", o.note)
+        } else {
+            format!("nothing wrong named: {}", o.note)
+        };
+        let on: BTreeSet<String> = id.outside.iter().flat_map(|u| u.acts_on.iter().cloned()).collect();
+        let _ = writeln!(t, "| {} | {} | {} | {:?} |", c.group, c.seed, outcome, on);
+    }
+    let _ = writeln!(
+        t,
+        "\n{} of {} folders with a wrong name (an effect not there, or c off by more than 15 %).",
+        wrong,
+        cases.len()
+    );
+    (t, wrong)
+}
+
+/// The whole matrix: every form, two seeds (`scripts/recovery-matrix.sh`),
+/// and the drag cases with the puck layout left out of the parameters.
 #[test]
 #[ignore = "about five minutes: scripts/recovery-matrix.sh runs it"]
 fn recovery_matrix() {
     let cases = cases(true, 2);
-    let (right, fp, n, table) = run_matrix(&cases, "recovery-matrix.md");
+    let (right, fp, n, mut table) = run_matrix(&cases, "recovery-matrix.md");
+    {
+        let (mismatch, wrong) = layout_mismatch_table(2);
+        println!("{mismatch}");
+        table.push_str(&mismatch);
+        let out = std::env::var("RECOVERY_MATRIX_OUT")
+            .map(std::path::PathBuf::from)
+            .unwrap_or_else(|_| repo("target/recovery-matrix.md"));
+        spacearm::io::atomic_write(&out, table.as_bytes()).expect("write the table");
+        assert_eq!(wrong, 0, "a wrong name with the puck layout left out:\n{table}");
+    }
     assert_eq!(fp, 0, "false positives:\n{table}");
     assert!(right as f64 >= 0.90 * n as f64, "fewer than 90 % right:\n{table}");
 }
