@@ -7,7 +7,7 @@
 
 use super::noise::SensorNoise;
 use super::rows::{Group, RunRows, RunSignals};
-use super::select::{NoiseKey, row_extra_variance};
+use super::select::{NoiseKey, row_extra_variance, row_residual};
 use crate::rng::Rng;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -140,13 +140,15 @@ pub fn group_checks(
         rest: Vec<(f64, f64)>,
         scale: Vec<f64>,
     }
-    // Each row's residual with the extra variance its own unknown parts
-    // (a censored current, friction in its band) give it.
+    // Each row's residual, its unknown part (friction in its band) profiled
+    // out, with the extra variance a censored current gives it.
     let mut groups: BTreeMap<Group, Acc> = BTreeMap::new();
     for r in runs {
         for row in &r.rows {
-            let e = row.y - row.x.iter().zip(beta).map(|(a, b)| a * b).sum::<f64>();
-            let extra = row_extra_variance(row, beta);
+            let e = row_residual(row, beta);
+            // (the unknown part is profiled out: only the censored current's
+            // variance remains)
+            let extra = row_extra_variance(row, &[]);
             let g = groups.entry(row.group).or_default();
             if row.t.1 < 0.0 {
                 g.rest.push((e, extra));

@@ -103,8 +103,75 @@ pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds) -
     let n_rows: usize = rows.iter().map(|r| r.rows.len()).sum();
     let score = |h: &Hypothesis| h.log_var_per_row * n_rows as f64 + h.fit.beta.len() as f64 * (n_rows as f64).ln();
     let a = select_from(cands, &rows, th, full_sigma, hint);
+    // A third start for the friction that hides in its own band: each
+    // Coulomb candidate's f fitted alone from the nominal model and refitted
+    // until it settles, the rows inside the band weighed as unknown within
+    // ±f and the noise levels read from the rows clear of it. From the
+    // nominal start, a creeping joint's friction at the edge of its band
+    // reads as noise (it inflates the level of every momentum row of that
+    // joint) and keeps f from entering.
+    let mut probe = zero.clone();
+    for (i, c) in cands.iter().enumerate() {
+        if !matches!(c.kind, super::candidates::Kind::JointCoulomb(_)) {
+            continue;
+        }
+        let col = select::columns(cands, &[i])[0];
+        let mut h = zero.clone();
+        let mut sigma = nominal_sigma.clone();
+        for _ in 0..6 {
+            let normals = select::normals(&rows, &sigma, ncol, &h);
+            let Some(f) = select::fit(&normals, &[col], &all) else {
+                break;
+            };
+            let f = f.beta[0].max(0.0);
+            let settled = (f - h[col]).abs() <= 1e-3 * f.max(1e-9);
+            h[col] = f;
+            sigma = select::noise_levels(&rows, &h);
+            if settled {
+                break;
+            }
+        }
+        probe[col] = h[col];
+    }
+    // (only where the friction alone raises the likelihood as much as an
+    // effect must to enter: elsewhere the start cannot add it, and it costs
+    // a whole selection)
+    let probe_gain =
+        (select::log_variance_per_row(&rows, &zero) - select::log_variance_per_row(&rows, &probe)) * n_rows as f64;
+    let c = (probe.iter().any(|b| *b > 0.0) && probe_gain > th.min_delta_chi2)
+        .then(|| select_from(cands, &rows, th, select::noise_levels(&rows, &probe), probe.clone()));
     let b = select_from(cands, &rows, th, nominal_sigma, zero);
-    let mut best = if score(&b) < score(&a) { b } else { a };
+    // A start whose final fit puts a mass, an inertia or a torque constant
+    // at or below zero, or a friction or drag below zero, is the trivial
+    // model every row fits (all of the vehicle's inertia and drive scaled
+    // to nothing), not physics: it cannot win.
+    let possible = |h: &Hypothesis| {
+        let mut pos = 0;
+        h.chosen.iter().all(|&i| {
+            let k = cands[i].columns();
+            let ok = cands[i].admissible(&h.fit.beta[pos..pos + k]);
+            pos += k;
+            ok
+        })
+    };
+    let mut best = if !possible(&a) || (possible(&b) && score(&b) < score(&a)) {
+        b
+    } else {
+        a
+    };
+    // The probe only lets friction in: it is taken when it adds a Coulomb
+    // candidate to what the other starts chose and nothing else (from the
+    // probe's noise levels, a co-scaling of masses, inertias and torque
+    // constants can look likelier, and it has no business there).
+    let is_coulomb = |i: &usize| matches!(cands[*i].kind, super::candidates::Kind::JointCoulomb(_));
+    if let Some(c) = c
+        && possible(&c)
+        && (score(&c) < score(&best) || !possible(&best))
+        && c.chosen.iter().all(|i| best.chosen.contains(i) || is_coulomb(i))
+        && c.chosen.iter().any(|i| is_coulomb(i) && !best.chosen.contains(i))
+    {
+        best = c;
+    }
     best.rows = rows;
     best
 }
@@ -461,6 +528,7 @@ pub fn identify(inp: &Inputs) -> Identification {
         g.evidence
     };
     let mut found = Vec::new();
+    let mut impossible = Vec::new();
     let mut pos = 0;
     for &ci in &best.chosen {
         let c = &cands[ci];
@@ -472,6 +540,29 @@ pub fn identify(inp: &Inputs) -> Identification {
         let beta: Vec<f64> = (pos..pos + k).map(|i| best.fit.beta[i]).collect();
         let effect = c.effect(&beta, params.file.imu.at);
         let e = ev.get(&ci).cloned().unwrap_or_default();
+        // A value no vehicle can have (a mass, an inertia or a torque
+        // constant at or below zero, a negative friction or drag) is never
+        // named, whatever its evidence.
+        if !c.admissible(&beta) {
+            impossible.push(Ambiguous {
+                found: Found {
+                    effect,
+                    uncertainty: BTreeMap::new(),
+                    z: e.z_honest,
+                    delta_chi2: f64::NAN,
+                    cv: (f64::NAN, f64::NAN),
+                    label: c.label.clone(),
+                    evidence: e,
+                },
+                reasons: vec![
+                    "its fitted value is physically impossible (at or below zero), so the fit is not this effect"
+                        .into(),
+                ],
+                alternatives: Vec::new(),
+            });
+            pos += k;
+            continue;
+        }
         let mut unc = BTreeMap::new();
         for (name, s) in parameter_names(&effect).into_iter().zip(&e.sigma_honest) {
             let s = if name == "bias" { s.to_degrees() } else { *s };
@@ -518,7 +609,8 @@ pub fn identify(inp: &Inputs) -> Identification {
             evidence: Evidence::default(),
         });
     }
-    let ambiguous: Vec<Ambiguous> = gate.ambiguous;
+    let mut ambiguous: Vec<Ambiguous> = gate.ambiguous;
+    ambiguous.extend(impossible);
 
     // ---------------------------------------------------------------- adequacy
     let noise: Vec<SensorNoise> = sigs

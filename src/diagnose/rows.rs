@@ -40,7 +40,8 @@ pub struct RowForm {
     /// Speed (rad/s) below which the Coulomb friction's sign is not known:
     /// there the friction is anywhere within ±f (stiction, settling, and a
     /// smoothing width that the conventions leave open), and the row says so
-    /// by its variance instead of by a guessed value.
+    /// by its `unknown` part instead of by a guessed value (weighed as a
+    /// uniform unknown in the fit, profiled out in the adequacy checks).
     pub band: f64,
     /// Use the model's CM velocity for the drag (true), or one straight line
     /// through the camera's CM per run (the approximate form).
@@ -190,8 +191,9 @@ pub struct Row {
     /// Variance the row has beyond its group's noise, known in advance: a
     /// censored (clipped) current's torque, uniform within its interval.
     pub extra_var: f64,
-    /// Parts of the row known only to within ±β_col·w (uniform): the
-    /// Coulomb friction inside the low-speed band, (column, w).
+    /// Parts of the row known only to within ±β_col·w: the Coulomb friction
+    /// inside the low-speed band, (column, w); see
+    /// [`super::select::row_unknown_bound`].
     pub unknown: Vec<(usize, f64)>,
 }
 

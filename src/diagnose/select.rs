@@ -47,39 +47,85 @@ impl Default for Thresholds {
     }
 }
 
-/// A row's variance beyond its group's noise: the known part (a censored
-/// current) and the parts known only within ±β·w (the Coulomb friction in
-/// its low-speed band), uniform, with β from `hint`.
+/// A row's variance beyond its group's noise: a censored current's (its
+/// torque is known only within an interval), and, in the fit, the unknown
+/// part's as a uniform unknown within ±[`row_unknown_bound`] at `hint`.
+/// (The fit weighs such rows down rather than profiling their unknown out:
+/// a profiled bound costs nothing, so it rewards any co-scaling of masses,
+/// inertias and torque constants that makes f look larger; the adequacy
+/// checks profile it out, [`row_residual`].)
 pub fn row_extra_variance(row: &super::rows::Row, hint: &[f64]) -> f64 {
-    row.extra_var
-        + row
-            .unknown
-            .iter()
-            .map(|&(c, w)| {
-                let b = hint.get(c).copied().unwrap_or(0.0);
-                (b * w).powi(2) / 3.0
-            })
-            .sum::<f64>()
+    let b = row_unknown_bound(row, hint);
+    row.extra_var + b * b / 3.0
+}
+
+/// The bound of a row's unknown part: Coulomb friction inside its
+/// low-speed band lies anywhere within ±f·w (w the band's share of the
+/// row's test function), with f from `hint`. Zero where nothing is unknown.
+pub fn row_unknown_bound(row: &super::rows::Row, hint: &[f64]) -> f64 {
+    row.unknown
+        .iter()
+        .map(|&(c, w)| hint.get(c).copied().unwrap_or(0.0).abs() * w)
+        .sum()
+}
+
+/// The part of a row's residual under `hint` that its unknown part takes
+/// up: the residual clamped to ±[`row_unknown_bound`]. Friction inside its
+/// band is a bounded nuisance, profiled out: a settling joint whose
+/// friction holds against the drive at full f is within the model, and
+/// only what exceeds the bound is a misfit (the dead zone of a
+/// box-constrained unknown, not a variance: a creeping joint's friction
+/// sits at the edge of its band in every row, which no variance of a
+/// uniform unknown describes).
+pub fn row_unknown_shift(row: &super::rows::Row, hint: &[f64]) -> f64 {
+    let b = row_unknown_bound(row, hint);
+    if b <= 0.0 {
+        return 0.0;
+    }
+    let r = row.y - row.x.iter().zip(hint).map(|(a, b)| a * b).sum::<f64>();
+    r.clamp(-b, b)
+}
+
+/// A row's residual under `beta`, with its unknown part profiled out.
+pub fn row_residual(row: &super::rows::Row, beta: &[f64]) -> f64 {
+    row.y - row.x.iter().zip(beta).map(|(a, b)| a * b).sum::<f64>() - row_unknown_shift(row, beta)
 }
 
 /// Noise levels per key: the RMS of the residuals, less each row's known
 /// extra variance. (A median-based scale would ignore the heavy tails the
 /// rows have where the drives switch, and make every small misfit look
-/// significant.)
+/// significant.) Rows with an unknown part are left out where the key has
+/// enough others: their profiled residual is zero inside the bound and
+/// would read the noise low. Where it has not (a joint at rest before the
+/// maneuver is inside its band on every row), they count unprofiled, with
+/// the variance of a uniform unknown within the bound taken off.
 pub fn noise_levels(runs: &[RunRows], beta: &[f64]) -> BTreeMap<NoiseKey, f64> {
-    let mut res: BTreeMap<NoiseKey, (f64, f64, usize)> = BTreeMap::new();
+    let mut res: BTreeMap<NoiseKey, [(f64, f64, usize); 2]> = BTreeMap::new();
     for r in runs {
         for row in &r.rows {
-            let e = row.y - row.x.iter().zip(beta).map(|(a, b)| a * b).sum::<f64>();
+            let b = row_unknown_bound(row, beta);
             let a = res.entry((row.group, row.t.1 < 0.0)).or_default();
-            a.0 += e * e;
-            a.1 += row_extra_variance(row, beta);
-            a.2 += 1;
+            if b > 0.0 {
+                let e = row.y - row.x.iter().zip(beta).map(|(a, b)| a * b).sum::<f64>();
+                a[1].0 += e * e;
+                a[1].1 += row_extra_variance(row, beta);
+                a[1].2 += 1;
+            } else {
+                let e = row_residual(row, beta);
+                a[0].0 += e * e;
+                a[0].1 += row_extra_variance(row, beta);
+                a[0].2 += 1;
+            }
         }
     }
     res.into_iter()
-        .map(|(k, (ss, extra, n))| {
-            let v = ((ss - extra) / n as f64).max(0.1 * ss / n as f64);
+        .map(|(k, [clear, bounded])| {
+            let (ss, extra, n) = if clear.2 >= 10 {
+                clear
+            } else {
+                (clear.0 + bounded.0, clear.1 + bounded.1, clear.2 + bounded.2)
+            };
+            let v = ((ss - extra) / n.max(1) as f64).max(0.1 * ss / n.max(1) as f64);
             (k, v.sqrt().max(1e-300))
         })
         .collect()
@@ -104,8 +150,8 @@ pub fn log_variance_per_row(runs: &[RunRows], beta: &[f64]) -> f64 {
 }
 
 /// Sufficient statistics per run with the given noise levels; each row is
-/// weighted by 1/(σ² + its extra variance), the extra variance of the
-/// Coulomb band taken at the parameters `hint` (zeros: none).
+/// weighted by 1/(σ² + its extra variance), the unknown part's taken at the
+/// parameters `hint` (zeros: none).
 pub fn normals(runs: &[RunRows], sigma: &BTreeMap<NoiseKey, f64>, ncol: usize, hint: &[f64]) -> Vec<Normal> {
     runs.iter()
         .map(|r| {
@@ -115,10 +161,11 @@ pub fn normals(runs: &[RunRows], sigma: &BTreeMap<NoiseKey, f64>, ncol: usize, h
             for row in &r.rows {
                 let s = sigma.get(&(row.group, row.t.1 < 0.0)).copied().unwrap_or(1.0);
                 let w = 1.0 / (s * s + row_extra_variance(row, hint));
+                let y = row.y;
                 let x = DVector::from_column_slice(&row.x);
                 g += w * &x * x.transpose();
-                h += w * row.y * &x;
-                c += w * row.y * row.y;
+                h += w * y * &x;
+                c += w * y * y;
             }
             Normal {
                 g,
@@ -331,4 +378,67 @@ pub fn forward(cands: &[Candidate], normals: &[Normal], th: &Thresholds) -> (Vec
         chosen.push(i);
     }
     (chosen, log)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diagnose::rows::{Group, Row};
+
+    fn row(y: f64, x: Vec<f64>, unknown: Vec<(usize, f64)>, t1: f64) -> Row {
+        Row {
+            group: Group::Momentum(1),
+            t: (t1 - 0.2, t1),
+            y,
+            x,
+            scale: 0.0,
+            imputed: false,
+            extra_var: 0.0,
+            unknown,
+        }
+    }
+
+    /// Friction inside its band is anywhere within ±f·w: a residual within
+    /// that bound is no misfit (a joint that creeps with its friction at
+    /// full f cannot fail the momentum check), and only what exceeds the
+    /// bound is left.
+    #[test]
+    fn friction_inside_its_band_is_a_bounded_unknown() {
+        let hint = [0.5, 0.0];
+        // w = 0.2 of the row's test function inside the band: bound 0.1.
+        let inside = row(0.08, vec![0.0, 1.0], vec![(0, 0.2)], 1.0);
+        assert!((row_unknown_bound(&inside, &hint) - 0.1).abs() < 1e-15);
+        assert_eq!(row_residual(&inside, &hint), 0.0);
+        let beyond = row(-0.13, vec![0.0, 1.0], vec![(0, 0.2)], 1.0);
+        assert!((row_residual(&beyond, &hint) + 0.03).abs() < 1e-12);
+        // With no friction fitted (f = 0) nothing is unknown.
+        assert!((row_residual(&inside, &[0.0, 0.0]) - 0.08).abs() < 1e-15);
+        // The fit weighs it as a uniform unknown: variance bound²/3.
+        assert!((row_extra_variance(&inside, &hint) - 0.01 / 3.0).abs() < 1e-15);
+    }
+
+    /// The noise level of a key comes from its rows clear of the band when
+    /// there are enough: a bounded row's residual (profiled to zero inside
+    /// the bound, or the friction itself unprofiled) says nothing of the
+    /// sensor noise.
+    #[test]
+    fn the_noise_level_is_read_from_the_rows_clear_of_the_band() {
+        let hint = [0.5, 0.0];
+        let mut rows = Vec::new();
+        for k in 0..20 {
+            let e = if k % 2 == 0 { 0.01 } else { -0.01 };
+            rows.push(row(e, vec![0.0, 0.0], vec![], 1.0));
+        }
+        // Creeping rows: friction at the edge of the bound, 0.1, every time.
+        for _ in 0..20 {
+            rows.push(row(0.1, vec![0.0, 0.0], vec![(0, 0.2)], 1.0));
+        }
+        let runs = vec![RunRows {
+            run: "run01".into(),
+            rows,
+        }];
+        let sigma = noise_levels(&runs, &hint);
+        let s = sigma[&(Group::Momentum(1), false)];
+        assert!((s - 0.01).abs() < 1e-12, "noise level {s}, expected 0.01");
+    }
 }

@@ -24,6 +24,20 @@ pub fn samples() -> PathBuf {
     repo("tests/fixtures/independent-samples")
 }
 
+/// The full diagnosis of a folder with the nominal vehicle and the
+/// default options, the experiment from its experiment.toml or inferred.
+pub fn diagnose_dir(dir: &Path) -> spacearm::diagnose::Diagnosis {
+    spacearm::diagnose::diagnose_folder(
+        dir,
+        &spacearm::recording::ExperimentOverrides::default(),
+        &repo("params/abv.toml"),
+        &spacearm::diagnose::Options::default(),
+        true,
+        &|| {},
+    )
+    .unwrap_or_else(|e| panic!("{}: {e:#}", dir.display()))
+}
+
 pub fn abv() -> Params {
     Params::load(&repo("params/abv.toml")).expect("params/abv.toml loads")
 }
