@@ -276,7 +276,8 @@ fn other_experiments() {
 /// case): after the swing the joint creeps toward its target for seconds,
 /// with its friction holding against the drive at the edge of its band.
 /// That friction is an unknown within ±f, not noise: f is named within
-/// 15 %, and the joint's momentum check passes with it.
+/// 15 %, the joint's momentum check passes with it, and no window of the
+/// chapter-4 comparison is left unexplained.
 #[test]
 fn strong_coulomb_friction_on_a_settling_joint_is_named() {
     let e = Effect::JointCoulomb { joint: 1, f: 0.5 };
@@ -289,6 +290,15 @@ fn strong_coulomb_friction_on_a_settling_joint_is_named() {
             failing.is_empty(),
             "seed {seed}: checks still fail with f fitted: {failing:?}"
         );
+        // Nor does the chapter-4 comparison leave the settling unexplained:
+        // at low speed the friction's sign comes from a longer local fit of
+        // the encoder, not from its differenced rate (0 or ±1 count a step).
+        let left: Vec<String> = d
+            .unexplained
+            .iter()
+            .map(|u| format!("{} {:.1}×", u.label, u.ratio))
+            .collect();
+        assert!(left.is_empty(), "seed {seed}: unexplained with f fitted: {left:?}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -152,6 +152,13 @@ impl Augmented {
     }
 
     fn friction(&self, model: &Model, qd: &[f64], g: &mut GenForce) {
+        self.friction_at(model, qd, qd, g)
+    }
+
+    /// Joint friction with the viscous part at the rates `qd` and the
+    /// Coulomb part at the rates `qd_sign` (a slower estimate where the
+    /// joint is slow, see [`low_speed_rates`]).
+    fn friction_at(&self, model: &Model, qd: &[f64], qd_sign: &[f64], g: &mut GenForce) {
         for (k, &j) in model.free_joints().iter().enumerate() {
             let mut tau = 0.0;
             for &(jj, b) in &self.viscous {
@@ -161,7 +168,7 @@ impl Augmented {
             }
             for &(jj, f) in &self.coulomb {
                 if jj == j {
-                    tau -= f * (qd[k] / crate::sim::plant::COULOMB_SMOOTHING).tanh();
+                    tau -= f * (qd_sign[k] / crate::sim::plant::COULOMB_SMOOTHING).tanh();
                 }
             }
             g.v[k + 3] += tau;
@@ -358,6 +365,29 @@ fn mask_lines(a: &mut crate::analysis::RunAnalysis, imputed: &[Vec<bool>], margi
     mask.iter().filter(|m| **m).count()
 }
 
+/// Below this joint speed (rad/s) the chapter-4 rates of a quantised
+/// encoder (a five-point difference, 0 or ±1 count per step) cannot give
+/// the Coulomb friction's sign; the rows' band.
+const LOW_SPEED: f64 = 0.06;
+
+/// Half-width (lines) of the local straight-line fit that gives the joint
+/// rates at low speed: ±0.25 s at 100 Hz resolves a creep of a few mrad/s
+/// on a 4096-count encoder.
+const LOW_SPEED_HALF_WINDOW: usize = 25;
+
+/// Each free joint's rate from a local straight line through its encoder
+/// over ±[`LOW_SPEED_HALF_WINDOW`] lines, per line: the estimator built
+/// for quantised encoders at low speed, where a settling joint creeps with
+/// its friction at full f while its differenced rate reads zero.
+fn low_speed_rates(model: &Model, rec: &Recording) -> Vec<Vec<f64>> {
+    let t = rec.realigned_time();
+    model
+        .free_joints()
+        .iter()
+        .map(|&j| super::rows::local_slope(&t, &rec.q[j - 1], LOW_SPEED_HALF_WINDOW))
+        .collect()
+}
+
 /// Compare one run before and after: chapter-4 channels and integrated positions.
 pub fn compare_run(
     params: &Params,
@@ -373,10 +403,21 @@ pub fn compare_run(
     let theta = crate::integrate::fill_gaps(&crate::math::unwrap_angles(&rec1.theta)).0;
     let v_cm = cm_drift(&model1, &rec1);
     let pucks: Vec<_> = model1.pucks().to_vec();
+    let slow = low_speed_rates(&model1, &rec1);
     let extra = |m: &Model, ws: &Workspace, i: usize, g: &mut GenForce| {
         let om = ws.omega();
         let qd: Vec<f64> = (1..om.len()).map(|k| om[k] - om[k - 1]).collect();
-        aug.friction(m, &qd, g);
+        let qd_sign: Vec<f64> = (0..qd.len())
+            .map(|k| {
+                let v = slow.get(k).and_then(|s| s.get(i)).copied().unwrap_or(f64::NAN);
+                if qd[k].abs() > LOW_SPEED || !v.is_finite() {
+                    qd[k]
+                } else {
+                    v
+                }
+            })
+            .collect();
+        aug.friction_at(m, &qd, &qd_sign, g);
         if aug.drag > 0.0 {
             let v0 = rotate(-theta[i], v_cm);
             for p in &pucks {
