@@ -85,7 +85,11 @@ fn full_beta(ncol: usize, cols: &[usize], beta: &[f64]) -> Vec<f64> {
 /// and once from the nominal model's levels (where near-degenerate
 /// combinations of candidates, such as torque constants and inertias
 /// scaled together, cannot set the scale).
-pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds) -> Hypothesis {
+///
+/// With `probe`, a third start fits each Coulomb friction alone first (see
+/// below); the whole alternatives (an encoder delay, a clip) are selected
+/// without it, which only makes them harder to adopt.
+pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds, probe_friction: bool) -> Hypothesis {
     let ncol: usize = cands.iter().map(|c| c.columns()).sum();
     let all: Vec<usize> = (0..rows.len()).collect();
     let zero = vec![0.0; ncol];
@@ -112,7 +116,7 @@ pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds) -
     // joint) and keeps f from entering.
     let mut probe = zero.clone();
     for (i, c) in cands.iter().enumerate() {
-        if !matches!(c.kind, super::candidates::Kind::JointCoulomb(_)) {
+        if !probe_friction || !matches!(c.kind, super::candidates::Kind::JointCoulomb(_)) {
             continue;
         }
         let col = select::columns(cands, &[i])[0];
@@ -138,7 +142,7 @@ pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds) -
     // a whole selection)
     let probe_gain =
         (select::log_variance_per_row(&rows, &zero) - select::log_variance_per_row(&rows, &probe)) * n_rows as f64;
-    let c = (probe.iter().any(|b| *b > 0.0) && probe_gain > th.min_delta_chi2)
+    let c = (probe_friction && probe.iter().any(|b| *b > 0.0) && probe_gain > th.min_delta_chi2)
         .then(|| select_from(cands, &rows, th, select::noise_levels(&rows, &probe), probe.clone()));
     let b = select_from(cands, &rows, th, nominal_sigma, zero);
     // A start whose final fit puts a mass, an inertia or a torque constant
@@ -439,7 +443,7 @@ pub fn identify(inp: &Inputs) -> Identification {
             .zip(paths.par_iter())
             .map(|((_, m), p)| super::momentum::cm_velocity(m, &ext, p))
             .collect();
-        base = select_linear(&cands, build_rows(&sig_with(0, None, &v_cm), &form), th);
+        base = select_linear(&cands, build_rows(&sig_with(0, None, &v_cm), &form), th, true);
         best = base.clone();
         let n_rows: usize = base.rows.iter().map(|r| r.rows.len()).sum();
         let mut alternatives: Vec<(usize, Option<Clip>)> = (1..=MAX_DELAY).map(|d| (d, None)).collect();
@@ -448,7 +452,7 @@ pub fn identify(inp: &Inputs) -> Identification {
         }
         let mut best_cv = held_out_score(&best, &cands);
         for (d, c) in alternatives {
-            let mut h = select_linear(&cands, build_rows(&sig_with(d, c, &v_cm), &form), th);
+            let mut h = select_linear(&cands, build_rows(&sig_with(d, c, &v_cm), &form), th, false);
             h.delay = d;
             h.clip = c;
             let gain = (best.log_var_per_row - h.log_var_per_row) * n_rows as f64;
