@@ -86,7 +86,7 @@ fn full_beta(ncol: usize, cols: &[usize], beta: &[f64]) -> Vec<f64> {
 /// combinations of candidates, such as torque constants and inertias
 /// scaled together, cannot set the scale).
 ///
-/// With `probe`, a third start fits each Coulomb friction alone first (see
+/// With `probe_friction`, a third start fits each Coulomb friction alone first (see
 /// below); the whole alternatives (an encoder delay, a clip) are selected
 /// without it, which only makes them harder to adopt.
 pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds, probe_friction: bool) -> Hypothesis {
