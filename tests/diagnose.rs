@@ -56,6 +56,14 @@ fn diagnose(dir: &Path) -> Diagnosis {
     support::diagnose_dir(dir)
 }
 
+/// The chapter-4 windows left unexplained, as "label ratio×".
+fn unexplained_windows(d: &Diagnosis) -> Vec<String> {
+    d.unexplained
+        .iter()
+        .map(|u| format!("{} {:.1}×", u.label, u.ratio))
+        .collect()
+}
+
 /// Every true effect found with each parameter within `tol` of its size
 /// (support::effect_sizes: the perturbation of a nominal value) or,
 /// when `sigmas` is given, within that many of its own standard errors
@@ -172,11 +180,7 @@ fn each_effect_alone_is_found_with_its_parameters() {
             }
         }
         // Nothing else is reported: no mismatch is left unexplained.
-        let left: Vec<String> = d
-            .unexplained
-            .iter()
-            .map(|u| format!("{} {:.1}×", u.label, u.ratio))
-            .collect();
+        let left = unexplained_windows(&d);
         assert!(left.is_empty(), "{name}: unexplained with the effect fitted: {left:?}");
         let _ = std::fs::remove_dir_all(&dir);
     }
@@ -293,11 +297,7 @@ fn strong_coulomb_friction_on_a_settling_joint_is_named() {
         // Nor does the chapter-4 comparison leave the settling unexplained:
         // at low speed the friction's sign comes from a longer local fit of
         // the encoder, not from its differenced rate (0 or ±1 count a step).
-        let left: Vec<String> = d
-            .unexplained
-            .iter()
-            .map(|u| format!("{} {:.1}×", u.label, u.ratio))
-            .collect();
+        let left = unexplained_windows(&d);
         assert!(left.is_empty(), "seed {seed}: unexplained with f fitted: {left:?}");
         let _ = std::fs::remove_dir_all(&dir);
     }

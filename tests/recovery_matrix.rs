@@ -105,17 +105,10 @@ fn experiment(kind: &str) -> Experiment {
     }
 }
 
-/// The nominal parameters with one puck under the CM of every link, as the
-/// simulator's `pucks=link_cms` form lays them out.
+/// The nominal parameters with the simulator's `pucks=link_cms` layout.
 fn params_with_pucks_at_link_cms() -> spacearm::params::Params {
     let mut p = abv();
-    p.file.pucks = (p.file.links.iter().enumerate())
-        .map(|(link, l)| spacearm::params::PointSpec {
-            name: Some(format!("under the CM of link {link}")),
-            link,
-            at: l.cm,
-        })
-        .collect();
+    p.file.pucks = spacearm::sim::pucks_at_link_cms(&p);
     p
 }
 
@@ -428,7 +421,7 @@ fn only_group() -> Option<String> {
 /// Run the cases and write the table; returns (right, false positives, cases).
 ///
 /// [`only_group`] may keep a few rows (the table then covers only those).
-fn run_matrix(cases: &[Case], out_name: &str) -> (usize, usize, usize, String) {
+fn run_matrix(cases: &[Case]) -> (usize, usize, usize, String) {
     let only = only_group();
     let kept: Vec<Case> = cases
         .iter()
@@ -506,11 +499,15 @@ fn run_matrix(cases: &[Case], out_name: &str) -> (usize, usize, usize, String) {
         }
     }
     println!("{t}");
+    (right, fp, n, t)
+}
+
+/// Write a table to `RECOVERY_MATRIX_OUT`, or to `target/{out_name}`.
+fn write_table(out_name: &str, t: &str) {
     let out = std::env::var("RECOVERY_MATRIX_OUT")
         .map(std::path::PathBuf::from)
         .unwrap_or_else(|_| repo(&format!("target/{out_name}")));
     spacearm::io::atomic_write(&out, t.as_bytes()).expect("write the table");
-    (right, fp, n, t)
 }
 
 /// A subset with the rest of the suite: the default and the
@@ -518,7 +515,8 @@ fn run_matrix(cases: &[Case], out_name: &str) -> (usize, usize, usize, String) {
 #[test]
 fn recovery_matrix_smoke() {
     let cases = cases(false, 1);
-    let (right, fp, n, table) = run_matrix(&cases, "recovery-matrix-smoke.md");
+    let (right, fp, n, table) = run_matrix(&cases);
+    write_table("recovery-matrix-smoke.md", &table);
     assert_eq!(fp, 0, "false positives:\n{table}");
     assert!(right as f64 >= 0.85 * n as f64, "fewer than 85 % right:\n{table}");
 }
@@ -591,17 +589,12 @@ fn layout_mismatch_table(seeds: u64) -> (String, usize) {
 #[ignore = "about five minutes: scripts/recovery-matrix.sh runs it"]
 fn recovery_matrix() {
     let cases = cases(true, 2);
-    let (right, fp, n, mut table) = run_matrix(&cases, "recovery-matrix.md");
-    {
-        let (mismatch, wrong) = layout_mismatch_table(2);
-        println!("{mismatch}");
-        table.push_str(&mismatch);
-        let out = std::env::var("RECOVERY_MATRIX_OUT")
-            .map(std::path::PathBuf::from)
-            .unwrap_or_else(|_| repo("target/recovery-matrix.md"));
-        spacearm::io::atomic_write(&out, table.as_bytes()).expect("write the table");
-        assert_eq!(wrong, 0, "a wrong name with the puck layout left out:\n{table}");
-    }
+    let (right, fp, n, mut table) = run_matrix(&cases);
+    let (mismatch, wrong) = layout_mismatch_table(2);
+    println!("{mismatch}");
+    table.push_str(&mismatch);
+    write_table("recovery-matrix.md", &table);
+    assert_eq!(wrong, 0, "a wrong name with the puck layout left out:\n{table}");
     assert_eq!(fp, 0, "false positives:\n{table}");
     assert!(right as f64 >= 0.90 * n as f64, "fewer than 90 % right:\n{table}");
 }

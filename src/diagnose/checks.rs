@@ -7,7 +7,7 @@
 
 use super::noise::SensorNoise;
 use super::rows::{Group, RunRows, RunSignals};
-use super::select::{NoiseKey, row_extra_variance, row_residual};
+use super::select::{NoiseKey, row_residual};
 use crate::rng::Rng;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -148,7 +148,7 @@ pub fn group_checks(
             let e = row_residual(row, beta);
             // (the unknown part is profiled out: only the censored current's
             // variance remains)
-            let extra = row_extra_variance(row, &[]);
+            let extra = row.extra_var;
             let g = groups.entry(row.group).or_default();
             if row.t.1 < 0.0 {
                 g.rest.push((e, extra));

@@ -85,6 +85,18 @@ fn spread(r: &mut Rng, centre: f64, half: f64) -> f64 {
     centre + r.range(-half, half)
 }
 
+/// The `pucks = "link_cms"` layout: one puck under the CM of every link
+/// of `params`.
+pub fn pucks_at_link_cms(params: &Params) -> Vec<PointSpec> {
+    (params.file.links.iter().enumerate())
+        .map(|(link, l)| PointSpec {
+            name: Some(format!("under the CM of link {link}")),
+            link,
+            at: l.cm,
+        })
+        .collect()
+}
+
 /// The true parameters of a run: the nominal ones with the inertia and
 /// mass errors and the puck layout of the forms applied.
 fn true_params(cfg: &SimConfig) -> anyhow::Result<Params> {
@@ -100,15 +112,7 @@ fn true_params(cfg: &SimConfig) -> anyhow::Result<Params> {
     let forms = &cfg.scenario.forms;
     match forms.pucks.unwrap_or(PuckLayout::Params) {
         PuckLayout::Params => {}
-        PuckLayout::LinkCms => {
-            truep.file.pucks = (truep.file.links.iter().enumerate())
-                .map(|(link, l)| PointSpec {
-                    name: Some(format!("under the CM of link {link}")),
-                    link,
-                    at: l.cm,
-                })
-                .collect()
-        }
+        PuckLayout::LinkCms => truep.file.pucks = pucks_at_link_cms(&truep),
         PuckLayout::None => truep.file.pucks.clear(),
     }
     let n_links = truep.file.links.len();
