@@ -6,6 +6,7 @@
 //!   cargo run --release --example diagnose_phases -- data/2dof data/thruster
 //!   cargo run --release --example diagnose_phases -- --spot /path/to/logs
 use spacearm::diagnose::*;
+use spacearm::torque_free;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

@@ -344,6 +344,50 @@ impl Effect {
     }
 }
 
+/// The joint (viscous, Coulomb friction, torque constant) or link (inertia)
+/// an effect belongs to; `None` for the effects of the whole vehicle.
+pub fn term_index(e: &Effect) -> Option<usize> {
+    match *e {
+        Effect::JointViscous { joint, .. }
+        | Effect::JointCoulomb { joint, .. }
+        | Effect::TorqueConstant { joint, .. }
+        | Effect::JointOffset { joint, .. }
+        | Effect::JointPosition { joint, .. } => Some(joint),
+        Effect::InertiaError { link, .. } | Effect::MassError { link, .. } => Some(link),
+        _ => None,
+    }
+}
+
+/// An effect's term: its identifier, with its joint or link in brackets
+/// when it has one (`joint_viscous[1]`, `inertia_error[0]`, `puck_drag`).
+pub fn term_name(e: &Effect) -> String {
+    match term_index(e) {
+        Some(i) => format!("{}[{i}]", e.id()),
+        None => e.id().to_string(),
+    }
+}
+
+/// Parameter names of an effect, in the conventions' order.
+pub fn parameter_names(e: &Effect) -> Vec<String> {
+    match e {
+        Effect::JointViscous { .. } => vec!["b".into()],
+        Effect::JointCoulomb { .. } => vec!["f".into()],
+        Effect::PuckDrag { .. } => vec!["c".into()],
+        Effect::TableTilt { .. } => vec!["gx".into(), "gy".into()],
+        Effect::TorqueConstant { .. } => vec!["k_tau".into()],
+        Effect::CurrentClip { .. } => vec!["i_max".into()],
+        Effect::ImuOffset { .. } => vec!["x".into(), "y".into()],
+        Effect::GyroBias { .. } => vec!["bias".into()],
+        Effect::InertiaError { .. } => vec!["inertia".into()],
+        Effect::EncoderDelay { .. } => vec!["samples".into()],
+        Effect::MassError { .. } => vec!["mass".into()],
+        Effect::JointOffset { .. } => vec!["angle".into()],
+        Effect::ThrustScale { .. } => vec!["k".into()],
+        Effect::JointPosition { .. } => vec!["x".into(), "y".into()],
+        Effect::BaseFriction { .. } => vec!["c".into(), "c_rot".into()],
+    }
+}
+
 /// Load and check an effects file of the vocabulary only:
 ///
 /// ```toml

@@ -17,7 +17,12 @@
 //! * [`integrate`]: the alternate analysis of §4.6;
 //! * [`sim`], [`effects`]: the simulator and the vocabulary of unmodelled effects;
 //! * [`sweep`]: batch comparison of parameter variants;
-//! * [`diagnose`]: finding the missing physics;
+//! * [`diagnose`]: finding the missing physics from recordings with joint torques;
+//! * [`momentum`]: the torque-free core: what conservation predicts for the base along the
+//!   recorded joint path, with external forces propagated exactly;
+//! * [`torque_free`]: the diagnosis of recordings with no torque (SPOT): the momentum audit's fit;
+//! * [`thrusters`]: the thruster-controlled phase: delivered against commanded wrench;
+//! * [`stats`]: small statistics shared by every analysis (least squares with honest σ);
 //! * [`plot`], [`report`]: figures and HTML reports.
 #![warn(missing_docs)]
 // Numerical loops index several arrays by the same thesis subscript (D_ij, v_ik);
@@ -33,6 +38,7 @@ pub mod integrate;
 pub mod io;
 pub mod math;
 pub mod model;
+pub mod momentum;
 pub mod params;
 pub mod plot;
 pub mod recording;
@@ -40,4 +46,7 @@ pub mod report;
 pub mod rng;
 pub mod signal;
 pub mod sim;
+pub mod stats;
 pub mod sweep;
+pub mod thrusters;
+pub mod torque_free;

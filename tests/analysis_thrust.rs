@@ -1,5 +1,5 @@
 //! The thrust check of the thruster-controlled phase
-//! (`spacearm::analysis::thrust`):
+//! (`spacearm::thrusters::measure`):
 //!
 //! * physics: synthetic SPOT logs, written in the lab's 81-field format and
 //!   read by the real reader and column map, with a known piecewise
@@ -23,13 +23,13 @@ use std::f64::consts::FRAC_PI_2;
 use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
-use spacearm::analysis::thrust::{
-    FolderThrust, RunThrust, ThrustOptions, ThrustStatus, analyze_run_thrust, controlled_phase, system_cm,
-};
 use spacearm::model::{Assembly, Model};
 use spacearm::params::Params;
 use spacearm::recording::{BaseWrench, ColumnMap, Recording, read_run_in};
 use spacearm::rng::Rng;
+use spacearm::thrusters::measure::{
+    FolderThrust, RunThrust, ThrustOptions, ThrustStatus, analyze_run_thrust, controlled_phase, system_cm,
+};
 use support::repo;
 
 fn map() -> ColumnMap {
@@ -245,7 +245,7 @@ fn synth_run(dir: &Path, k: usize, s: &Synth) -> Recording {
     read_run_in(dir, &p, &map()).expect("the synthetic log reads")
 }
 
-fn measured(r: &RunThrust) -> &spacearm::analysis::thrust::RatioFit {
+fn measured(r: &RunThrust) -> &spacearm::thrusters::measure::RatioFit {
     assert_eq!(r.status, ThrustStatus::Measured, "{}: {}", r.name, r.note);
     r.ratio().unwrap()
 }

@@ -4,11 +4,11 @@
 
 mod support;
 
-use spacearm::diagnose::torque_free::{self, TorqueFree};
 use spacearm::effects::Effect;
 use spacearm::recording::{ExperimentOverrides, resolve};
 use spacearm::sim::scenario::Scenario;
 use spacearm::sim::{SimConfig, simulate};
+use spacearm::torque_free::{self, TorqueFree};
 use support::{abv, repo};
 
 /// Simulated 2-DOF runs with the currents taken away, diagnosed by the audit.
@@ -48,7 +48,7 @@ fn diagnose_sim(effects: &[Effect], seed: u64, runs: usize) -> TorqueFree {
             (rec, m)
         })
         .collect();
-    assert!(spacearm::diagnose::audit_fit::torque_free(&runs));
+    assert!(spacearm::torque_free::fit::torque_free(&runs));
     torque_free::diagnose(dir.path(), e, p, &runs, Vec::new())
 }
 

@@ -4,8 +4,8 @@
 
 mod support;
 
-use spacearm::diagnose::momentum::{BasePath, ExternalModel, Lines, audit_run};
 use spacearm::effects::Effect;
+use spacearm::momentum::{BasePath, ExternalModel, Lines, audit_run};
 use spacearm::recording::{ExperimentOverrides, read_runs, resolve};
 use spacearm::sim::scenario::Scenario;
 use spacearm::sim::{SimConfig, simulate};
@@ -51,10 +51,7 @@ fn model_for(
 }
 
 /// The audit of a run with the nominal model and no external force.
-fn nominal_audit(
-    m: &spacearm::model::Model,
-    rec: &spacearm::recording::Recording,
-) -> spacearm::diagnose::momentum::RunAudit {
+fn nominal_audit(m: &spacearm::model::Model, rec: &spacearm::recording::Recording) -> spacearm::momentum::RunAudit {
     audit_run(
         m,
         &ExternalModel::default(),
@@ -234,7 +231,7 @@ fn a_stretch_with_no_arm_motion_is_nothing_to_audit_not_a_perfect_ratio() {
     let a = nominal_audit(&m, &rec);
     assert!(!a.audited());
     match &a.status {
-        spacearm::diagnose::momentum::AuditStatus::NothingToAudit { reason } => {
+        spacearm::momentum::AuditStatus::NothingToAudit { reason } => {
             assert!(reason.contains("too small to measure"), "{reason}")
         }
         s => panic!("{s:?}"),

@@ -4,10 +4,10 @@
 //! gets the thrust check of [`super::thrust`] instead of failing.
 
 use super::stats::{ChannelStats, run_stats};
-use super::thrust::{FolderThrust, RunThrust, ThrustOptions, analyze_run_thrust};
 use super::{AnalysisError, AnalysisOptions, RunAnalysis, analyze_run, run_model};
 use crate::params::Params;
 use crate::recording::{Experiment, ExperimentKind, ExperimentOverrides, list_runs_for, read_run_in, resolve};
+use crate::thrusters::measure::{FolderThrust, RunThrust, ThrustOptions, analyze_run_thrust};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 

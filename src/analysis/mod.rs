@@ -33,7 +33,6 @@ pub mod folder;
 pub mod output;
 pub mod prepared;
 pub mod stats;
-pub mod thrust;
 
 use crate::math::{Vec2, unwrap_angles};
 use crate::model::{Assembly, Lock, Model, Workspace};

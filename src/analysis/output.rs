@@ -245,7 +245,7 @@ pub fn write_tables_with(
     runs: &[RunAnalysis],
     stats: &[ChannelStats],
     skipped: &[(std::path::PathBuf, String)],
-    thrust: Option<&super::thrust::FolderThrust>,
+    thrust: Option<&crate::thrusters::measure::FolderThrust>,
 ) -> anyhow::Result<()> {
     crate::io::create_dir_all(dir)?;
     for a in runs {
@@ -262,8 +262,8 @@ pub fn write_tables_with(
     if let Some(ft) = thrust {
         md += "\n";
         md += &ft.markdown();
-        columns += super::thrust::COLUMNS_MD;
-        super::thrust::write_files(dir, ft)?;
+        columns += crate::thrusters::measure::COLUMNS_MD;
+        crate::thrusters::measure::write_files(dir, ft)?;
     }
     md += &skipped_section(skipped);
     let p = dir.join("summary.md");

@@ -4,12 +4,12 @@ use super::runs_args::{FigureArgs, FolderFailures, RunsArgs, dest_names};
 use super::{progress, resolve_default};
 use anyhow::Context;
 use clap::Args;
-use spacearm::diagnose::torque_free::{CheckOn, TorqueFree};
-use spacearm::diagnose::torque_free_report as tfr;
 use spacearm::diagnose::{Diagnosis, Options, Outcome, diagnose_any, report};
 use spacearm::io::atomic_write;
 use spacearm::plot::{self, Format};
 use spacearm::report::{Block, Page};
+use spacearm::torque_free::report as tfr;
+use spacearm::torque_free::{CheckOn, TorqueFree};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `spacearm diagnose`.
@@ -204,7 +204,7 @@ fn check_other(
 ) -> anyhow::Result<CheckOn> {
     let f = spacearm::diagnose::read_folder(dir, overrides, default_params, strict)
         .with_context(|| format!("--check-on {}", dir.display()))?;
-    Ok(spacearm::diagnose::torque_free::check_on(
+    Ok(spacearm::torque_free::check_on(
         dir,
         &f.experiment,
         &f.params,

@@ -293,7 +293,7 @@ fn spot_section(
     };
     let json = diagnose_cmd::write_torque_free(&d, None, dest, formats, true)?;
     let _ = json;
-    let findings = spacearm::diagnose::torque_free_report::findings(&d);
+    let findings = spacearm::torque_free::report::findings(&d);
     let headline = findings.get(1).cloned().unwrap_or_else(|| findings[0].clone());
     let figs = diagnose_cmd::torque_free_figures(&d, None);
     let mut blocks = vec![

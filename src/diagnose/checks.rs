@@ -232,7 +232,7 @@ pub const AUDIT_Z: f64 = 3.0;
 /// recorded to predicted base rotation within AUDIT_Z σ of 1, and the
 /// drift before and after the motion what conservation predicts in most
 /// runs. `None` when no run could be audited.
-pub fn audit_check(a: &super::momentum::FolderAudit, after: bool) -> Option<Check> {
+pub fn audit_check(a: &crate::momentum::FolderAudit, after: bool) -> Option<Check> {
     if a.audited == 0 || !a.ratio.is_finite() {
         return None;
     }

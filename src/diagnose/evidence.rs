@@ -23,13 +23,13 @@
 use super::candidates::{Candidate, Kind};
 use super::external::{ExtParam, ExternalProblem, vetoes};
 use super::identify::{Ambiguous, Found, Hypothesis};
-use super::momentum::BasePath;
 use super::rows::{RowForm, RunRows, RunSignals};
 use super::select::{self, Thresholds};
 use super::{Clip, parameter_names};
 use crate::effects::Effect;
 use crate::math::Vec2;
 use crate::model::Model;
+use crate::momentum::BasePath;
 use crate::recording::{Experiment, Recording};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -144,8 +144,7 @@ pub fn alternative_forms() -> Vec<(String, RowForm)> {
 /// Least ratio of an effect's size to its model-form floor for it to be named.
 pub const FLOOR_FACTOR: f64 = 3.0;
 
-/// Least significance with the honest uncertainty.
-pub const MIN_Z_HONEST: f64 = 5.0;
+pub use crate::stats::rules::MIN_Z_HONEST;
 
 fn positions_of(cands: &[Candidate], chosen: &[usize], ci: usize) -> Vec<usize> {
     let cols = select::columns(cands, chosen);

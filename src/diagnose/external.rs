@@ -4,7 +4,7 @@
 //! The equation-error rows fit these effects through regressors built from
 //! the recorded state. Here they are refitted by output error instead: the
 //! base is propagated along each run's recorded joint path with the
-//! effects in the model ([`super::momentum`]), and the propagated attitude
+//! effects in the model ([`crate::momentum`]), and the propagated attitude
 //! and base position are fitted to the camera's. The propagation is linear
 //! in the tilt, the thrust scale and the run's initial state (attitude,
 //! angular momentum, CM position and velocity), so for a given drag those
@@ -15,10 +15,10 @@
 //! effects, and the veto against an effect that only absorbs another's
 //! model error (a tilt beside strong drag).
 
-use super::linfit::difference_noise;
-use super::momentum::{BasePath, ExternalModel, R, Span, held_joints, origin_offsets, propagate};
 use crate::math::Vec2;
 use crate::model::Model;
+use crate::momentum::{BasePath, ExternalModel, R, Span, held_joints, origin_offsets, propagate};
+use crate::stats::linfit::difference_noise;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 

@@ -22,13 +22,13 @@
 use super::candidates::{Candidate, Kind, linear_candidates};
 use super::checks::{Check, group_checks, predicted_noise};
 use super::evidence::{self, Evidence, Gate};
-use super::momentum::{BasePath, ExternalModel};
 use super::noise::SensorNoise;
 use super::rows::{self, RowForm, RunRows, RunSignals};
 use super::select::{self, Fit, NoiseKey, Thresholds};
 use super::{Clip, MAX_DELAY, adc_step, detect_clip, parameter_names, signals, term_name};
 use crate::effects::Effect;
 use crate::model::Model;
+use crate::momentum::{BasePath, ExternalModel};
 use crate::recording::Recording;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -332,9 +332,9 @@ pub struct Identification {
     /// The rows' signals per run (for the characterisation of a mismatch).
     pub signals: Vec<RunSignals>,
     /// The momentum audit with the nominal model.
-    pub audit: super::momentum::FolderAudit,
+    pub audit: crate::momentum::FolderAudit,
     /// The momentum audit with the named effects.
-    pub audit_after: super::momentum::FolderAudit,
+    pub audit_after: crate::momentum::FolderAudit,
     /// What the vocabulary cannot name, characterised by the library of
     /// state functions (empty when every check holds, or when no term of
     /// the library earns its place).
@@ -441,7 +441,7 @@ pub fn identify(inp: &Inputs) -> Identification {
         v_cm = runs
             .par_iter()
             .zip(paths.par_iter())
-            .map(|((_, m), p)| super::momentum::cm_velocity(m, &ext, p))
+            .map(|((_, m), p)| crate::momentum::cm_velocity(m, &ext, p))
             .collect();
         base = select_linear(&cands, build_rows(&sig_with(0, None, &v_cm), &form), th, true);
         best = base.clone();
@@ -630,9 +630,9 @@ pub fn identify(inp: &Inputs) -> Identification {
     let mut nominal_checks = group_checks(&base.rows, &vec![0.0; ncol], &row_noise, &free, any_thrust, false);
     // The momentum audit: the base's rotation and translation along the
     // recorded joint path against conservation, nominal and with the effects.
-    let audit = super::momentum::audit_with_effects(runs, params, inp.experiment, &[]);
+    let audit = crate::momentum::audit_with_effects(runs, params, inp.experiment, &[]);
     let named_effects: Vec<Effect> = found.iter().map(|f| f.effect).collect();
-    let audit_after = super::momentum::audit_with_effects(runs, params, inp.experiment, &named_effects);
+    let audit_after = crate::momentum::audit_with_effects(runs, params, inp.experiment, &named_effects);
     if let Some(c) = super::checks::audit_check(&audit, false) {
         nominal_checks.insert(0, c);
     }
@@ -646,7 +646,7 @@ pub fn identify(inp: &Inputs) -> Identification {
         if let Some(e) = stepped {
             let mut effs = named_effects.clone();
             effs[k] = e;
-            let a = super::momentum::audit_with_effects(runs, params, inp.experiment, &effs);
+            let a = crate::momentum::audit_with_effects(runs, params, inp.experiment, &effs);
             if a.ratio.is_finite() {
                 spread += (a.ratio - audit_after.ratio).powi(2);
             }

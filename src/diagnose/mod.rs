@@ -22,8 +22,8 @@
 //!    integrating the augmented model against the recorded positions,
 //!    adopted only if it predicts held-out runs clearly better.
 
-pub mod audit_fit;
 pub mod augment;
+pub use crate::stats::linfit;
 pub mod candidates;
 pub mod characterise;
 pub mod checks;
@@ -31,17 +31,13 @@ pub mod evidence;
 pub mod external;
 pub mod identify;
 pub mod library;
-pub mod linfit;
 pub mod locate;
-pub mod momentum;
 pub mod noise;
 pub mod numeric;
 pub mod refine;
 pub mod report;
 pub mod rows;
 pub mod select;
-pub mod torque_free;
-pub mod torque_free_report;
 
 use crate::effects::Effect;
 use crate::model::Model;
@@ -210,49 +206,7 @@ pub fn detect_clip(model: &Model, recs: &[&Recording]) -> Option<Clip> {
     })
 }
 
-/// The joint (viscous, Coulomb friction, torque constant) or link (inertia)
-/// an effect belongs to; `None` for the effects of the whole vehicle.
-pub fn term_index(e: &Effect) -> Option<usize> {
-    match *e {
-        Effect::JointViscous { joint, .. }
-        | Effect::JointCoulomb { joint, .. }
-        | Effect::TorqueConstant { joint, .. }
-        | Effect::JointOffset { joint, .. }
-        | Effect::JointPosition { joint, .. } => Some(joint),
-        Effect::InertiaError { link, .. } | Effect::MassError { link, .. } => Some(link),
-        _ => None,
-    }
-}
-
-/// An effect's term: its identifier, with its joint or link in brackets
-/// when it has one (`joint_viscous[1]`, `inertia_error[0]`, `puck_drag`).
-pub fn term_name(e: &Effect) -> String {
-    match term_index(e) {
-        Some(i) => format!("{}[{i}]", e.id()),
-        None => e.id().to_string(),
-    }
-}
-
-/// Parameter names of an effect, in the conventions' order.
-pub fn parameter_names(e: &Effect) -> Vec<String> {
-    match e {
-        Effect::JointViscous { .. } => vec!["b".into()],
-        Effect::JointCoulomb { .. } => vec!["f".into()],
-        Effect::PuckDrag { .. } => vec!["c".into()],
-        Effect::TableTilt { .. } => vec!["gx".into(), "gy".into()],
-        Effect::TorqueConstant { .. } => vec!["k_tau".into()],
-        Effect::CurrentClip { .. } => vec!["i_max".into()],
-        Effect::ImuOffset { .. } => vec!["x".into(), "y".into()],
-        Effect::GyroBias { .. } => vec!["bias".into()],
-        Effect::InertiaError { .. } => vec!["inertia".into()],
-        Effect::EncoderDelay { .. } => vec!["samples".into()],
-        Effect::MassError { .. } => vec!["mass".into()],
-        Effect::JointOffset { .. } => vec!["angle".into()],
-        Effect::ThrustScale { .. } => vec!["k".into()],
-        Effect::JointPosition { .. } => vec!["x".into(), "y".into()],
-        Effect::BaseFriction { .. } => vec!["c".into(), "c_rot".into()],
-    }
-}
+pub use crate::effects::{parameter_names, term_index, term_name};
 
 /// Options of a diagnosis.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
@@ -377,7 +331,7 @@ pub enum Outcome {
     /// Lagrange's equations, the sensors and the audit.
     Full(Box<Diagnosis>),
     /// The momentum audit only.
-    TorqueFree(Box<torque_free::TorqueFree>),
+    TorqueFree(Box<crate::torque_free::TorqueFree>),
 }
 
 impl Outcome {
@@ -429,8 +383,8 @@ pub fn diagnose_any(
     progress: &(dyn Fn() + Sync),
 ) -> anyhow::Result<Outcome> {
     let f = read_folder(dir, overrides, default_params, strict)?;
-    if audit_fit::torque_free(&f.runs) {
-        let d = torque_free::diagnose(dir, f.experiment, f.params, &f.runs, f.failures);
+    if crate::torque_free::fit::torque_free(&f.runs) {
+        let d = crate::torque_free::diagnose(dir, f.experiment, f.params, &f.runs, f.failures);
         f.runs.iter().for_each(|_| progress());
         return Ok(Outcome::TorqueFree(Box::new(d)));
     }

@@ -12,9 +12,9 @@
 //! tilt, a thrust error) fails its check even though it is present before
 //! the maneuver as much as during it.
 
-use super::linfit::local_line_noise;
 use super::rows::RunSignals;
 use crate::rng::Rng;
+use crate::stats::linfit::local_line_noise;
 use serde::Serialize;
 
 /// The noise of each channel of a run (SI).

@@ -242,13 +242,13 @@ pub fn findings(d: &Diagnosis) -> Vec<String> {
 }
 
 /// The momentum audit in a sentence.
-pub fn audit_sentence(a: &super::momentum::FolderAudit) -> Option<String> {
+pub fn audit_sentence(a: &crate::momentum::FolderAudit) -> Option<String> {
     if a.audited == 0 {
         let why = a
             .runs
             .iter()
             .find_map(|r| match &r.status {
-                super::momentum::AuditStatus::NothingToAudit { reason } => Some(reason.clone()),
+                crate::momentum::AuditStatus::NothingToAudit { reason } => Some(reason.clone()),
                 _ => None,
             })
             .unwrap_or_else(|| "no run could be audited".into());
@@ -692,11 +692,11 @@ pub fn markdown(d: &Diagnosis) -> String {
                         r.translation_sigma,
                         if r.drift_mismatch { "no" } else { "yes" }
                     );
-                } else if let super::momentum::AuditStatus::NothingToAudit { reason } = &r.status {
+                } else if let crate::momentum::AuditStatus::NothingToAudit { reason } = &r.status {
                     let _ = writeln!(s, "| {} | — | nothing to audit: {reason} | | | |", r.run);
                 }
             }
-            if id.found.iter().any(|f| super::momentum::moves_audit(&f.effect)) {
+            if id.found.iter().any(|f| crate::momentum::moves_audit(&f.effect)) {
                 let _ = writeln!(
                     s,
                     "\nWith the effects found: {:.4} ± {:.4}.",

@@ -239,7 +239,7 @@ pub struct RunSignals {
     pub censor: Vec<Vec<f64>>,
     /// The system CM's velocity (Table frame) per line as the model with
     /// the current estimates of the external forces implies it
-    /// ([`super::momentum::cm_velocity`]); `None`: a straight line through
+    /// ([`crate::momentum::cm_velocity`]); `None`: a straight line through
     /// the camera's CM.
     pub v_cm: Option<Vec<Vec2>>,
 }

@@ -1,11 +1,11 @@
-//! The thrust check's figures ([`crate::analysis::thrust`]): per measured
+//! The thrust check's figures ([`crate::thrusters::measure`]): per measured
 //! run, the system CM acceleration the position system observed (solid
 //! blue) against the commanded force over the total mass through the same
 //! fits, at the fitted delay (dashed red), Table x and y. The windows left
 //! out of the comparison as outliers are gaps in the observed line.
 
 use super::{Figure, Panel, Series, Style};
-use crate::analysis::thrust::{FolderThrust, RunThrust, run_stem};
+use crate::thrusters::measure::{FolderThrust, RunThrust, run_stem};
 
 /// The x axis of the thrust figures: SPOT's runs are aligned on the arm's
 /// power-on, not on line 101.

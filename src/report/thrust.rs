@@ -1,10 +1,10 @@
-//! The thrust check's blocks of an HTML page ([`crate::analysis::thrust`]):
+//! The thrust check's blocks of an HTML page ([`crate::thrusters::measure`]):
 //! how the time stamps were handled, the per-run table, the pooled ratio
 //! and the figures.
 
 use super::Block;
-use crate::analysis::thrust::{FolderThrust, delay_text};
 use crate::plot::thrust::run_figure;
+use crate::thrusters::measure::{FolderThrust, delay_text};
 
 fn cell(v: f64, p: usize) -> String {
     if v.is_finite() {

@@ -1,9 +1,9 @@
 //! What a torque-free diagnosis says: findings, JSON, Markdown, and the
 //! check on other days.
 
-use super::audit_fit::CandidateFit;
-use super::momentum::{FolderAudit, RunAudit};
-use super::torque_free::{CheckOn, TorqueFree};
+use super::fit::CandidateFit;
+use super::{CheckOn, TorqueFree};
+use crate::momentum::{FolderAudit, RunAudit};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 
@@ -17,7 +17,7 @@ pub fn value_pm(v: f64, s: f64) -> String {
 }
 
 fn params_text(f: &CandidateFit) -> String {
-    let names = super::parameter_names(&f.effect());
+    let names = crate::effects::parameter_names(&f.effect());
     names
         .iter()
         .enumerate()
@@ -40,11 +40,11 @@ fn params_text(f: &CandidateFit) -> String {
 /// A candidate in a sentence.
 pub fn candidate_sentence(f: &CandidateFit) -> String {
     let what = match f.family {
-        super::audit_fit::Family::Inertia { link } => format!("the inertia of link {link}"),
-        super::audit_fit::Family::Mass { link } => format!("the mass of link {link}"),
-        super::audit_fit::Family::JointPosition { joint } => format!("the position of joint {joint}"),
-        super::audit_fit::Family::BaseFriction => "friction of the base on the table".into(),
-        super::audit_fit::Family::TableTilt => "a tilt of the table".into(),
+        super::fit::Family::Inertia { link } => format!("the inertia of link {link}"),
+        super::fit::Family::Mass { link } => format!("the mass of link {link}"),
+        super::fit::Family::JointPosition { joint } => format!("the position of joint {joint}"),
+        super::fit::Family::BaseFriction => "friction of the base on the table".into(),
+        super::fit::Family::TableTilt => "a tilt of the table".into(),
     };
     format!(
         "{} ({what}): {}; {:.1}σ from the nominal (jackknife over runs and model-form floor); held-out misfit {:.0} against {:.0} nominal, {} of {} runs improved",
@@ -70,7 +70,7 @@ pub fn pooled_without(a: &FolderAudit, skip: &[String]) -> (f64, f64) {
         .filter(|r| r.audited() && !skip.contains(&r.run))
         .map(|r| (r.ratio, r.ratio_sigma))
         .collect();
-    super::momentum::pool(&v)
+    crate::momentum::pool(&v)
 }
 
 /// The headline, one line each.
@@ -103,7 +103,7 @@ pub fn findings(d: &TorqueFree) -> Vec<String> {
             "Best supported, but not named: {}. Only {} runs could be fitted, too few for a jackknife over runs (at least {} are needed to name an effect){}.",
             candidate_sentence(&a.best),
             s.fitted_runs.len(),
-            super::audit_fit::MIN_RUNS_TO_NAME,
+            super::fit::MIN_RUNS_TO_NAME,
             if a.alternatives.is_empty() {
                 String::new()
             } else {
@@ -116,7 +116,7 @@ pub fn findings(d: &TorqueFree) -> Vec<String> {
             candidate_sentence(&a.best),
             a.alternatives.join(", "),
             a.paired_t.iter().map(|t| format!("{t:.1}")).collect::<Vec<_>>().join(", "),
-            super::audit_fit::DISTINCT_T
+            super::fit::DISTINCT_T
         ));
     }
     if s.found.is_empty() && s.ambiguous.is_none() {
@@ -164,7 +164,7 @@ pub fn json(d: &TorqueFree, check: Option<&CheckOn>) -> Value {
         .iter()
         .map(|f| {
             let mut e = serde_json::to_value(f.effect()).expect("effect serialises");
-            let names = super::parameter_names(&f.effect());
+            let names = crate::effects::parameter_names(&f.effect());
             let unc: serde_json::Map<String, Value> = names
                 .iter()
                 .enumerate()
@@ -249,7 +249,11 @@ pub fn check_markdown(c: &CheckOn) -> String {
         if c.effects.is_empty() {
             "none".to_string()
         } else {
-            c.effects.iter().map(super::term_name).collect::<Vec<_>>().join(", ")
+            c.effects
+                .iter()
+                .map(crate::effects::term_name)
+                .collect::<Vec<_>>()
+                .join(", ")
         },
         f(c.ratio.0, 3),
         f(c.ratio.1, 3),
@@ -302,10 +306,10 @@ pub fn markdown(d: &TorqueFree, check: Option<&CheckOn>) -> String {
     );
     for (r, a) in d.nominal.runs.iter().zip(&d.after.runs) {
         let status = match &r.status {
-            super::momentum::AuditStatus::Audited => {
+            crate::momentum::AuditStatus::Audited => {
                 format!("audited; with the effects {} ± {}", f(a.ratio, 3), f(a.ratio_sigma, 3))
             }
-            super::momentum::AuditStatus::NothingToAudit { reason } => format!("nothing to audit: {reason}"),
+            crate::momentum::AuditStatus::NothingToAudit { reason } => format!("nothing to audit: {reason}"),
         };
         let _ = writeln!(
             s,
@@ -322,7 +326,7 @@ pub fn markdown(d: &TorqueFree, check: Option<&CheckOn>) -> String {
         s,
         "\n## Candidates\n\nEach fitted to the quiet lines (before and after the motion) of the {} runs, with each run's initial attitude, angular momentum, CM position and velocity fitted too and the model's ratios held at 1; rows weighted by each run's nominal residual of attitude and position. σ: jackknife over runs with a model-form floor (the quiet lines moved {} lines from the motion).\n",
         d.selection.fitted_runs.len(),
-        super::audit_fit::ALT_MARGIN
+        super::fit::ALT_MARGIN
     );
     for (k, step) in d.selection.steps.iter().enumerate() {
         let _ = writeln!(s, "Step {}:\n", k + 1);
@@ -410,6 +414,10 @@ pub fn effects_label(effects: &[crate::effects::Effect], named: bool) -> String 
     if effects.is_empty() {
         return "no effect".into();
     }
-    let t = effects.iter().map(super::term_name).collect::<Vec<_>>().join(" and ");
+    let t = effects
+        .iter()
+        .map(crate::effects::term_name)
+        .collect::<Vec<_>>()
+        .join(" and ");
     if named { t } else { format!("{t} (best supported)") }
 }

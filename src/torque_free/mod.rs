@@ -1,11 +1,14 @@
 //! A diagnosis for recordings with no torque (no motor current logged):
-//! the momentum audit, the physics that explains it ([`super::audit_fit`]),
+//! the momentum audit, the physics that explains it ([`fit`]),
 //! the residuals before and after, and the check on other days' runs.
 
-use super::audit_fit::{self, AuditProblem, RunResidual, Selection};
-use super::momentum::{self, FolderAudit};
+pub mod fit;
+pub mod report;
+
+use self::fit::{AuditProblem, RunResidual, Selection};
 use crate::effects::Effect;
 use crate::model::Model;
+use crate::momentum::{self, FolderAudit};
 use crate::params::Params;
 use crate::recording::{Experiment, Recording};
 use serde::Serialize;
@@ -58,13 +61,13 @@ pub fn diagnose(
 ) -> TorqueFree {
     let names: Vec<String> = runs.iter().map(|(r, _)| r.name.clone()).collect();
     let prob = AuditProblem::new(runs, &params, &experiment, 0);
-    let alt = AuditProblem::new(runs, &params, &experiment, audit_fit::ALT_MARGIN);
+    let alt = AuditProblem::new(runs, &params, &experiment, fit::ALT_MARGIN);
     let nominal = momentum::audit_with_effects(runs, &params, &experiment, &[]);
-    let selection = audit_fit::select(&prob, &alt, &names);
+    let selection = fit::select(&prob, &alt, &names);
     let effects: Vec<Effect> = selection.best_supported().iter().map(|f| f.effect()).collect();
     let after = momentum::audit_with_effects(runs, &params, &experiment, &effects);
-    let held = audit_fit::held_out_effects(&selection);
-    let residuals = audit_fit::residuals(&prob, &selection, &names, &held);
+    let held = fit::held_out_effects(&selection);
+    let residuals = fit::residuals(&prob, &selection, &names, &held);
     TorqueFree {
         dir: dir.to_path_buf(),
         experiment,

@@ -1,0 +1,136 @@
+//! The momentum audit: what conservation predicts for the base along the
+//! recorded joint path, against what the camera saw.
+//!
+//! With no external force, the angular momentum about the system CM,
+//! L = H_θθ(q) θ̇ + Σ_k H_θk(q) q̇_k, and the CM's velocity are constant.
+//! Along a recorded joint path the base's rotation therefore follows
+//!
+//!   dθ = −Σ_k (H_θk / H_θθ)(q) dq_k + (L / H_θθ(q)) dt,
+//!
+//! whose first term needs neither torques nor a clock: it is a path
+//! integral over the encoder readings. The base origin follows
+//! r₀ = r_cm + R(θ) ⁰ρ_o(q), with r_cm moving in a straight line. The audit
+//! fits the few unknowns of a run (θ and L at the start, r_cm and v_cm)
+//! together with two ratios, recorded to predicted: ρ for the rotation the
+//! arm's motion causes and κ for the translation. On quiet lines only
+//! (before and after the motion) these ratios are immune to a lag or a
+//! time warp between the camera and the encoders; the clock enters only
+//! through the slow drift.
+//!
+//! The same propagation, with external forces (puck drag, a tilt, a
+//! thrust), is exact for the base: it integrates L and v_cm line by line
+//! along the recorded joints, so it is linear in the run's initial state
+//! and the audit with effects is as exact as the nominal one
+//! ([`ExternalModel`]).
+
+mod audit;
+mod folder;
+mod misfit;
+mod path;
+mod propagate;
+
+pub use audit::{AuditStatus, Fitted, Lines, MIN_ROTATION, PROPAGATION_PRECISION, QUIET_EXCESS, RunAudit, audit_run};
+pub use folder::{FolderAudit, audit_folder, audit_with_effects, pool};
+pub use misfit::{Misfit, misfit};
+pub use path::{BasePath, Span, find_span};
+pub(crate) use path::{held_joints, origin_offsets};
+pub use propagate::cm_velocity;
+pub(crate) use propagate::{Response, propagate};
+
+use crate::math::{Vec2, rotate};
+
+/// The external forces on the base the propagation includes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExternalModel {
+    /// Puck drag c (N s/m): −c v at every puck.
+    pub drag: f64,
+    /// In-plane gravity (m/s², Table frame).
+    pub tilt: Vec2,
+    /// Thrusters fired when the thrust field is non-zero.
+    pub thrusters: Vec<u32>,
+    /// Delivered over commanded thrust.
+    pub thrust_scale: f64,
+    /// Base friction on the table: (c N s/m, c_rot N m s/rad), a force
+    /// −c v_cm and a torque −c_rot θ̇.
+    pub base_friction: (f64, f64),
+}
+
+impl ExternalModel {
+    /// The same drag (which couples the base's motion to itself) with no
+    /// forcing: for the responses to the initial state.
+    pub fn homogeneous(&self) -> ExternalModel {
+        ExternalModel {
+            drag: self.drag,
+            tilt: Vec2::zeros(),
+            thrusters: self.thrusters.clone(),
+            thrust_scale: 0.0,
+            base_friction: self.base_friction,
+        }
+    }
+}
+
+impl Default for ExternalModel {
+    fn default() -> Self {
+        ExternalModel {
+            drag: 0.0,
+            tilt: Vec2::zeros(),
+            thrusters: Vec::new(),
+            thrust_scale: 1.0,
+            base_friction: (0.0, 0.0),
+        }
+    }
+}
+
+#[allow(non_snake_case)]
+pub(crate) fn R(theta: f64, v: Vec2) -> Vec2 {
+    rotate(theta, v)
+}
+
+/// The vehicle and the external forces with the effects that change them
+/// (the sensor effects aside).
+pub fn effect_model(
+    params: &crate::params::Params,
+    experiment: &crate::recording::Experiment,
+    effects: &[crate::effects::Effect],
+) -> (crate::params::Params, ExternalModel) {
+    use crate::effects::Effect;
+    let mut p = params.clone();
+    let mut ext = ExternalModel {
+        thrusters: experiment.thrusters.clone(),
+        ..Default::default()
+    };
+    for e in effects {
+        match *e {
+            Effect::PuckDrag { c } => ext.drag += c,
+            Effect::TableTilt { gx, gy } => ext.tilt += Vec2::new(gx, gy),
+            Effect::ThrustScale { k } => ext.thrust_scale = k,
+            Effect::InertiaError { link, inertia } => p.file.links[link].inertia = inertia,
+            Effect::MassError { link, mass } => p.file.links[link].mass = mass,
+            Effect::JointPosition { joint, x, y } => p.file.links[joint - 1].next = [x, y],
+            Effect::BaseFriction { c, c_rot } => {
+                ext.base_friction.0 += c;
+                ext.base_friction.1 += c_rot;
+            }
+            _ => {}
+        }
+    }
+    (p, ext)
+}
+
+/// Whether an effect changes the momentum audit (external forces, masses,
+/// inertias, the joint path).
+pub fn moves_audit(e: &crate::effects::Effect) -> bool {
+    use crate::effects::Effect;
+    matches!(
+        e,
+        Effect::PuckDrag { .. }
+            | Effect::TableTilt { .. }
+            | Effect::ThrustScale { .. }
+            | Effect::InertiaError { .. }
+            | Effect::MassError { .. }
+            | Effect::JointOffset { .. }
+            | Effect::EncoderDelay { .. }
+            | Effect::JointPosition { .. }
+            | Effect::BaseFriction { .. }
+    )
+}

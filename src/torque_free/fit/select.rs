@@ -1,0 +1,247 @@
+//! Which candidates the runs support: held-out misfits, the honest σ, the
+//! paired comparison with rivals, and the residuals before and after.
+
+use super::*;
+use crate::effects::Effect;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Least fraction of runs a named candidate must improve, held out.
+pub const MIN_IMPROVED: f64 = 0.6;
+
+/// Paired t over runs below which two candidates are not told apart.
+pub const DISTINCT_T: f64 = 2.0;
+
+/// A run's quiet-line residual before and after.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunResidual {
+    /// Run.
+    pub run: String,
+    /// RMS attitude residual with the nominal model (rad).
+    pub theta_rms_before: f64,
+    /// With the effects found, fitted without this run (rad).
+    pub theta_rms_after: f64,
+    /// RMS position residual with the nominal model (m).
+    pub position_rms_before: f64,
+    /// With the effects found, held out (m).
+    pub position_rms_after: f64,
+    /// Camera attitude noise (rad).
+    pub noise_theta: f64,
+    /// Camera position noise (m).
+    pub noise_position: f64,
+}
+
+/// The selection of the audit-only diagnosis.
+#[derive(Debug, Clone, Serialize)]
+pub struct Selection {
+    /// Runs the fit used (indices into the diagnosis's runs).
+    pub fitted_runs: Vec<usize>,
+    /// Every candidate of each step: step 0 against the nominal, step 1 with the first effect found.
+    pub steps: Vec<Vec<CandidateFit>>,
+    /// Effects named.
+    pub found: Vec<CandidateFit>,
+    /// The best-supported candidate when the runs cannot tell it apart
+    /// from others, with those others: nothing is named then.
+    pub ambiguous: Option<AmbiguousFit>,
+    /// Outliers.
+    pub outliers: Vec<Outlier>,
+    /// Whether too few runs were fitted to name anything ([`MIN_RUNS_TO_NAME`]).
+    pub too_few_runs: bool,
+}
+
+/// A best-supported candidate that the runs cannot tell apart from others.
+#[derive(Debug, Clone, Serialize)]
+pub struct AmbiguousFit {
+    /// The candidate with the least held-out misfit.
+    pub best: CandidateFit,
+    /// The others that also pass and whose held-out misfits the runs
+    /// cannot tell from its (paired t over runs below [`DISTINCT_T`]).
+    pub alternatives: Vec<String>,
+    /// Paired t of each alternative against the best.
+    pub paired_t: Vec<f64>,
+}
+
+impl Selection {
+    /// The effects named, or the best-supported one when the runs cannot
+    /// tell the candidates apart (for the residuals and the check on
+    /// other runs, always labelled so).
+    pub fn best_supported(&self) -> Vec<&CandidateFit> {
+        let mut v: Vec<&CandidateFit> = self.found.iter().collect();
+        if let Some(a) = &self.ambiguous {
+            v.push(&a.best);
+        }
+        v
+    }
+}
+
+/// Fewest runs a jackknife over runs is trusted with: with fewer, a
+/// candidate is at best "best supported", never named.
+pub const MIN_RUNS_TO_NAME: usize = 5;
+
+/// Most effects the audit-only diagnosis names.
+pub const MAX_EFFECTS: usize = 2;
+
+/// Select the physics that explains the audit of the runs.
+pub fn select(prob: &AuditProblem, alt: &AuditProblem, names: &[String]) -> Selection {
+    let all: Vec<usize> = (0..prob.runs.len()).collect();
+    let nominal = prob.chi2(&all, &[]);
+    let per_line: Vec<f64> = all
+        .par_iter()
+        .map(|&r| {
+            prob.camera_misfit(r)
+                .map_or(f64::NAN, |m| m.chi2() / m.residual.len().max(1) as f64)
+        })
+        .collect();
+    let mut sorted: Vec<f64> = per_line.iter().copied().filter(|x| x.is_finite()).collect();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN);
+    let mut outliers = Vec::new();
+    let mut fitted = Vec::new();
+    for r in all {
+        if !per_line[r].is_finite() {
+            if let Some((kind, sentence)) = unaudited_sentence(prob, r) {
+                outliers.push(Outlier {
+                    run: names[r].clone(),
+                    kind: kind.into(),
+                    sentence,
+                });
+            }
+            continue;
+        }
+        if per_line[r] > OUTLIER_FACTOR * median.max(1.0) {
+            outliers.push(Outlier {
+                run: names[r].clone(),
+                kind: "moves_without_thrust".into(),
+                sentence: outlier_sentence(prob, r, per_line[r] / median.max(1.0)),
+            });
+        } else {
+            fitted.push(r);
+        }
+    }
+    let mut sel = Selection {
+        fitted_runs: fitted.clone(),
+        steps: Vec::new(),
+        found: Vec::new(),
+        ambiguous: None,
+        outliers,
+        too_few_runs: false,
+    };
+    if fitted.len() < 3 {
+        return sel;
+    }
+    let mut base: Vec<Effect> = Vec::new();
+    let mut base_chi2: Vec<f64> = fitted.iter().map(|&r| nominal[r]).collect();
+    let mut families = Family::all(prob.params);
+    while sel.found.len() < MAX_EFFECTS && !families.is_empty() {
+        let mut fits: Vec<CandidateFit> = families
+            .iter()
+            .map(|&f| fit_candidate(prob, alt, f, &base, &fitted, &base_chi2))
+            .collect();
+        let need = (MIN_IMPROVED * fitted.len() as f64).ceil() as usize;
+        for f in fits.iter_mut() {
+            f.rejected = if !f.physical {
+                Some("its fitted parameters are not physical".into())
+            } else if let Some(why) = implausible(f) {
+                Some(why)
+            } else if f.chi2_held_out.partial_cmp(&f.chi2_nominal) != Some(std::cmp::Ordering::Less) {
+                Some("it does not improve the runs it did not see".into())
+            } else if f.improved < need {
+                Some(format!(
+                    "it improves {} of {} held-out runs (at least {need} needed)",
+                    f.improved,
+                    fitted.len()
+                ))
+            } else if f.z.is_nan() || f.z < crate::stats::rules::MIN_Z_HONEST {
+                Some(format!(
+                    "it lies {:.1}σ from the nominal with the jackknife over runs and the model-form floor, below {:.0}σ",
+                    f.z,
+                    crate::stats::rules::MIN_Z_HONEST
+                ))
+            } else {
+                None
+            };
+        }
+        let best = fits
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| f.rejected.is_none())
+            .min_by(|a, b| a.1.chi2_held_out.total_cmp(&b.1.chi2_held_out))
+            .map(|(i, _)| i);
+        let Some(bi) = best else {
+            sel.steps.push(fits);
+            break;
+        };
+        // Rivals the runs cannot tell apart: any other candidate that also
+        // passes, by a paired comparison of held-out misfits over runs.
+        let rivals: Vec<(String, f64)> = fits
+            .iter()
+            .enumerate()
+            .filter(|(i, f)| *i != bi && f.rejected.is_none())
+            .map(|(_, f)| (f.term.clone(), paired_t(&fits[bi].held_out, &f.held_out)))
+            .filter(|(_, t)| *t < DISTINCT_T)
+            .collect();
+        let chosen = fits[bi].clone();
+        sel.steps.push(fits);
+        if fitted.len() < MIN_RUNS_TO_NAME {
+            sel.ambiguous = Some(AmbiguousFit {
+                best: chosen,
+                alternatives: rivals.iter().map(|r| r.0.clone()).collect(),
+                paired_t: rivals.iter().map(|r| r.1).collect(),
+            });
+            sel.too_few_runs = true;
+            break;
+        }
+        if !rivals.is_empty() {
+            sel.ambiguous = Some(AmbiguousFit {
+                best: chosen,
+                alternatives: rivals.iter().map(|r| r.0.clone()).collect(),
+                paired_t: rivals.iter().map(|r| r.1).collect(),
+            });
+            break;
+        }
+        base.push(chosen.effect());
+        base_chi2 = prob.chi2(&fitted, &base);
+        families.retain(|f| *f != chosen.family);
+        sel.found.push(chosen);
+    }
+    sel
+}
+
+/// Residuals before and after, per run: for a run the fit used, with the
+/// effects refitted without it; for the others, with the effects as found.
+pub fn residuals(prob: &AuditProblem, sel: &Selection, names: &[String], held_out: &[Vec<Effect>]) -> Vec<RunResidual> {
+    (0..prob.runs.len())
+        .into_par_iter()
+        .filter_map(|r| {
+            let before = prob.misfit(r, &[])?;
+            let effects = match sel.fitted_runs.iter().position(|x| *x == r) {
+                Some(i) => held_out[i].clone(),
+                None => sel.best_supported().iter().map(|f| f.effect()).collect(),
+            };
+            let after = prob.misfit(r, &effects)?;
+            let camera = prob.camera_misfit(r)?;
+            Some(RunResidual {
+                run: names[r].clone(),
+                theta_rms_before: before.rms_theta(),
+                theta_rms_after: after.rms_theta(),
+                position_rms_before: before.rms_position(),
+                position_rms_after: after.rms_position(),
+                noise_theta: camera.noise_theta,
+                noise_position: camera.noise_position,
+            })
+        })
+        .collect()
+}
+
+/// The effects found, refitted without each fitted run in turn (each
+/// effect's linearised jackknife from the step it was chosen in).
+pub fn held_out_effects(sel: &Selection) -> Vec<Vec<Effect>> {
+    (0..sel.fitted_runs.len())
+        .map(|i| {
+            sel.best_supported()
+                .iter()
+                .map(|f| f.family.effect(&f.loo[i]))
+                .collect()
+        })
+        .collect()
+}
