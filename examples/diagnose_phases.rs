@@ -48,7 +48,7 @@ fn main() {
                 f.runs.len(),
                 t_read,
                 t_diag,
-                d.nominal.audited,
+                d.nominal.runs.iter().filter(|r| r.audited()).count(),
                 d.selection.steps.first().map_or(0, |s| s.len())
             );
             continue;

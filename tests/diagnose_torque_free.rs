@@ -77,18 +77,20 @@ fn a_base_inertia_error_is_found_from_the_base_motion_alone() {
         f.sigma[0]
     );
     // The pooled ratio moves to 1 with it.
+    let after = d.after.pooled.as_ref().expect("pooled after");
     assert!(
-        (d.after.ratio - 1.0).abs() < 3.0 * d.after.ratio_sigma.max(0.005),
+        (after.ratio - 1.0).abs() < 3.0 * after.sigma.max(0.005),
         "{}",
-        d.after.ratio
+        after.ratio
     );
     // The base is only part of the system's rotational inertia about the
     // CM, so 15 % on it is a few percent of rotation: seen above the noise.
+    let nominal = d.nominal.pooled.as_ref().expect("pooled");
     assert!(
-        1.0 - d.nominal.ratio > 3.0 * d.nominal.ratio_sigma,
+        1.0 - nominal.ratio > 3.0 * nominal.sigma,
         "{} ± {}",
-        d.nominal.ratio,
-        d.nominal.ratio_sigma
+        nominal.ratio,
+        nominal.sigma
     );
 }
 
@@ -106,7 +108,8 @@ fn nothing_is_named_on_runs_that_conserve_momentum() {
             .map(|f| (&f.term, &f.value, f.z))
             .collect::<Vec<_>>()
     );
-    assert!((d.nominal.ratio - 1.0).abs() < 3.0 * d.nominal.ratio_sigma.max(1e-3));
+    let nominal = d.nominal.pooled.as_ref().expect("pooled");
+    assert!((nominal.ratio - 1.0).abs() < 3.0 * nominal.sigma.max(1e-3));
 }
 
 fn spacearm(args: &[&str]) -> assert_cmd::assert::Assert {

@@ -148,7 +148,7 @@ pub fn torque_free_figures(d: &TorqueFree, check: Option<&CheckOn>) -> Vec<plot:
     let mut v: Vec<plot::chapter4::Numbered> = plot::audit::figure(
         "momentum_audit",
         "Momentum audit: recorded against predicted base rotation",
-        &tfr::audit_points(&d.nominal, &d.after),
+        &tfr::audit_points(d),
         &label,
     )
     .into_iter()
@@ -163,7 +163,7 @@ fn check_figure(c: &CheckOn, label: &str) -> Option<plot::chapter4::Numbered> {
     plot::audit::figure(
         "check_momentum_audit",
         &format!("Check on {}: recorded against predicted base rotation", c.dir.display()),
-        &tfr::check_points(c),
+        &tfr::check_points(&c.momentum_audit),
         label,
     )
 }
@@ -290,14 +290,7 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
             }
         };
         if let Some(c) = &check {
-            lines.push(format!(
-                "Check on {}: recorded/predicted rotation {} nominal, {} with the effects; the quiet-line residual fell on {} of {} audited runs.",
-                c.dir.display(),
-                fmt_pm(c.ratio),
-                fmt_pm(c.ratio_after),
-                c.improved,
-                c.audited
-            ));
+            lines.push(tfr::check_sentence(c));
         }
         pb.suspend(|| {
             if a.runs.quiet {
@@ -320,12 +313,4 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
         spacearm::io::write_user_json(path, &v)?;
     }
     failed.finish(a.runs.dirs.len(), "diagnosed")
-}
-
-fn fmt_pm(v: (f64, f64)) -> String {
-    if v.0.is_finite() && v.1.is_finite() {
-        format!("{:.3} ± {:.3}", v.0, v.1)
-    } else {
-        "—".into()
-    }
 }

@@ -120,6 +120,7 @@ pub fn figures(f: &FolderIntegration) -> Vec<Numbered> {
         }
         out.push(Numbered {
             figure: Figure {
+                x_ticks: Vec::new(),
                 x_label: None,
                 stem: format!("base_position_{}", c.name()),
                 title: format!("{label} inertial position of the base ({} torques)", c.name()),
@@ -136,6 +137,7 @@ pub fn figures(f: &FolderIntegration) -> Vec<Numbered> {
         });
         out.push(Numbered {
             figure: Figure {
+                x_ticks: Vec::new(),
                 x_label: None,
                 stem: format!("base_orientation_{}", c.name()),
                 title: format!("{label} orientation of the base ({} torques)", c.name()),
@@ -180,6 +182,7 @@ pub fn figures(f: &FolderIntegration) -> Vec<Numbered> {
             .collect();
         out.push(Numbered {
             figure: Figure {
+                x_ticks: Vec::new(),
                 x_label: None,
                 stem: format!("joint_position_{}", c.name()),
                 title: format!("{label} joint positions ({} torques)", c.name()),

@@ -123,6 +123,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
         .collect();
     out.push(Numbered {
         figure: Figure {
+            x_ticks: Vec::new(),
             x_label: None,
             stem: "joint_motion".into(),
             title: format!("{label} joint motions"),
@@ -138,6 +139,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
     // System CM acceleration.
     out.push(Numbered {
         figure: Figure {
+            x_ticks: Vec::new(),
             x_label: None,
             stem: "cm_acceleration".into(),
             title: format!("{label} system CM acceleration"),
@@ -154,6 +156,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
     });
     out.push(Numbered {
         figure: Figure {
+            x_ticks: Vec::new(),
             x_label: None,
             stem: "cm_acceleration_closeup".into(),
             title: format!("{label} system CM x-acceleration, close-up"),
@@ -173,6 +176,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
     // Base angular acceleration.
     out.push(Numbered {
         figure: Figure {
+            x_ticks: Vec::new(),
             x_label: None,
             stem: "base_angular_acceleration".into(),
             title: format!("{label} angular acceleration of the base"),
@@ -208,6 +212,7 @@ pub fn figures(fa: &FolderAnalysis) -> Vec<Numbered> {
         .collect();
     out.push(Numbered {
         figure: Figure {
+            x_ticks: Vec::new(),
             x_label: None,
             stem: "joint_acceleration".into(),
             title: format!("{label} angular acceleration of the joints"),

@@ -102,6 +102,7 @@ pub fn figures(d: &Diagnosis) -> Vec<Numbered> {
             .unwrap_or_default();
         out.push(Numbered {
             figure: Figure {
+                x_ticks: Vec::new(),
                 x_label: None,
                 stem: format!("before_after_{}", b.channel),
                 title: format!("{label}: before and after"),
@@ -166,6 +167,7 @@ pub fn figures(d: &Diagnosis) -> Vec<Numbered> {
         let name = position_name(&b.channel);
         out.push(Numbered {
             figure: Figure {
+                x_ticks: Vec::new(),
                 x_label: None,
                 stem: format!("before_after_position_{}", b.channel),
                 title: format!("{name}, integrated with the recorded torques: before and after"),

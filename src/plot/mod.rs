@@ -37,6 +37,34 @@ pub enum Style {
     Augmented,
     /// Thin grey (e.g. a filled-in gap).
     Filled,
+    /// Blue circles, not joined: one value per category (a run).
+    ObservedPoints,
+    /// Red circles, not joined.
+    CalculatedPoints,
+    /// Green circles, not joined.
+    AugmentedPoints,
+    /// Thin black vertical bars: the points come in pairs (x, low), (x,
+    /// high), each pair followed by a NaN point.
+    ErrorBar,
+}
+
+impl Style {
+    /// Whether the style draws markers, not lines.
+    pub fn is_points(self) -> bool {
+        matches!(
+            self,
+            Style::ObservedPoints | Style::CalculatedPoints | Style::AugmentedPoints
+        )
+    }
+    /// The line style whose colour a point style takes.
+    fn hue(self) -> Style {
+        match self {
+            Style::ObservedPoints => Style::Observed,
+            Style::CalculatedPoints => Style::Calculated,
+            Style::AugmentedPoints => Style::Augmented,
+            s => s,
+        }
+    }
 }
 
 /// One line; NaN points break it.
@@ -83,6 +111,9 @@ pub struct Figure {
     /// The runs overlaid, in the order of their shades (empty when the
     /// series are not told apart by run).
     pub runs: Vec<String>,
+    /// Names of the categories at x = 1, 2, … (a figure of one value per
+    /// run); empty for a numeric x axis.
+    pub x_ticks: Vec<String>,
 }
 
 /// Output formats.
@@ -170,6 +201,18 @@ fn legend_sample<DB: DrawingBackend>(
     (x, y): (i32, i32),
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (_, dashed) = style_color(style, None, 0);
+    if style.is_points() || style == Style::ErrorBar {
+        let c = style_color(style, None, 0).0;
+        if style == Style::ErrorBar {
+            area.draw(&PathElement::new(
+                vec![(x + 18, y - 9), (x + 18, y + 9)],
+                c.stroke_width(2),
+            ))?;
+        } else {
+            area.draw(&Circle::new((x + 18, y), POINT_RADIUS, c.filled()))?;
+        }
+        return Ok(());
+    }
     let n = if style == Style::Filled { 1 } else { runs.max(1) };
     let color = |k: usize| {
         style_color(
@@ -212,6 +255,9 @@ fn legend_sample<DB: DrawingBackend>(
     }
     Ok(())
 }
+
+/// Radius of a point style's marker (px).
+const POINT_RADIUS: i32 = 6;
 
 /// Stroke width and marker radius of a filled-in gap (a vision dropout).
 const FILLED_WIDTH: u32 = 3;
@@ -290,9 +336,19 @@ where
         let span = (y.1 - y.0).abs().max(1e-300);
         let decimals = (2 - span.log10().floor() as i32).clamp(0, 8) as usize;
         let y_tick = |v: &f64| tick_label(*v, decimals);
-        chart
-            .configure_mesh()
-            .y_label_formatter(&y_tick)
+        let x_tick = |v: &f64| {
+            let k = v.round();
+            if (v - k).abs() < 1e-6 && k >= 1.0 && (k as usize) <= fig.x_ticks.len() {
+                fig.x_ticks[k as usize - 1].clone()
+            } else {
+                String::new()
+            }
+        };
+        let mut mesh = chart.configure_mesh();
+        if !fig.x_ticks.is_empty() {
+            mesh.x_labels(fig.x_ticks.len() + 2).x_label_formatter(&x_tick);
+        }
+        mesh.y_label_formatter(&y_tick)
             .x_desc(fig.x_label.clone().unwrap_or_else(|| x_label.to_string()))
             .y_desc(panel.y_label.clone())
             .label_style(("sans-serif", 18))
@@ -310,6 +366,8 @@ where
             Style::Observed => 1,
             Style::Filled => 2,
             Style::Calculated => 3,
+            Style::ErrorBar => 4,
+            Style::ObservedPoints | Style::CalculatedPoints | Style::AugmentedPoints => 5,
         });
         for s in order {
             let (color, dashed) = style_color(s.style, s.run, runs);
@@ -318,6 +376,15 @@ where
                 Style::Augmented => 4,
                 _ => 2,
             };
+            if s.style.is_points() {
+                let inside = s
+                    .points
+                    .iter()
+                    .filter(|(t, v)| t.is_finite() && v.is_finite() && *v >= y.0 && *v <= y.1)
+                    .map(|p| Circle::new(*p, POINT_RADIUS, color.filled()));
+                chart.draw_series(inside).map_err(err)?;
+                continue;
+            }
             for piece in pieces(&s.points, fig.x_range, y) {
                 if s.style == Style::Filled {
                     // A gap is a few lines: mark its filled points so it shows.
@@ -364,18 +431,24 @@ fn family(s: Style) -> ([u8; 3], [u8; 3]) {
         Style::Calculated => ([250, 150, 135], [135, 0, 0]),
         Style::Augmented => ([140, 215, 155], [0, 95, 30]),
         Style::Filled => ([90, 90, 90], [90, 90, 90]),
+        other => family(other.hue()),
     }
 }
 
 /// The colour of a style, and whether it is dashed: the style's one colour,
 /// or run `run` of `runs`' shade of its hue family (light to dark).
 pub fn style_color(s: Style, run: Option<usize>, runs: usize) -> (RGBAColor, bool) {
+    if s == Style::ErrorBar {
+        return (RGBColor(40, 40, 40).mix(0.8), false);
+    }
+    let s = s.hue();
     let dashed = s == Style::Calculated;
     let one = match s {
         Style::Observed => OBSERVED.mix(0.85),
         Style::Calculated => CALCULATED.mix(0.9),
         Style::Augmented => AUGMENTED.mix(0.9),
         Style::Filled => RGBColor(90, 90, 90).mix(0.9),
+        _ => RGBColor(40, 40, 40).mix(0.8),
     };
     match run {
         Some(k) if runs > 1 && s != Style::Filled => {

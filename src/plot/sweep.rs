@@ -625,6 +625,7 @@ pub fn best_vs_nominal(
         )
     });
     Figure {
+        x_ticks: Vec::new(),
         x_label: None,
         stem: stem.to_string(),
         title: title.to_string(),

@@ -36,6 +36,7 @@ pub fn run_figure(r: &RunThrust) -> Option<Figure> {
         y_range: None,
     };
     Some(Figure {
+        x_ticks: Vec::new(),
         stem: run_stem(&r.name),
         title: format!("{}: delivered/commanded {:.3} ± {:.3}", r.name, a.ratio, a.ratio_sigma),
         panels: vec![panel(0, "x"), panel(1, "y")],

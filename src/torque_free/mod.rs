@@ -1,14 +1,19 @@
 //! A diagnosis for recordings with no torque (no motor current logged):
-//! the momentum audit, the physics that explains it ([`fit`]),
-//! the residuals before and after, and the check on other days' runs.
+//! the two-state momentum audit ([`audit`]), the physics that explains it
+//! ([`fit`]), every finding checked run by run on runs the fit did not see
+//! ([`check`]), and the check on other days' runs ([`check_on`]).
 
+pub mod audit;
+pub mod check;
 pub mod fit;
 pub mod report;
 
+use self::audit::{Drift, FolderAudit, Form, audit_folder};
+use self::check::{RunCheck, Tally, check_runs};
 use self::fit::{AuditProblem, RunResidual, Selection};
 use crate::effects::Effect;
 use crate::model::Model;
-use crate::momentum::{self, FolderAudit};
+use crate::momentum::BasePath;
 use crate::params::Params;
 use crate::recording::{Experiment, Recording};
 use serde::Serialize;
@@ -27,7 +32,8 @@ pub struct TorqueFree {
     pub runs: Vec<String>,
     /// Runs skipped, with the reason.
     pub failures: Vec<(PathBuf, String)>,
-    /// The momentum audit with the nominal model.
+    /// The two-state audit with the nominal model, pooled over the runs
+    /// the fit used (not the outliers).
     pub nominal: FolderAudit,
     /// The same with the effects found (or the best-supported one).
     pub after: FolderAudit,
@@ -35,6 +41,9 @@ pub struct TorqueFree {
     pub selection: Selection,
     /// Quiet-line residuals before and after, per run (held out).
     pub residuals: Vec<RunResidual>,
+    /// Every run checked with the effects (or the best-supported one), a
+    /// fitted run with the effects refitted without it.
+    pub held_out: Vec<RunCheck>,
     /// Why no torque-based analysis was possible.
     pub reason: String,
 }
@@ -49,6 +58,63 @@ impl TorqueFree {
     pub fn best_supported(&self) -> Vec<Effect> {
         self.selection.best_supported().iter().map(|f| f.effect()).collect()
     }
+    /// The held-out tally over the runs the fit used.
+    pub fn held_out_tally(&self) -> Tally {
+        let fitted: Vec<String> = self
+            .selection
+            .fitted_runs
+            .iter()
+            .map(|&r| self.runs[r].clone())
+            .collect();
+        Tally::of(&self.held_out, Some(&fitted))
+    }
+}
+
+/// The folder's drift form, decided on the runs that are not outliers.
+fn folder_form(
+    runs: &[(Recording, Model)],
+    params: &Params,
+    experiment: &Experiment,
+) -> (Drift, Vec<audit::folder::DriftTest>) {
+    let full = AuditProblem::new(runs, params, experiment, Form::primary(Drift::ALL));
+    let keep = fit::camera_keep(&full);
+    let designs: Vec<_> = (0..runs.len())
+        .filter(|&r| keep[r])
+        .filter_map(|r| full.design(r, &[]).ok())
+        .collect();
+    audit::folder::drift_form(&designs.iter().collect::<Vec<_>>())
+}
+
+/// The two-state audit of every run with `effects`, pooled over `keep`.
+fn audit_with(
+    prob: &AuditProblem,
+    effects: &[Effect],
+    keep: &[bool],
+    drift: Drift,
+    tests: &[audit::folder::DriftTest],
+) -> FolderAudit {
+    let built: Vec<Option<(Model, crate::momentum::ExternalModel, crate::math::Vec2)>> =
+        (0..prob.runs.len()).map(|r| prob.model_with(r, effects)).collect();
+    let fallback = crate::momentum::ExternalModel::default();
+    let pairs: Vec<(&Model, &BasePath)> = built
+        .iter()
+        .zip(&prob.paths)
+        .zip(prob.runs)
+        .map(|((b, p), (_, m))| (b.as_ref().map_or(m, |b| &b.0), p))
+        .collect();
+    let (ext, tracked) = built
+        .iter()
+        .flatten()
+        .next()
+        .map_or((fallback, crate::math::Vec2::zeros()), |b| (b.1.clone(), b.2));
+    let mut a = audit_folder(&pairs, &ext, tracked, keep, Some(drift), Form::primary);
+    a.drift_tests = tests.to_vec();
+    let alt = audit_folder(&pairs, &ext, tracked, keep, Some(drift), Form::alternate);
+    if let (Some(p), Some(q)) = (a.pooled.as_mut(), alt.pooled.as_ref()) {
+        p.floor = (p.ratio - q.ratio).abs();
+        p.sigma = p.sigma.hypot(p.floor);
+    }
+    a
 }
 
 /// Diagnose runs that record no torque.
@@ -60,14 +126,34 @@ pub fn diagnose(
     failures: Vec<(PathBuf, String)>,
 ) -> TorqueFree {
     let names: Vec<String> = runs.iter().map(|(r, _)| r.name.clone()).collect();
-    let prob = AuditProblem::new(runs, &params, &experiment, 0);
-    let alt = AuditProblem::new(runs, &params, &experiment, fit::ALT_MARGIN);
-    let nominal = momentum::audit_with_effects(runs, &params, &experiment, &[]);
-    let selection = fit::select(&prob, &alt, &names);
+    let (drift, tests) = folder_form(runs, &params, &experiment);
+    let prob = AuditProblem::new(runs, &params, &experiment, Form::primary(drift));
+    let alt = AuditProblem::new(runs, &params, &experiment, Form::alternate(drift));
+    let mut selection = fit::select(&prob, &alt, &names);
+    let keep: Vec<bool> = (0..runs.len()).map(|r| selection.fitted_runs.contains(&r)).collect();
+    let nominal = audit_with(&prob, &[], &keep, drift, &tests);
+    if !report::beyond_noise(nominal.pooled.as_ref()) && !report::beyond_noise(nominal.pooled_translation.as_ref()) {
+        selection.demote(match &nominal.pooled {
+            Some(p) => format!(
+                "the mismatch it would explain is not beyond the noise: the pooled rotation ratio {} and translation ratio lie within {:.0}σ of 1, or too few runs were pooled",
+                report::value_pm(p.ratio, p.sigma),
+                report::BEYOND_NOISE_Z
+            ),
+            None => "no run has a pooled audit".into(),
+        });
+    }
     let effects: Vec<Effect> = selection.best_supported().iter().map(|f| f.effect()).collect();
-    let after = momentum::audit_with_effects(runs, &params, &experiment, &effects);
+    let after = audit_with(&prob, &effects, &keep, drift, &tests);
     let held = fit::held_out_effects(&selection);
     let residuals = fit::residuals(&prob, &selection, &names, &held);
+    let held_out = if effects.is_empty() {
+        Vec::new()
+    } else {
+        check_runs(&prob, &|r| match selection.fitted_runs.iter().position(|x| *x == r) {
+            Some(i) => held[i].clone(),
+            None => effects.clone(),
+        })
+    };
     TorqueFree {
         dir: dir.to_path_buf(),
         experiment,
@@ -78,43 +164,9 @@ pub fn diagnose(
         after,
         selection,
         residuals,
+        held_out,
         reason: "no run records a motor current, so the joint torques are unknown and Lagrange's equations cannot be compared; the momentum audit needs no torque and no trustworthy clock, so the diagnosis fits the audit".into(),
     }
-}
-
-/// One run of the check on other days.
-#[derive(Debug, Clone, Serialize)]
-pub struct CheckRun {
-    /// Run (its path relative to the checked folder).
-    pub run: String,
-    /// Audited, or why not.
-    pub status: String,
-    /// Recorded over predicted base rotation, nominal model.
-    pub ratio: f64,
-    /// Its σ.
-    pub ratio_sigma: f64,
-    /// The same with the effects found.
-    pub ratio_after: f64,
-    /// Its σ.
-    pub ratio_after_sigma: f64,
-    /// Recorded over predicted translation, nominal.
-    pub translation_ratio: f64,
-    /// With the effects.
-    pub translation_ratio_after: f64,
-    /// Predicted rotation, nominal (rad).
-    pub predicted_rotation: f64,
-    /// Predicted rotation with the effects (rad).
-    pub predicted_rotation_after: f64,
-    /// Recorded rotation (rad).
-    pub recorded_rotation: f64,
-    /// Quiet-line RMS attitude residual, nominal (rad).
-    pub theta_rms_before: f64,
-    /// With the effects (rad).
-    pub theta_rms_after: f64,
-    /// Quiet-line RMS position residual, nominal (m).
-    pub position_rms_before: f64,
-    /// With the effects (m).
-    pub position_rms_after: f64,
 }
 
 /// The check of effects found on one folder against the runs of another.
@@ -124,18 +176,29 @@ pub struct CheckOn {
     pub dir: PathBuf,
     /// The effects, as found (unchanged).
     pub effects: Vec<Effect>,
+    /// The checked folder's drift form (decided on its own runs).
+    pub drift: Drift,
     /// Per run.
-    pub momentum_audit: Vec<CheckRun>,
-    /// Pooled ratio, nominal, and its σ (jackknife over runs).
-    pub ratio: (f64, f64),
-    /// Pooled ratio with the effects.
-    pub ratio_after: (f64, f64),
-    /// Runs whose quiet-line residual fell with the effects.
-    pub improved: usize,
-    /// Runs audited.
-    pub audited: usize,
+    pub momentum_audit: Vec<RunCheck>,
+    /// The runs pooled (audited, not outliers of the checked folder).
+    pub pooled_runs: Vec<String>,
+    /// Pooled ratio, nominal, over `pooled_runs`.
+    pub pooled: Option<audit::Pooled>,
+    /// Pooled ratio with the effects, over the same runs.
+    pub pooled_after: Option<audit::Pooled>,
+    /// How many of the pooled runs improve.
+    pub tally: Tally,
+    /// Runs set aside as outliers, with the reason.
+    pub outliers: Vec<fit::Outlier>,
     /// Runs skipped when reading, with the reason.
     pub skipped: Vec<(String, String)>,
+}
+
+impl CheckOn {
+    /// Most runs improve, in both the ratio and the residual.
+    pub fn confirmed(&self) -> bool {
+        self.tally.confirmed()
+    }
 }
 
 /// Evaluate `effects`, unchanged, on the runs of another folder.
@@ -147,57 +210,27 @@ pub fn check_on(
     failures: &[(PathBuf, String)],
     effects: &[Effect],
 ) -> CheckOn {
-    use rayon::prelude::*;
-    let before = momentum::audit_with_effects(runs, params, experiment, &[]);
-    let after = momentum::audit_with_effects(runs, params, experiment, effects);
-    let prob = AuditProblem::new(runs, params, experiment, 0);
-    let misfits: Vec<(Option<momentum::Misfit>, Option<momentum::Misfit>)> = (0..runs.len())
-        .into_par_iter()
-        .map(|r| (prob.misfit(r, &[]), prob.misfit(r, effects)))
-        .collect();
-    let mut out = Vec::new();
-    for (k, (b, a)) in before.runs.iter().zip(&after.runs).enumerate() {
-        let (mb, ma) = &misfits[k];
-        let nan = f64::NAN;
-        out.push(CheckRun {
-            run: b.run.clone(),
-            status: match &b.status {
-                momentum::AuditStatus::Audited => "audited".into(),
-                momentum::AuditStatus::NothingToAudit { reason } => format!("nothing to audit: {reason}"),
-            },
-            ratio: b.ratio,
-            ratio_sigma: b.ratio_sigma,
-            ratio_after: a.ratio,
-            ratio_after_sigma: a.ratio_sigma,
-            translation_ratio: b.translation_ratio,
-            translation_ratio_after: a.translation_ratio,
-            predicted_rotation: b.predicted_rotation,
-            predicted_rotation_after: a.predicted_rotation,
-            recorded_rotation: b.recorded_rotation,
-            theta_rms_before: mb.as_ref().map_or(nan, |m| m.rms_theta()),
-            theta_rms_after: ma.as_ref().map_or(nan, |m| m.rms_theta()),
-            position_rms_before: mb.as_ref().map_or(nan, |m| m.rms_position()),
-            position_rms_after: ma.as_ref().map_or(nan, |m| m.rms_position()),
-        });
-    }
-    let improved = misfits
-        .iter()
-        .filter(|(b, a)| match (b, a) {
-            (Some(b), Some(a)) => a.chi2() < b.chi2(),
-            _ => false,
-        })
-        .count();
+    let (drift, tests) = folder_form(runs, params, experiment);
+    let prob = AuditProblem::new(runs, params, experiment, Form::primary(drift));
+    let names: Vec<String> = runs.iter().map(|(r, _)| r.name.clone()).collect();
+    let (keep, outliers) = fit::outliers(&prob, &names);
+    let checks = check_runs(&prob, &|_| effects.to_vec());
+    let before = audit_with(&prob, &[], &keep, drift, &tests);
+    let after = audit_with(&prob, effects, &keep, drift, &tests);
+    let pooled_runs: Vec<String> = before.pooled.as_ref().map(|p| p.runs.clone()).unwrap_or_default();
     CheckOn {
         dir: dir.to_path_buf(),
         effects: effects.to_vec(),
-        momentum_audit: out,
-        ratio: (before.ratio, before.ratio_sigma),
-        ratio_after: (after.ratio, after.ratio_sigma),
-        improved,
-        audited: before.audited,
+        drift,
+        tally: Tally::of(&checks, Some(&pooled_runs)),
+        momentum_audit: checks,
+        pooled_runs,
+        pooled: before.pooled,
+        pooled_after: after.pooled,
+        outliers,
         skipped: failures
             .iter()
-            .map(|(p, e)| (p.display().to_string(), e.clone()))
+            .map(|(p, e)| (p.strip_prefix(dir).unwrap_or(p).display().to_string(), e.clone()))
             .collect(),
     }
 }

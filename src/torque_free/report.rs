@@ -1,9 +1,12 @@
-//! What a torque-free diagnosis says: findings, JSON, Markdown, and the
-//! check on other days.
+//! What a torque-free diagnosis says: findings, JSON, Markdown, the figure's
+//! points, and the check on other days. Every count and ratio comes from
+//! one place ([`TorqueFree::held_out`], the pooled audits, [`CheckOn::tally`]),
+//! so no sentence can say what another denies.
 
-use super::fit::CandidateFit;
+use super::audit::{Est, FolderAudit, Pooled};
+use super::check::{RunCheck, Tally};
+use super::fit::{CandidateFit, Family, MIN_RUNS_TO_NAME};
 use super::{CheckOn, TorqueFree};
-use crate::momentum::{FolderAudit, RunAudit};
 use serde_json::{Value, json};
 use std::fmt::Write as _;
 
@@ -37,20 +40,33 @@ fn params_text(f: &CandidateFit) -> String {
         .join(", ")
 }
 
-/// A candidate in a sentence.
-pub fn candidate_sentence(f: &CandidateFit) -> String {
-    let what = match f.family {
-        super::fit::Family::Inertia { link } => format!("the inertia of link {link}"),
-        super::fit::Family::Mass { link } => format!("the mass of link {link}"),
-        super::fit::Family::JointPosition { joint } => format!("the position of joint {joint}"),
-        super::fit::Family::BaseFriction => "friction of the base on the table".into(),
-        super::fit::Family::TableTilt => "a tilt of the table".into(),
-    };
+/// What a family is, in words.
+pub fn family_words(f: &Family) -> String {
+    match *f {
+        Family::Inertia { link } => format!("the inertia of link {link}"),
+        Family::Mass { link } => format!("the mass of link {link}"),
+        Family::JointPosition { joint } => format!("the position of joint {joint}"),
+        Family::BaseFriction => "friction of the base on the table".into(),
+        Family::TableTilt => "a tilt of the table".into(),
+    }
+}
+
+/// A candidate in a sentence; `jackknife` says whether its σ may be called
+/// a jackknife over runs (enough runs were fitted).
+pub fn candidate_sentence(f: &CandidateFit, jackknife: bool) -> String {
     format!(
-        "{} ({what}): {}; {:.1}σ from the nominal (jackknife over runs and model-form floor); held-out misfit {:.0} against {:.0} nominal, {} of {} runs improved",
+        "{} ({}): {}; {}; held-out misfit {:.0} against {:.0} nominal, {} of {} runs improved",
         f.term,
+        family_words(&f.family),
         params_text(f),
-        f.z,
+        if jackknife {
+            format!(
+                "{:.1}σ from the nominal (jackknife over runs and model-form floor)",
+                f.z
+            )
+        } else {
+            "σ from too few runs to trust, no significance claimed".into()
+        },
         f.chi2_held_out,
         f.chi2_nominal,
         f.improved,
@@ -58,65 +74,124 @@ pub fn candidate_sentence(f: &CandidateFit) -> String {
     )
 }
 
-fn pooled(a: &FolderAudit) -> String {
-    format!("{:.3} ± {:.3}", a.ratio, a.ratio_sigma)
+/// Least |ratio − 1|/σ of the pooled audit for its mismatch to be called
+/// beyond the noise.
+pub const BEYOND_NOISE_Z: f64 = 3.0;
+
+/// The pooled ratio in a sentence: which runs, what σ, whether beyond the
+/// noise (never with fewer runs than a jackknife needs).
+pub fn pooled_sentence(p: &Pooled, what: &str) -> String {
+    let n = p.runs.len();
+    let z = (p.ratio - 1.0).abs() / p.sigma;
+    let sigma_words = if p.sigma_jackknife.is_finite() {
+        "σ the larger of the random-effects and the jackknife over runs, with the model-form floor"
+    } else {
+        "σ from the runs' own fits and the model-form floor: too few runs for a jackknife"
+    };
+    let verdict = if n < MIN_RUNS_TO_NAME {
+        format!(
+            "{:+.1} % ({z:.1}σ), but {n} run{} are too few to call a mismatch beyond the noise (at least {MIN_RUNS_TO_NAME})",
+            100.0 * (p.ratio - 1.0),
+            if n == 1 { " is" } else { "s" }
+        )
+    } else if z >= BEYOND_NOISE_Z {
+        format!(
+            "a mismatch of {:+.1} % at {z:.1}σ, beyond the noise",
+            100.0 * (p.ratio - 1.0)
+        )
+    } else {
+        format!("within the noise ({z:.1}σ)")
+    };
+    let scatter = if p.tau > 0.0 && p.chi2_dof.is_finite() {
+        format!(
+            "; the runs scatter by {:.3} (1σ) beyond their own σ (χ²/dof {:.1})",
+            p.tau, p.chi2_dof
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "{what} {} of what conservation predicts along the recorded joint path (random-effects mean over {n} run{}, weights in the JSON; {sigma_words}): {verdict}{scatter}.",
+        value_pm(p.ratio, p.sigma),
+        if n == 1 { "" } else { "s" }
+    )
 }
 
-/// Pooled ratio over the runs not named in `skip`.
-pub fn pooled_without(a: &FolderAudit, skip: &[String]) -> (f64, f64) {
-    let v: Vec<(f64, f64)> = a
-        .runs
+/// Whether the pooled audit's mismatch is beyond the noise.
+pub fn beyond_noise(p: Option<&Pooled>) -> bool {
+    p.is_some_and(|p| p.runs.len() >= MIN_RUNS_TO_NAME && (p.ratio - 1.0).abs() / p.sigma >= BEYOND_NOISE_Z)
+}
+
+fn drift_sentence(a: &FolderAudit) -> Option<String> {
+    let kept: Vec<String> = a
+        .drift_tests
         .iter()
-        .filter(|r| r.audited() && !skip.contains(&r.run))
-        .map(|r| (r.ratio, r.ratio_sigma))
+        .filter(|t| t.kept)
+        .map(|t| {
+            let what = match t.term.as_str() {
+                "impulse" => "the angular momentum steps across the arm's motion",
+                "torque" => "the attitude accelerates after it (a torque)",
+                "push" => "the CM's velocity steps across it",
+                _ => "the CM accelerates after it (a slope of the table)",
+            };
+            format!("{what} ({} of the runs beyond 99.9 %)", t.runs_significant)
+        })
         .collect();
-    crate::momentum::pool(&v)
+    if kept.is_empty() {
+        return Some("Across the arm's motion the runs keep the state conservation predicts: no angular or linear momentum step and no acceleration after it is needed (χ² tests over the runs).".into());
+    }
+    Some(format!(
+        "What conservation leaves out, run by run (each a nuisance of every run, tested over the runs): {}.",
+        kept.join("; ")
+    ))
+}
+
+fn tally_sentence(t: &Tally, with: &str) -> String {
+    format!(
+        "with {with}, {} of {} runs improve in both the ratio toward 1 and the quiet-line misfit (the ratio alone on {}, the misfit alone on {})",
+        t.improved, t.audited, t.ratio_improved, t.residual_improved
+    )
 }
 
 /// The headline, one line each.
 pub fn findings(d: &TorqueFree) -> Vec<String> {
     let s = &d.selection;
-    let skip: Vec<String> = s.outliers.iter().map(|o| o.run.clone()).collect();
-    let (r, rs) = pooled_without(&d.nominal, &skip);
+    let audited = d.nominal.runs.iter().filter(|r| r.audited()).count();
     let mut v = vec![format!(
-        "No run records a motor current, so the diagnosis fits the momentum audit: {} of {} runs have arm motion to audit.",
-        d.nominal.audited,
+        "No run records a motor current, so the diagnosis fits the momentum audit: {audited} of {} runs have arm motion to audit.",
         d.runs.len()
     )];
-    if r.is_finite() {
-        let z = (r - 1.0).abs() / rs;
-        v.push(format!(
-            "The base turns {r:.3} ± {rs:.3} of the rotation conservation predicts along the recorded joint path ({} runs, σ from a jackknife over runs): {}.",
-            s.fitted_runs.len(),
-            if z > 3.0 {
-                format!("a mismatch of {:.1} % at {z:.1}σ, beyond the noise", 100.0 * (r - 1.0))
-            } else {
-                format!("within the noise ({z:.1}σ)")
-            }
-        ));
+    if let Some(p) = &d.nominal.pooled {
+        v.push(pooled_sentence(p, "The base turns"));
     }
+    v.extend(drift_sentence(&d.nominal));
+    let jk = s.fitted_runs.len() >= MIN_RUNS_TO_NAME;
     for f in &s.found {
-        v.push(format!("Found: {}.", candidate_sentence(f)));
+        v.push(format!("Found: {}.", candidate_sentence(f, jk)));
     }
-    if let Some(a) = s.ambiguous.as_ref().filter(|_| s.too_few_runs) {
+    if let Some(a) = &s.ambiguous {
+        let why = if let Some(w) = &s.not_named {
+            w.clone()
+        } else if s.too_few_runs {
+            format!(
+                "only {} runs could be fitted, too few for a jackknife over runs (at least {MIN_RUNS_TO_NAME} are needed to name an effect)",
+                s.fitted_runs.len()
+            )
+        } else {
+            format!(
+                "the runs cannot tell it from {} (paired comparison of held-out misfits over runs, t = {}, below {})",
+                a.alternatives.join(", "),
+                a.paired_t
+                    .iter()
+                    .map(|t| format!("{t:.1}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                super::fit::DISTINCT_T
+            )
+        };
         v.push(format!(
-            "Best supported, but not named: {}. Only {} runs could be fitted, too few for a jackknife over runs (at least {} are needed to name an effect){}.",
-            candidate_sentence(&a.best),
-            s.fitted_runs.len(),
-            super::fit::MIN_RUNS_TO_NAME,
-            if a.alternatives.is_empty() {
-                String::new()
-            } else {
-                format!("; nor can they tell it from {}", a.alternatives.join(", "))
-            }
-        ));
-    } else if let Some(a) = &s.ambiguous {
-        v.push(format!(
-            "Best supported, but not named: {}. The runs cannot tell it from {} (paired comparison of held-out misfits over runs, t = {}, below {}).",
-            candidate_sentence(&a.best),
-            a.alternatives.join(", "),
-            a.paired_t.iter().map(|t| format!("{t:.1}")).collect::<Vec<_>>().join(", "),
-            super::fit::DISTINCT_T
+            "Best supported, but not named: {}. Not named because {why}.",
+            candidate_sentence(&a.best, jk)
         ));
     }
     if s.found.is_empty() && s.ambiguous.is_none() {
@@ -124,17 +199,22 @@ pub fn findings(d: &TorqueFree) -> Vec<String> {
     }
     let best = s.best_supported();
     if !best.is_empty() {
-        let (ra, rsa) = pooled_without(&d.after, &skip);
-        let improved = d
-            .residuals
-            .iter()
-            .filter(|r| !skip.contains(&r.run) && r.theta_rms_after < r.theta_rms_before)
-            .count();
-        v.push(format!(
-            "With {}: the pooled ratio becomes {ra:.3} ± {rsa:.3}; the quiet-line attitude residual falls on {improved} of {} runs held out.",
-            best.iter().map(|f| f.term.clone()).collect::<Vec<_>>().join(" and "),
-            d.residuals.iter().filter(|r| !skip.contains(&r.run)).count()
-        ));
+        let t = d.held_out_tally();
+        let with = best.iter().map(|f| f.term.clone()).collect::<Vec<_>>().join(" and ");
+        let mut line = format!(
+            "Held out (each fitted run with the effect refitted without it): {}",
+            tally_sentence(&t, &with)
+        );
+        if let Some(p) = &d.after.pooled {
+            let _ = write!(
+                line,
+                "; pooled over the same {} runs the ratio becomes {}",
+                p.runs.len(),
+                value_pm(p.ratio, p.sigma)
+            );
+        }
+        line.push('.');
+        v.push(line);
     }
     let moved: Vec<&str> = s
         .outliers
@@ -144,7 +224,7 @@ pub fn findings(d: &TorqueFree) -> Vec<String> {
         .collect();
     if !moved.is_empty() {
         v.push(format!(
-            "{} run(s) are outliers: the base moves with no thrust commanded ({}).",
+            "{} run(s) are outliers, left out of every pooled number: the base moves with no thrust commanded ({}).",
             moved.len(),
             moved.join(", ")
         ));
@@ -152,8 +232,8 @@ pub fn findings(d: &TorqueFree) -> Vec<String> {
     v
 }
 
-fn audit_json(r: &RunAudit) -> Value {
-    serde_json::to_value(r).expect("audit serialises")
+fn pooled_json(p: Option<&Pooled>) -> Value {
+    p.map_or(Value::Null, |p| serde_json::to_value(p).unwrap_or(Value::Null))
 }
 
 /// The machine-readable report.
@@ -163,20 +243,22 @@ pub fn json(d: &TorqueFree, check: Option<&CheckOn>) -> Value {
         .found
         .iter()
         .map(|f| {
-            let mut e = serde_json::to_value(f.effect()).expect("effect serialises");
+            let mut e = serde_json::to_value(f.effect()).unwrap_or(Value::Null);
             let names = crate::effects::parameter_names(&f.effect());
             let unc: serde_json::Map<String, Value> = names
                 .iter()
                 .enumerate()
                 .map(|(i, n)| (n.clone(), json!(f.sigma[i])))
                 .collect();
-            let o = e.as_object_mut().expect("object");
-            o.insert("uncertainty".into(), Value::Object(unc));
-            o.insert("z".into(), json!(f.z));
-            o.insert("sentence".into(), json!(candidate_sentence(f)));
+            if let Some(o) = e.as_object_mut() {
+                o.insert("uncertainty".into(), Value::Object(unc));
+                o.insert("z".into(), json!(f.z));
+                o.insert("sentence".into(), json!(candidate_sentence(f, true)));
+            }
             e
         })
         .collect();
+    let pooled = d.nominal.pooled.as_ref();
     let mut v = json!({
         "written_by": "spacearm diagnose",
         "dir": d.dir.display().to_string(),
@@ -188,29 +270,37 @@ pub fn json(d: &TorqueFree, check: Option<&CheckOn>) -> Value {
             "effect": a.best.effect(),
             "alternatives": a.alternatives,
             "paired_t": a.paired_t,
+            "not_named": s.not_named,
         })),
         "unexplained": [],
         "candidates": s.steps,
         "outliers": s.outliers,
         "momentum_audit": {
-            "ratio": d.nominal.ratio,
-            "ratio_sigma": d.nominal.ratio_sigma,
-            "translation_ratio": d.nominal.translation_ratio,
-            "translation_sigma": d.nominal.translation_sigma,
-            "audited": d.nominal.audited,
-            "runs": d.nominal.runs.iter().map(audit_json).collect::<Vec<_>>(),
+            "ratio": pooled.map(|p| p.ratio),
+            "ratio_sigma": pooled.map(|p| p.sigma),
+            "pooled": pooled_json(pooled),
+            "translation": pooled_json(d.nominal.pooled_translation.as_ref()),
+            "drift": d.nominal.drift,
+            "drift_tests": d.nominal.drift_tests,
+            "audited": d.nominal.runs.iter().filter(|r| r.audited()).count(),
+            "runs": d.nominal.runs,
         },
         "momentum_audit_after": {
-            "ratio": d.after.ratio,
-            "ratio_sigma": d.after.ratio_sigma,
-            "runs": d.after.runs.iter().map(audit_json).collect::<Vec<_>>(),
+            "ratio": d.after.pooled.as_ref().map(|p| p.ratio),
+            "ratio_sigma": d.after.pooled.as_ref().map(|p| p.sigma),
+            "pooled": pooled_json(d.after.pooled.as_ref()),
+            "runs": d.after.runs,
+        },
+        "held_out": {
+            "tally": d.held_out_tally(),
+            "runs": d.held_out,
         },
         "residuals": d.residuals,
         "findings": findings(d),
         "skipped": d.failures.iter().map(|(p, e)| json!({"run": p.display().to_string(), "reason": e})).collect::<Vec<_>>(),
     });
-    if let Some(c) = check {
-        v.as_object_mut().expect("object").insert("check".into(), check_json(c));
+    if let (Some(c), Some(o)) = (check, v.as_object_mut()) {
+        o.insert("check".into(), check_json(c));
     }
     v
 }
@@ -220,13 +310,16 @@ pub fn check_json(c: &CheckOn) -> Value {
     json!({
         "dir": c.dir.display().to_string(),
         "effects": c.effects,
+        "drift": c.drift,
         "momentum_audit": c.momentum_audit,
-        "ratio": c.ratio.0,
-        "ratio_sigma": c.ratio.1,
-        "ratio_after": c.ratio_after.0,
-        "ratio_after_sigma": c.ratio_after.1,
-        "improved": c.improved,
-        "audited": c.audited,
+        "pooled_runs": c.pooled_runs,
+        "ratio": c.pooled.as_ref().map(|p| p.ratio),
+        "ratio_sigma": c.pooled.as_ref().map(|p| p.sigma),
+        "ratio_after": c.pooled_after.as_ref().map(|p| p.ratio),
+        "ratio_after_sigma": c.pooled_after.as_ref().map(|p| p.sigma),
+        "tally": c.tally,
+        "confirmed": c.confirmed(),
+        "outliers": c.outliers,
         "skipped": c.skipped.iter().map(|(r, e)| json!({"run": r, "reason": e})).collect::<Vec<_>>(),
     })
 }
@@ -239,56 +332,128 @@ fn f(x: f64, d: usize) -> String {
     }
 }
 
-/// The check in lines of Markdown.
-pub fn check_markdown(c: &CheckOn) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "## Check on {}\n", c.dir.display());
-    let _ = writeln!(
-        s,
-        "The effects found, unchanged: {}. Pooled recorded/predicted rotation {} ± {} nominal, {} ± {} with them; the quiet-line residual fell on {} of {} audited runs.\n",
-        if c.effects.is_empty() {
-            "none".to_string()
+fn pm(e: &Est, d: usize) -> String {
+    if e.value.is_finite() {
+        format!("{} ± {}", f(e.value, d), f(e.sigma, d))
+    } else {
+        "—".into()
+    }
+}
+
+/// The check in a sentence.
+pub fn check_sentence(c: &CheckOn) -> String {
+    let with = if c.effects.is_empty() {
+        "no effect".to_string()
+    } else {
+        c.effects
+            .iter()
+            .map(crate::effects::term_name)
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let pooled = match (&c.pooled, &c.pooled_after) {
+        (Some(b), Some(a)) => format!(
+            "; pooled over the same {} runs the ratio goes from {} to {}",
+            b.runs.len(),
+            value_pm(b.ratio, b.sigma),
+            value_pm(a.ratio, a.sigma)
+        ),
+        _ => String::new(),
+    };
+    format!(
+        "Checked unchanged on {}: {}{pooled}. {}",
+        c.dir.display(),
+        tally_sentence(&c.tally, &with),
+        if c.confirmed() {
+            "Confirmed: most runs improve."
         } else {
-            c.effects
-                .iter()
-                .map(crate::effects::term_name)
-                .collect::<Vec<_>>()
-                .join(", ")
-        },
-        f(c.ratio.0, 3),
-        f(c.ratio.1, 3),
-        f(c.ratio_after.0, 3),
-        f(c.ratio_after.1, 3),
-        c.improved,
-        c.audited
-    );
+            "Not confirmed: most runs do not improve in both."
+        }
+    )
+}
+
+fn check_table(s: &mut String, checks: &[RunCheck]) {
     let _ = writeln!(
         s,
-        "| run | ratio | ratio after | θ RMS before (mrad) | θ RMS after (mrad) | position RMS before (mm) | after (mm) |\n|---|---|---|---|---|---|---|"
+        "| run | ratio | ratio after | θ RMS before (mrad) | after (mrad) | position RMS before (mm) | after (mm) | improved |\n|---|---|---|---|---|---|---|---|"
     );
-    for r in &c.momentum_audit {
-        if r.status != "audited" {
-            let _ = writeln!(s, "| {} | {} | | | | | |", r.run, r.status);
+    for r in checks {
+        if !r.audited() {
+            let _ = writeln!(s, "| {} | {} | | | | | | |", r.run, r.status);
             continue;
         }
         let _ = writeln!(
             s,
-            "| {} | {} ± {} | {} ± {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
             r.run,
-            f(r.ratio, 3),
-            f(r.ratio_sigma, 3),
-            f(r.ratio_after, 3),
-            f(r.ratio_after_sigma, 3),
+            pm(&r.ratio, 3),
+            pm(&r.ratio_after, 3),
             f(1e3 * r.theta_rms_before, 3),
             f(1e3 * r.theta_rms_after, 3),
             f(1e3 * r.position_rms_before, 3),
-            f(1e3 * r.position_rms_after, 3)
+            f(1e3 * r.position_rms_after, 3),
+            match (r.ratio_improved, r.residual_improved) {
+                (true, true) => "both",
+                (true, false) => "ratio only",
+                (false, true) => "misfit only",
+                _ => "no",
+            }
         );
+    }
+}
+
+/// The check in lines of Markdown.
+pub fn check_markdown(c: &CheckOn) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "## Check on {}\n\n{}\n", c.dir.display(), check_sentence(c));
+    check_table(&mut s, &c.momentum_audit);
+    for o in &c.outliers {
+        let _ = writeln!(s, "\nLeft out of the pooled numbers: {}: {}", o.run, o.sentence);
     }
     for (r, e) in &c.skipped {
         let _ = writeln!(s, "\nSkipped {r}: {e}");
     }
     s
+}
+
+fn audit_table(s: &mut String, d: &TorqueFree) {
+    let _ = writeln!(
+        s,
+        "| run | predicted rotation (mrad) | recorded/predicted | of which timing σ | translation ratio | ΔL (N m s) | α after (mrad/s²) | CM acceleration after (mm/s²) | θ / position RMS (mrad, mm) | camera noise | status |\n|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    let pooled: Vec<String> = d.nominal.pooled.as_ref().map(|p| p.runs.clone()).unwrap_or_default();
+    for r in &d.nominal.runs {
+        if let Some(why) = &r.nothing {
+            let _ = writeln!(s, "| {} | | | | | | | | | | nothing to audit: {why} |", r.run);
+            continue;
+        }
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | ({}, {}) | {} / {} | {} / {} | {} |",
+            r.run,
+            f(1e3 * r.predicted_rotation, 2),
+            pm(&r.ratio, 3),
+            f(r.ratio_timing_sigma, 3),
+            pm(&r.translation_ratio, 2),
+            if r.impulse.is_some() {
+                format!("{:.2e}", r.impulse.value)
+            } else {
+                "—".into()
+            },
+            f(1e3 * r.angular_acceleration.value, 3),
+            f(1e3 * r.acceleration[0].value, 3),
+            f(1e3 * r.acceleration[1].value, 3),
+            f(1e3 * r.rms.0, 3),
+            f(1e3 * r.rms.1, 3),
+            f(1e3 * r.noise.0, 3),
+            f(1e3 * r.noise.1, 3),
+            if pooled.contains(&r.run) {
+                "audited, pooled"
+            } else {
+                "audited, not pooled (outlier)"
+            }
+        );
+    }
 }
 
 /// The report in Markdown.
@@ -299,42 +464,45 @@ pub fn markdown(d: &TorqueFree, check: Option<&CheckOn>) -> String {
         let _ = writeln!(s, "- {l}");
     }
     let _ = writeln!(s, "\n{}.\n", d.reason);
-    let _ = writeln!(s, "## Momentum audit, nominal model (pooled {})\n", pooled(&d.nominal));
+    let _ = writeln!(s, "## Momentum audit, nominal model, run by run\n");
     let _ = writeln!(
         s,
-        "| run | predicted rotation (mrad) | recorded/predicted | translation ratio | status |\n|---|---|---|---|---|"
+        "The quiet lines before the arm's motion and from {:.1} s after it (the camera lags the encoders) are fitted with each run's attitude, angular momentum, CM position and velocity, and the state changes across the motion that the runs need; the ratio's σ holds the timing of such a change inside the motion.\n",
+        super::audit::design::SETTLE
     );
-    for (r, a) in d.nominal.runs.iter().zip(&d.after.runs) {
-        let status = match &r.status {
-            crate::momentum::AuditStatus::Audited => {
-                format!("audited; with the effects {} ± {}", f(a.ratio, 3), f(a.ratio_sigma, 3))
-            }
-            crate::momentum::AuditStatus::NothingToAudit { reason } => format!("nothing to audit: {reason}"),
-        };
+    audit_table(&mut s, d);
+    if !d.nominal.drift_tests.is_empty() {
         let _ = writeln!(
             s,
-            "| {} | {} | {} ± {} | {} ± {} | {status} |",
-            r.run,
-            f(1e3 * r.predicted_rotation, 2),
-            f(r.ratio, 3),
-            f(r.ratio_sigma, 3),
-            f(r.translation_ratio, 2),
-            f(r.translation_sigma, 2)
+            "\nState changes across the motion, tested over the runs (Δχ² against the χ² quantile at 99.9 %):\n"
         );
+        for t in &d.nominal.drift_tests {
+            let _ = writeln!(
+                s,
+                "- {}: Δχ² {:.1} over {} degrees of freedom (threshold {:.1}), beyond its own threshold in {} runs: {}",
+                t.term,
+                t.delta_chi2,
+                t.dof,
+                t.threshold,
+                t.runs_significant,
+                if t.kept { "kept" } else { "not needed" }
+            );
+        }
     }
     let _ = writeln!(
         s,
-        "\n## Candidates\n\nEach fitted to the quiet lines (before and after the motion) of the {} runs, with each run's initial attitude, angular momentum, CM position and velocity fitted too and the model's ratios held at 1; rows weighted by each run's nominal residual of attitude and position. σ: jackknife over runs with a model-form floor (the quiet lines moved {} lines from the motion).\n",
+        "\n## Candidates\n\nEach fitted to the quiet lines of the {} runs with every run's nuisance projected out and the model's ratios held at 1; rows weighted by each run's nominal residual of attitude and position. σ: jackknife over runs with a model-form floor (both windows moved {:.1} s farther from the motion).\n",
         d.selection.fitted_runs.len(),
-        super::fit::ALT_MARGIN
+        super::audit::design::ALT_SHIFT
     );
+    let jk = d.selection.fitted_runs.len() >= MIN_RUNS_TO_NAME;
     for (k, step) in d.selection.steps.iter().enumerate() {
         let _ = writeln!(s, "Step {}:\n", k + 1);
         for c in step {
             let _ = writeln!(
                 s,
                 "- {}{}",
-                candidate_sentence(c),
+                candidate_sentence(c, jk),
                 c.rejected
                     .as_ref()
                     .map(|r| format!(" — not named: {r}"))
@@ -343,30 +511,15 @@ pub fn markdown(d: &TorqueFree, check: Option<&CheckOn>) -> String {
         }
         let _ = writeln!(s);
     }
+    if !d.held_out.is_empty() {
+        let _ = writeln!(s, "## Held out, run by run\n");
+        check_table(&mut s, &d.held_out);
+        let _ = writeln!(s);
+    }
     if !d.selection.outliers.is_empty() {
         let _ = writeln!(s, "## Runs left out\n");
         for o in &d.selection.outliers {
             let _ = writeln!(s, "- {}: {}", o.run, o.sentence);
-        }
-        let _ = writeln!(s);
-    }
-    if !d.residuals.is_empty() {
-        let _ = writeln!(
-            s,
-            "## Quiet-line residuals before and after (held out)\n\n| run | θ RMS before (mrad) | after (mrad) | camera θ noise (mrad) | position RMS before (mm) | after (mm) | camera position noise (mm) |\n|---|---|---|---|---|---|---|"
-        );
-        for r in &d.residuals {
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} | {} | {} | {} |",
-                r.run,
-                f(1e3 * r.theta_rms_before, 3),
-                f(1e3 * r.theta_rms_after, 3),
-                f(1e3 * r.noise_theta, 3),
-                f(1e3 * r.position_rms_before, 3),
-                f(1e3 * r.position_rms_after, 3),
-                f(1e3 * r.noise_position, 3)
-            );
         }
         let _ = writeln!(s);
     }
@@ -379,32 +532,37 @@ pub fn markdown(d: &TorqueFree, check: Option<&CheckOn>) -> String {
     s
 }
 
-/// The audit figure's points: every audited run, nominal and with the effects.
-pub fn audit_points(nominal: &FolderAudit, after: &FolderAudit) -> Vec<crate::plot::audit::AuditPoint> {
-    nominal
+/// The audit figure's points: every audited run, nominal and with the
+/// effects (held out for the runs the fit used).
+pub fn audit_points(d: &TorqueFree) -> Vec<crate::plot::audit::AuditPoint> {
+    if !d.held_out.is_empty() {
+        return check_points(&d.held_out);
+    }
+    d.nominal
         .runs
         .iter()
-        .zip(&after.runs)
-        .filter(|(b, _)| b.audited())
-        .map(|(b, a)| crate::plot::audit::AuditPoint {
-            run: b.run.clone(),
-            recorded: b.recorded_rotation,
-            predicted: b.predicted_rotation,
-            predicted_after: a.predicted_rotation,
+        .filter(|r| r.audited())
+        .map(|r| crate::plot::audit::AuditPoint {
+            run: r.run.clone(),
+            ratio: (r.ratio.value, r.ratio.sigma),
+            ratio_after: (f64::NAN, f64::NAN),
+            misfit_before: r.rms.0 / r.noise.0,
+            misfit_after: f64::NAN,
         })
         .collect()
 }
 
-/// The check figure's points.
-pub fn check_points(c: &CheckOn) -> Vec<crate::plot::audit::AuditPoint> {
-    c.momentum_audit
+/// A check's points.
+pub fn check_points(checks: &[RunCheck]) -> Vec<crate::plot::audit::AuditPoint> {
+    checks
         .iter()
-        .filter(|r| r.status == "audited")
+        .filter(|r| r.audited())
         .map(|r| crate::plot::audit::AuditPoint {
             run: r.run.clone(),
-            recorded: r.recorded_rotation,
-            predicted: r.predicted_rotation,
-            predicted_after: r.predicted_rotation_after,
+            ratio: (r.ratio.value, r.ratio.sigma),
+            ratio_after: (r.ratio_after.value, r.ratio_after.sigma),
+            misfit_before: r.theta_rms_before / r.noise.0,
+            misfit_after: r.theta_rms_after / r.noise.0,
         })
         .collect()
 }

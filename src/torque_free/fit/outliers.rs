@@ -2,7 +2,7 @@
 //! the joint path can cause.
 
 use super::*;
-use crate::momentum::{self, BasePath, ExternalModel};
+use crate::momentum::{self, BasePath};
 use serde::Serialize;
 
 /// A run's nominal misfit per line, over the folder's median, above which
@@ -32,13 +32,11 @@ pub const MOVES_TRAVEL: f64 = 0.1;
 /// Why a run has nothing to audit, as a sentence, with a note when its
 /// base moves anyway.
 pub(super) fn unaudited_sentence(prob: &AuditProblem, r: usize) -> Option<(&'static str, String)> {
-    let (rec, model) = &prob.runs[r];
-    let path = BasePath::from_recording(model, rec, !prob.experiment.thrusters.is_empty());
-    let a = momentum::audit_run(model, &ExternalModel::default(), &path, momentum::Lines::Quiet)?;
-    let momentum::AuditStatus::NothingToAudit { reason } = a.audit.status else {
-        return None;
+    let reason = match prob.design(r, &[]) {
+        Ok(_) => return None,
+        Err(e) => e.reason(),
     };
-    let (rot, trans) = base_excursion(&path);
+    let (rot, trans) = base_excursion(&prob.paths[r]);
     if rot > MOVES_ROTATION || trans > MOVES_TRAVEL {
         Some((
             "moves_without_thrust",
@@ -76,9 +74,7 @@ pub(super) fn base_excursion(path: &BasePath) -> (f64, f64) {
 }
 
 pub(super) fn outlier_sentence(prob: &AuditProblem, r: usize, factor: f64) -> String {
-    let (rec, model) = &prob.runs[r];
-    let path = BasePath::from_recording(model, rec, !prob.experiment.thrusters.is_empty());
-    let (rot, trans) = base_excursion(&path);
+    let (rot, trans) = base_excursion(&prob.paths[r]);
     format!(
         "the base moves with no thrust commanded: it turns through {:.2} rad and travels {:.2} m while free-floating, which the joint path cannot cause (its misfit per line is {factor:.0}× the folder's median); an external push, a tether or a bearing that is not floating; left out of the fit",
         rot, trans

@@ -47,6 +47,9 @@ pub struct Selection {
     pub outliers: Vec<Outlier>,
     /// Whether too few runs were fitted to name anything ([`MIN_RUNS_TO_NAME`]).
     pub too_few_runs: bool,
+    /// Why the best-supported candidate is not named when it passed every
+    /// test of its own (the mismatch it explains is within the noise).
+    pub not_named: Option<String>,
 }
 
 /// A best-supported candidate that the runs cannot tell apart from others.
@@ -62,6 +65,22 @@ pub struct AmbiguousFit {
 }
 
 impl Selection {
+    /// Name nothing: every effect found becomes the best supported (with
+    /// the effects after it dropped), for `why`.
+    pub fn demote(&mut self, why: String) {
+        if self.found.is_empty() {
+            return;
+        }
+        let best = self.found.remove(0);
+        self.found.clear();
+        self.ambiguous = Some(AmbiguousFit {
+            best,
+            alternatives: Vec::new(),
+            paired_t: Vec::new(),
+        });
+        self.not_named = Some(why);
+    }
+
     /// The effects named, or the best-supported one when the runs cannot
     /// tell the candidates apart (for the residuals and the check on
     /// other runs, always labelled so).
@@ -81,10 +100,11 @@ pub const MIN_RUNS_TO_NAME: usize = 5;
 /// Most effects the audit-only diagnosis names.
 pub const MAX_EFFECTS: usize = 2;
 
-/// Select the physics that explains the audit of the runs.
-pub fn select(prob: &AuditProblem, alt: &AuditProblem, names: &[String]) -> Selection {
+/// The runs the fit uses and the outliers it sets aside: a run with
+/// nothing to audit (with its reason), or whose camera-weighted misfit per
+/// line exceeds [`OUTLIER_FACTOR`] times the folder's median.
+pub fn outliers(prob: &AuditProblem, names: &[String]) -> (Vec<bool>, Vec<Outlier>) {
     let all: Vec<usize> = (0..prob.runs.len()).collect();
-    let nominal = prob.chi2(&all, &[]);
     let per_line: Vec<f64> = all
         .par_iter()
         .map(|&r| {
@@ -95,12 +115,12 @@ pub fn select(prob: &AuditProblem, alt: &AuditProblem, names: &[String]) -> Sele
     let mut sorted: Vec<f64> = per_line.iter().copied().filter(|x| x.is_finite()).collect();
     sorted.sort_by(f64::total_cmp);
     let median = sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN);
-    let mut outliers = Vec::new();
-    let mut fitted = Vec::new();
+    let mut out = Vec::new();
+    let mut keep = vec![false; all.len()];
     for r in all {
         if !per_line[r].is_finite() {
             if let Some((kind, sentence)) = unaudited_sentence(prob, r) {
-                outliers.push(Outlier {
+                out.push(Outlier {
                     run: names[r].clone(),
                     kind: kind.into(),
                     sentence,
@@ -109,15 +129,30 @@ pub fn select(prob: &AuditProblem, alt: &AuditProblem, names: &[String]) -> Sele
             continue;
         }
         if per_line[r] > OUTLIER_FACTOR * median.max(1.0) {
-            outliers.push(Outlier {
+            out.push(Outlier {
                 run: names[r].clone(),
                 kind: "moves_without_thrust".into(),
                 sentence: outlier_sentence(prob, r, per_line[r] / median.max(1.0)),
             });
         } else {
-            fitted.push(r);
+            keep[r] = true;
         }
     }
+    (keep, out)
+}
+
+/// The runs that are not outliers (see [`outliers`]).
+pub fn camera_keep(prob: &AuditProblem) -> Vec<bool> {
+    let names: Vec<String> = prob.paths.iter().map(|p| p.name.clone()).collect();
+    outliers(prob, &names).0
+}
+
+/// Select the physics that explains the audit of the runs.
+pub fn select(prob: &AuditProblem, alt: &AuditProblem, names: &[String]) -> Selection {
+    let all: Vec<usize> = (0..prob.runs.len()).collect();
+    let nominal = prob.chi2(&all, &[]);
+    let (keep, outliers) = self::outliers(prob, names);
+    let fitted: Vec<usize> = all.iter().copied().filter(|&r| keep[r]).collect();
     let mut sel = Selection {
         fitted_runs: fitted.clone(),
         steps: Vec::new(),
@@ -125,6 +160,7 @@ pub fn select(prob: &AuditProblem, alt: &AuditProblem, names: &[String]) -> Sele
         ambiguous: None,
         outliers,
         too_few_runs: false,
+        not_named: None,
     };
     if fitted.len() < 3 {
         return sel;
