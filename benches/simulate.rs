@@ -17,6 +17,7 @@ fn repo(p: &str) -> std::path::PathBuf {
 
 fn bench(c: &mut Criterion) {
     let cfg = SimConfig {
+        spread: vec![],
         experiment: "2dof".into(),
         params: Params::load(&repo("params/abv.toml")).unwrap(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),

@@ -17,6 +17,7 @@
 //! * [`integrate`]: the alternate analysis of §4.6;
 //! * [`sim`], [`effects`]: the simulator and the vocabulary of unmodelled effects;
 //! * [`sweep`]: batch comparison of parameter variants;
+//! * [`thrusters`]: thruster effects and the allocation of a commanded wrench;
 //! * [`diagnose`]: finding the missing physics;
 //! * [`plot`], [`report`]: figures and HTML reports.
 #![warn(missing_docs)]
@@ -41,3 +42,4 @@ pub mod rng;
 pub mod signal;
 pub mod sim;
 pub mod sweep;
+pub mod thrusters;

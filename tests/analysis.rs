@@ -28,6 +28,7 @@ fn analyze(dir: &Path, kind: Option<ExperimentKind>, opt: &AnalysisOptions) -> F
 
 fn simulated(dir: &Path, experiment: &str, noise_free: bool, seed: u64, runs: usize) {
     let cfg = SimConfig {
+        spread: vec![],
         experiment: experiment.into(),
         params: Params::load(&repo("params/abv.toml")).unwrap(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),

@@ -31,6 +31,7 @@ fn sim_folder_with(
     let dir = std::env::temp_dir().join(format!("spacearm-diagnose-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let cfg = SimConfig {
+        spread: vec![],
         experiment: experiment.into(),
         params: abv(),
         scenario: Scenario::load(&repo("params/scenario.toml")).expect("scenario"),

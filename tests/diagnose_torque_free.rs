@@ -14,6 +14,7 @@ use support::{abv, repo};
 /// Simulated 2-DOF runs with the currents taken away, diagnosed by the audit.
 fn diagnose_sim(effects: &[Effect], seed: u64, runs: usize) -> TorqueFree {
     let cfg = SimConfig {
+        spread: vec![],
         experiment: "2dof".into(),
         params: abv(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),

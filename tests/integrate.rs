@@ -22,6 +22,7 @@ fn params() -> Params {
 
 fn sim(effects: Vec<Effect>, noise_free: bool, index: usize) -> Recording {
     let cfg = SimConfig {
+        spread: vec![],
         experiment: "2dof".into(),
         params: params(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),
@@ -180,6 +181,7 @@ fn under_reading_torques_drift_and_the_report_says_so() {
     ] {
         let tmp = tempfile::tempdir().unwrap();
         let cfg = SimConfig {
+            spread: vec![],
             experiment: "2dof".into(),
             params: params(),
             scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),

@@ -98,6 +98,7 @@ fn respects_tolerances_on_the_vehicle() {
     let params = Params::load(&repo("params/abv.toml")).unwrap();
     let scenario = Scenario::load(&repo("params/scenario.toml")).unwrap();
     let cfg = |rtol: f64| SimConfig {
+        spread: vec![],
         experiment: "2dof".into(),
         params: params.clone(),
         scenario: scenario.clone(),

@@ -19,6 +19,7 @@ fn sim(
     runs: usize,
 ) -> Vec<spacearm::recording::Recording> {
     let cfg = SimConfig {
+        spread: vec![],
         experiment: experiment.into(),
         params: abv(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),

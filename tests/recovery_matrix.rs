@@ -126,6 +126,7 @@ fn identify_case(c: &Case, scenario: &Scenario) -> Identification {
     let overrides: Vec<String> = form.iter().map(|x| x.to_string()).collect();
     s.forms = s.forms.with_overrides(&overrides).expect("form");
     let cfg = SimConfig {
+        spread: vec![],
         experiment: c.experiment.into(),
         params: params.clone(),
         scenario: s,

@@ -20,6 +20,7 @@ fn run(effects: Vec<Effect>) -> Recording {
 
 fn sim(experiment: &str, effects: Vec<Effect>) -> SimRun {
     let cfg = SimConfig {
+        spread: vec![],
         experiment: experiment.into(),
         params: Params::load(&repo("params/abv.toml")).unwrap(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),
@@ -245,4 +246,149 @@ fn thrust_scale_scales_the_delivered_force_only() {
     assert!(d.base > 1e-3 && d.accel > 1e-3, "base {} accel {}", d.base, d.accel);
     let (c, e) = (run(vec![]), run(vec![Effect::ThrustScale { k }]));
     assert_eq!(c, e, "no thruster fires in 2dof");
+}
+
+/// The thrusters' own effects on the ABV's thruster experiment (thruster 3,
+/// along +x of link 0, fires throughout): a scale of that thruster or of
+/// its axis scales its delivered force, a scale of another thruster or
+/// axis changes nothing, and one valve open alone loses nothing to a
+/// shared supply with n0 ≥ 1 (Newton: the CM's acceleration is the
+/// delivered force over the total mass).
+#[test]
+fn thruster_and_axis_scales_act_on_their_thruster_only() {
+    use spacearm::effects::ThrustAxis;
+    let t3 = *sim("thruster", vec![]).plant.model.thruster(3).unwrap();
+    for (e, k) in [
+        (Effect::ThrusterScale { thruster: 3, k: 0.8 }, 0.8),
+        (
+            Effect::ThrustAxisScale {
+                axis: ThrustAxis::X,
+                k: 0.7,
+            },
+            0.7,
+        ),
+        (Effect::ThrustValveDecay { m: 0.2, n0: 0.0 }, 0.8),
+        (Effect::ThrustValveDecay { m: 0.2, n0: 1.0 }, 1.0),
+        (Effect::ThrusterScale { thruster: 5, k: 0.5 }, 1.0),
+        (
+            Effect::ThrustAxisScale {
+                axis: ThrustAxis::Y,
+                k: 0.5,
+            },
+            1.0,
+        ),
+    ] {
+        let b = sim("thruster", vec![e]);
+        let m = b.plant.model.total_mass();
+        for s in &b.samples {
+            let want = t3.direction * (k * t3.force / m);
+            assert!((s.cm_acc0 - want).norm() < 1e-12, "{e:?}");
+        }
+        assert!(
+            b.recording.thrust.iter().all(|&f| f == t3.force),
+            "{e:?}: the log keeps the command"
+        );
+    }
+    // A thruster the vehicle does not have is an error naming it.
+    let cfg = SimConfig {
+        spread: vec![],
+        experiment: "thruster".into(),
+        params: Params::load(&repo("params/abv.toml")).unwrap(),
+        scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),
+        effects: vec![Effect::ThrusterScale { thruster: 11, k: 0.5 }],
+        extras: Vec::new(),
+        seed: 21,
+        noise_free: true,
+        tol: Tolerances::default(),
+    };
+    let err = format!("{:#}", simulate_run(&cfg, 0).unwrap_err());
+    assert!(err.contains("thruster 11"), "{err}");
+}
+
+/// A slope with no gradient is a tilt, bit for bit; with a gradient the pull
+/// follows the CM across the table (Newton: the CM's acceleration is g at
+/// the CM), and the accelerometer senses neither.
+#[test]
+fn a_table_slope_is_gravity_at_the_cm() {
+    let tilt = sim("2dof", vec![Effect::TableTilt { gx: 0.01, gy: -0.005 }]);
+    let flat = |gxx, gyy| Effect::TableSlope {
+        gx: 0.01,
+        gy: -0.005,
+        gxx,
+        gxy: 0.0,
+        gyx: 0.0,
+        gyy,
+    };
+    let slope0 = sim("2dof", vec![flat(0.0, 0.0)]);
+    assert_eq!(tilt.recording, slope0.recording);
+    let level = sim("2dof", vec![]);
+    let curved = sim("2dof", vec![flat(0.02, -0.03)]);
+    for s in &curved.samples {
+        let (x, y, th) = (s.y[0], s.y[1], s.y[2]);
+        let g = spacearm::math::Vec2::new(0.01 + 0.02 * x, -0.005 - 0.03 * y);
+        assert!((s.gravity0 - spacearm::math::rotate(-th, g)).norm() < 1e-15);
+    }
+    let d = diff(&tilt.recording, &curved.recording);
+    assert!(d.base > 1e-3, "the gradient moves the CM: {}", d.base);
+    assert!(diff(&level.recording, &curved.recording).accel < 1e-4);
+}
+
+/// The vision system reports the tracked point: the link 0 point at (x, y)
+/// from the base CM, which turns with the base; nothing else changes.
+#[test]
+fn a_tracked_point_moves_the_vision_pose_only() {
+    let (x, y) = (0.02, -0.01);
+    let a = sim("2dof", vec![]);
+    let b = sim("2dof", vec![Effect::TrackedPoint { x, y }]);
+    let p = Params::load(&repo("params/abv.toml")).unwrap();
+    let cm = p.file.links[0].cm;
+    for i in 0..a.recording.len() {
+        let th = a.recording.theta[i];
+        let off = spacearm::math::rotate(th, spacearm::math::Vec2::new(cm[0] + x, cm[1] + y));
+        assert!((b.recording.base_x[i] - a.recording.base_x[i] - off.x).abs() < 1e-12);
+        assert!((b.recording.base_y[i] - a.recording.base_y[i] - off.y).abs() < 1e-12);
+    }
+    assert_eq!(a.recording.theta, b.recording.theta);
+    assert_eq!(a.recording.q, b.recording.q);
+    assert_eq!(a.recording.accel_x, b.recording.accel_x);
+}
+
+/// A spread gives each run its own value, drawn from the run's seed; the
+/// runs' physics follows it, and the truth records mean, spread and per-run
+/// values. Without one, the runs are as before.
+#[test]
+fn a_spread_gives_each_run_its_own_value() {
+    let cfg = SimConfig {
+        spread: vec![[("c".to_string(), 0.2)].into_iter().collect()],
+        experiment: "2dof".into(),
+        params: Params::load(&repo("params/abv.toml")).unwrap(),
+        scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),
+        effects: vec![Effect::PuckDrag { c: 0.5 }],
+        extras: Vec::new(),
+        seed: 21,
+        noise_free: true,
+        tol: Tolerances::default(),
+    };
+    let runs: Vec<SimRun> = (0..3).map(|i| simulate_run(&cfg, i).unwrap()).collect();
+    let c: Vec<f64> = runs.iter().map(|r| r.plant.puck_drag).collect();
+    assert!(c[0] != c[1] && c[1] != c[2] && c.iter().all(|&v| v > 0.0), "{c:?}");
+    for (i, r) in runs.iter().enumerate() {
+        assert_eq!(r.effects, cfg.effects_for_run(i).unwrap());
+        assert_eq!(r.effects[0], Effect::PuckDrag { c: c[i] });
+    }
+    let t = spacearm::sim::output::truth(&cfg, &runs, "p", "s");
+    let j = serde_json::to_value(&t.effects[0]).unwrap();
+    assert_eq!(j["c"], 0.5);
+    assert_eq!(j["spread"]["c"], 0.2);
+    for (i, r) in runs.iter().enumerate() {
+        assert_eq!(j["per_run"][&r.truth.file]["c"], c[i]);
+    }
+    let mut fixed = cfg.clone();
+    fixed.spread.clear();
+    let plain = simulate_run(&fixed, 0).unwrap();
+    assert_eq!(plain.plant.puck_drag, 0.5);
+    assert_eq!(
+        plain.recording,
+        sim("2dof", vec![Effect::PuckDrag { c: 0.5 }]).recording
+    );
 }

@@ -22,6 +22,7 @@ use support::repo;
 
 fn config(experiment: &str, effects: Vec<Effect>, extras: Vec<Extra>) -> SimConfig {
     SimConfig {
+        spread: vec![],
         experiment: experiment.into(),
         params: Params::load(&repo("params/abv.toml")).unwrap(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),

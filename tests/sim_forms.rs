@@ -22,6 +22,7 @@ fn config(experiment: &str, effects: Vec<Effect>, forms: Forms, noisy: bool) -> 
     let mut scenario = Scenario::load(&repo("params/scenario.toml")).unwrap();
     scenario.forms = forms;
     SimConfig {
+        spread: vec![],
         experiment: experiment.into(),
         params: Params::load(&repo("params/abv.toml")).unwrap(),
         scenario,

@@ -17,6 +17,7 @@ use support::repo;
 
 fn config(experiment: &str, effects: Vec<Effect>) -> SimConfig {
     SimConfig {
+        spread: vec![],
         experiment: experiment.into(),
         params: Params::load(&repo("params/abv.toml")).unwrap(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),

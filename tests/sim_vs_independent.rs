@@ -95,6 +95,7 @@ fn independent_noise_free_runs_match_the_model() {
 #[test]
 fn own_noise_free_runs_match_the_model() {
     let cfg = SimConfig {
+        spread: vec![],
         experiment: "2dof".into(),
         params: Params::load(&repo("params/abv.toml")).unwrap(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),

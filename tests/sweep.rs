@@ -126,6 +126,7 @@ fn grid_finds_a_known_base_inertia() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("inertia");
     let cfg = SimConfig {
+        spread: vec![],
         experiment: "2dof".into(),
         params: Params::load(&repo("params/abv.toml")).unwrap(),
         scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),

@@ -33,6 +33,13 @@ physics outside it as [[extra]] tables (truth.json lists those under
   joint = 1
   angle = 0.02          # rad: the encoder reads the true angle minus this
 
+  [[effect]]
+  id = \"puck_drag\"
+  c = 0.3
+  spread = 0.06         # the 1σ of c between runs: each run draws its own
+                        # from its seed (truth.json: spread, per_run); for an
+                        # effect of several parameters, spread = { gx = 0.002 }
+
   [[extra]]
   id = \"tether\"         # a linear spring from a table anchor to a base point
   anchor = [0.0, 0.0]   # m, Table frame
@@ -139,6 +146,7 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
         params,
         scenario,
         effects: spec.effects,
+        spread: spec.spread,
         extras: spec.extras,
         seed: a.seed,
         noise_free: a.noise_free,

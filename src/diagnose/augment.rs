@@ -44,6 +44,11 @@ pub struct Augmented {
     /// Base friction on the table (`base_friction`): (c N s/m on the CM
     /// velocity, c_rot N m s/rad on θ̇).
     pub base_friction: (f64, f64),
+    /// Effects of the vocabulary this model cannot represent (the
+    /// thrusters' own effects, a table slope that varies over the table, a
+    /// tracked point off the CM: none is a candidate of the full diagnosis),
+    /// kept so that a caller can say they were left out.
+    pub not_modelled: Vec<Effect>,
 }
 
 impl Augmented {
@@ -62,6 +67,7 @@ impl Augmented {
             joint_offset: vec![],
             thrust_scale: 1.0,
             base_friction: (0.0, 0.0),
+            not_modelled: vec![],
         };
         for e in effects {
             match *e {
@@ -88,6 +94,20 @@ impl Augmented {
                     a.base_friction.0 += c;
                     a.base_friction.1 += c_rot;
                 }
+                // A slope with no gradient is a tilt.
+                Effect::TableSlope {
+                    gx,
+                    gy,
+                    gxx: 0.0,
+                    gxy: 0.0,
+                    gyx: 0.0,
+                    gyy: 0.0,
+                } => a.tilt += Vec2::new(gx, gy),
+                Effect::TableSlope { .. }
+                | Effect::ThrusterScale { .. }
+                | Effect::ThrustAxisScale { .. }
+                | Effect::ThrustValveDecay { .. }
+                | Effect::TrackedPoint { .. } => a.not_modelled.push(*e),
             }
         }
         a.params = p;

@@ -220,13 +220,18 @@ pub fn term_index(e: &Effect) -> Option<usize> {
         | Effect::JointOffset { joint, .. }
         | Effect::JointPosition { joint, .. } => Some(joint),
         Effect::InertiaError { link, .. } | Effect::MassError { link, .. } => Some(link),
+        Effect::ThrusterScale { thruster, .. } => Some(thruster as usize),
         _ => None,
     }
 }
 
-/// An effect's term: its identifier, with its joint or link in brackets
-/// when it has one (`joint_viscous[1]`, `inertia_error[0]`, `puck_drag`).
+/// An effect's term: its identifier, with its joint, link, thruster or axis
+/// in brackets when it has one (`joint_viscous[1]`, `inertia_error[0]`,
+/// `thrust_axis_scale[x]`, `puck_drag`).
 pub fn term_name(e: &Effect) -> String {
+    if let Effect::ThrustAxisScale { axis, .. } = e {
+        return format!("{}[{}]", e.id(), axis.name());
+    }
     match term_index(e) {
         Some(i) => format!("{}[{i}]", e.id()),
         None => e.id().to_string(),
@@ -251,6 +256,10 @@ pub fn parameter_names(e: &Effect) -> Vec<String> {
         Effect::ThrustScale { .. } => vec!["k".into()],
         Effect::JointPosition { .. } => vec!["x".into(), "y".into()],
         Effect::BaseFriction { .. } => vec!["c".into(), "c_rot".into()],
+        Effect::ThrusterScale { .. } | Effect::ThrustAxisScale { .. } => vec!["k".into()],
+        Effect::ThrustValveDecay { .. } => vec!["m".into(), "n0".into()],
+        Effect::TableSlope { .. } => ["gx", "gy", "gxx", "gxy", "gyx", "gyy"].map(String::from).to_vec(),
+        Effect::TrackedPoint { .. } => vec!["x".into(), "y".into()],
     }
 }
 

@@ -1177,10 +1177,55 @@ pub fn effect_model(
                 ext.base_friction.0 += c;
                 ext.base_friction.1 += c_rot;
             }
-            _ => {}
+            // A slope with no gradient is a tilt.
+            Effect::TableSlope {
+                gx,
+                gy,
+                gxx: 0.0,
+                gxy: 0.0,
+                gyx: 0.0,
+                gyy: 0.0,
+            } => ext.tilt += Vec2::new(gx, gy),
+            // Not in this model: see `not_modelled`.
+            Effect::TableSlope { .. }
+            | Effect::ThrusterScale { .. }
+            | Effect::ThrustAxisScale { .. }
+            | Effect::ThrustValveDecay { .. }
+            | Effect::TrackedPoint { .. } => {}
+            // Sensor-side (handled by the audit's readings) or internal.
+            Effect::JointViscous { .. }
+            | Effect::JointCoulomb { .. }
+            | Effect::TorqueConstant { .. }
+            | Effect::CurrentClip { .. }
+            | Effect::ImuOffset { .. }
+            | Effect::GyroBias { .. }
+            | Effect::EncoderDelay { .. }
+            | Effect::JointOffset { .. } => {}
         }
     }
     (p, ext)
+}
+
+/// The effects that change the motion the momentum audit predicts but that
+/// its model ([`effect_model`], [`ExternalModel`]) cannot represent: a
+/// table slope with a gradient, the thrusters' own effects (the audit
+/// scales the logged wrench as a whole), a tracked point off the base CM
+/// (the audit reads the pose as the CM's). An audit "with the effects" is
+/// without these; a caller says so.
+pub fn not_modelled(effects: &[crate::effects::Effect]) -> Vec<crate::effects::Effect> {
+    use crate::effects::Effect;
+    effects
+        .iter()
+        .filter(|e| match e {
+            Effect::TableSlope { gxx, gxy, gyx, gyy, .. } => [gxx, gxy, gyx, gyy].iter().any(|v| **v != 0.0),
+            Effect::ThrusterScale { .. }
+            | Effect::ThrustAxisScale { .. }
+            | Effect::ThrustValveDecay { .. }
+            | Effect::TrackedPoint { .. } => true,
+            _ => false,
+        })
+        .copied()
+        .collect()
 }
 
 /// Whether an effect changes the momentum audit (external forces, masses,
@@ -1198,5 +1243,5 @@ pub fn moves_audit(e: &crate::effects::Effect) -> bool {
             | Effect::EncoderDelay { .. }
             | Effect::JointPosition { .. }
             | Effect::BaseFriction { .. }
-    )
+    ) || (matches!(e, Effect::TableSlope { .. }) && not_modelled(std::slice::from_ref(e)).is_empty())
 }

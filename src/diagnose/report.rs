@@ -52,6 +52,17 @@ pub fn channels_of(e: &Effect, free: &[usize]) -> Vec<String> {
             j
         }
         Effect::BaseFriction { .. } => vec!["cm_x".into(), "cm_y".into(), "theta_dd".into()],
+        // The thrusters' effects change the base wrench: the CM and the
+        // attitude's acceleration (and through the coupling the joints').
+        Effect::ThrusterScale { .. } | Effect::ThrustAxisScale { .. } | Effect::ThrustValveDecay { .. } => {
+            let mut j = vec!["cm_x".to_string(), "cm_y".into(), "theta_dd".into()];
+            j.extend(joints.clone());
+            j
+        }
+        // A slope is a force at the CM, like a tilt.
+        Effect::TableSlope { .. } => vec!["base_x".into(), "base_y".into()],
+        // The tracked point moves with the attitude: the vision CM.
+        Effect::TrackedPoint { .. } => vec!["base_x".into(), "base_y".into()],
     };
     v.dedup();
     v
@@ -164,6 +175,42 @@ pub fn sentence(f: &Found, d: &Diagnosis) -> String {
             "The base rubs on the table: a force −c v_cm with c = {} N s/m and a torque −c_rot θ̇ with c_rot = {} N m s/rad{sig}; an external force, so neither momentum is conserved.",
             pm(f, "c", c, 3),
             pm(f, "c_rot", c_rot, 4)
+        ),
+        Effect::ThrusterScale { thruster, k } => format!(
+            "Thruster {thruster} delivers {} times its nominal force{sig}.",
+            pm(f, "k", k, 3)
+        ),
+        Effect::ThrustAxisScale { axis, k } => format!(
+            "The thrusters along link 0's {} axis deliver {} times their nominal force{sig}.",
+            axis.name(),
+            pm(f, "k", k, 3)
+        ),
+        Effect::ThrustValveDecay { m, n0 } => format!(
+            "The thrusters share one supply: with n valves open at once each delivers 1 − m (n − n0) of its force beyond n0 = {}, m = {}{sig}.",
+            pm(f, "n0", n0, 1),
+            pm(f, "m", m, 3)
+        ),
+        Effect::TableSlope {
+            gx,
+            gy,
+            gxx,
+            gxy,
+            gyx,
+            gyy,
+        } => format!(
+            "The table's slope varies over it: an in-plane gravity g = ({}, {}) m/s² + [[{}, {}], [{}, {}]] 1/s² · r pulls the CM{sig}.",
+            pm(f, "gx", gx, 5),
+            pm(f, "gy", gy, 5),
+            pm(f, "gxx", gxx, 5),
+            pm(f, "gxy", gxy, 5),
+            pm(f, "gyx", gyx, 5),
+            pm(f, "gyy", gyy, 5)
+        ),
+        Effect::TrackedPoint { x, y } => format!(
+            "The position system tracks the point (x, y) = ({}, {}) m of link 0 from the base CM, {:.1} mm off it{sig}.",
+            pm(f, "x", x, 4),
+            pm(f, "y", y, 4),
+            1e3 * x.hypot(y)
         ),
     }
 }

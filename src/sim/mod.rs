@@ -49,8 +49,12 @@ pub struct SimConfig {
     pub params: Params,
     /// The scenario, with its model forms (`scenario.forms`).
     pub scenario: Scenario,
-    /// Effects switched on.
+    /// Effects switched on (their mean parameters when they vary).
     pub effects: Vec<Effect>,
+    /// The run-to-run spread of each effect (parallel to `effects`; empty,
+    /// or empty maps: the same in every run), resolved per run by
+    /// [`crate::effects::resolve_for_run`].
+    pub spread: Vec<crate::effects::Spread>,
     /// Physics outside the vocabulary (`[[extra]]` of the effects file).
     pub extras: Vec<Extra>,
     /// Base seed.
@@ -73,6 +77,16 @@ pub struct SimRun {
     pub samples: Vec<Instant>,
     /// The plant that produced it.
     pub plant: Plant,
+    /// The run's effects ([`SimConfig::effects_for_run`]).
+    pub effects: Vec<Effect>,
+}
+
+impl SimConfig {
+    /// The effects of run `index` (0-based), with any spread drawn from the
+    /// run's seed ([`crate::effects::resolve_for_run`]).
+    pub fn effects_for_run(&self, index: usize) -> anyhow::Result<Vec<Effect>> {
+        crate::effects::resolve_for_run(&self.effects, &self.spread, index, self.seed).map_err(anyhow::Error::msg)
+    }
 }
 
 /// The seed of run `index` (0-based).
@@ -98,10 +112,11 @@ pub fn pucks_at_link_cms(params: &Params) -> Vec<PointSpec> {
 }
 
 /// The true parameters of a run: the nominal ones with the inertia and
-/// mass errors and the puck layout of the forms applied.
-fn true_params(cfg: &SimConfig) -> anyhow::Result<Params> {
+/// mass errors (of `effects`, the run's) and the puck layout of the forms
+/// applied.
+fn true_params(cfg: &SimConfig, effects: &[Effect]) -> anyhow::Result<Params> {
     let mut truep = cfg.params.clone();
-    for e in &cfg.effects {
+    for e in effects {
         match *e {
             Effect::InertiaError { link, inertia } => truep.file.links[link].inertia = inertia,
             Effect::MassError { link, mass } => truep.file.links[link].mass = mass,
@@ -135,9 +150,19 @@ fn true_params(cfg: &SimConfig) -> anyhow::Result<Params> {
 }
 
 /// Build the true plant of a run: true inertias and masses, locks, brace,
-/// pucks, drives, effects and extras.
+/// pucks, drives, effects (their mean values) and extras.
 pub fn build_plant(cfg: &SimConfig, m: &Maneuver, locks: &[(usize, f64, Option<String>)]) -> anyhow::Result<Plant> {
-    let truep = true_params(cfg)?;
+    build_plant_with(cfg, &cfg.effects, m, locks)
+}
+
+/// [`build_plant`] with the effects of one run.
+fn build_plant_with(
+    cfg: &SimConfig,
+    effects: &[Effect],
+    m: &Maneuver,
+    locks: &[(usize, f64, Option<String>)],
+) -> anyhow::Result<Plant> {
+    let truep = true_params(cfg, effects)?;
     let assembly = Assembly {
         locks: locks.iter().map(|&(joint, angle, _)| Lock { joint, angle }).collect(),
         braces: locks.iter().filter_map(|(_, _, b)| b.clone()).collect(),
@@ -211,16 +236,33 @@ pub fn build_plant(cfg: &SimConfig, m: &Maneuver, locks: &[(usize, f64, Option<S
         puck_drag: 0.0,
         tilt: Vec2::zeros(),
         thrust_scale: 1.0,
+        thruster_factor: vec![1.0; m.thrusters.len()],
+        slope: [[0.0; 2]; 2],
         base_friction: (0.0, 0.0),
         extras,
     };
-    plant.apply_effects(&cfg.effects);
+    for e in effects {
+        if let Effect::ThrusterScale { thruster, .. } = e
+            && model_thruster_missing(&plant.model, *thruster)
+        {
+            anyhow::bail!(
+                "effect thruster_scale names thruster {thruster}, which {} does not define",
+                cfg.params.source.display()
+            );
+        }
+    }
+    plant.apply_effects(effects);
     Ok(plant)
+}
+
+fn model_thruster_missing(model: &Model, id: u32) -> bool {
+    model.thruster(id).is_none()
 }
 
 /// Simulate run `index` (0-based) of the configuration.
 pub fn simulate_run(cfg: &SimConfig, index: usize) -> anyhow::Result<SimRun> {
     let m = cfg.scenario.maneuver(&cfg.experiment)?;
+    let effects = cfg.effects_for_run(index)?;
     let seed = run_seed(cfg.seed, index);
     let rng = |s: u64| Rng::derive(seed, s);
     let mut mr = rng(stream::MANEUVER);
@@ -235,7 +277,7 @@ pub fn simulate_run(cfg: &SimConfig, index: usize) -> anyhow::Result<SimRun> {
         .iter()
         .map(|l| (l.joint, spread(&mut mr, l.angle, l.spread), l.brace.clone()))
         .collect();
-    let plant = build_plant(cfg, m, &locks)?;
+    let plant = build_plant_with(cfg, &effects, m, &locks)?;
     let n = plant.n();
     let d = n + 3;
 
@@ -312,7 +354,8 @@ pub fn simulate_run(cfg: &SimConfig, index: usize) -> anyhow::Result<SimRun> {
         .iter()
         .filter_map(|id| plant.model.thruster(*id))
         .fold(0.0, |a, t| a + t.force);
-    let fx = SensorEffects::new(&cfg.effects, &cfg.extras, &cfg.scenario.forms);
+    let fx =
+        SensorEffects::new(&effects, &cfg.extras, &cfg.scenario.forms).with_base_cm(v2(cfg.params.file.links[0].cm));
     let sensor_settings = cfg.scenario.forms.sensors(&cfg.scenario.sensors);
     let mut recording = sensors::record(
         &plant.model,
@@ -321,7 +364,6 @@ pub fn simulate_run(cfg: &SimConfig, index: usize) -> anyhow::Result<SimRun> {
         clock0,
         &joints,
         thrust,
-        plant.tilt,
         &sensor_settings,
         &fx,
         !cfg.noise_free,
@@ -358,6 +400,7 @@ pub fn simulate_run(cfg: &SimConfig, index: usize) -> anyhow::Result<SimRun> {
         truth,
         samples,
         plant,
+        effects,
     })
 }
 

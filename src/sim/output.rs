@@ -49,7 +49,7 @@ pub fn relative_path(from: &Path, to: &Path) -> PathBuf {
 pub fn truth(cfg: &SimConfig, runs: &[SimRun], params_path: &str, scenario_path: &str) -> Truth {
     Truth {
         experiment: cfg.experiment.clone(),
-        effects: cfg.effects.clone(),
+        effects: effect_truth(cfg, runs),
         extras: cfg.extras.iter().map(|x| x.truth(&free_joints(cfg))).collect(),
         forms: cfg.scenario.forms.resolved(),
         runs: runs.iter().map(|r| r.truth.clone()).collect(),
@@ -71,6 +71,14 @@ pub fn truth(cfg: &SimConfig, runs: &[SimRun], params_path: &str, scenario_path:
             env!("CARGO_PKG_VERSION")
         ),
     }
+}
+
+/// The effects as the truth file has them: with `spread` and `per_run`
+/// where they vary from run to run.
+pub fn effect_truth(cfg: &SimConfig, runs: &[SimRun]) -> Vec<crate::effects::EffectTruth> {
+    let names: Vec<String> = runs.iter().map(|r| r.truth.file.clone()).collect();
+    let per_run: Vec<Vec<crate::effects::Effect>> = runs.iter().map(|r| r.effects.clone()).collect();
+    crate::effects::EffectTruth::list(&cfg.effects, &cfg.spread, &names, &per_run)
 }
 
 /// The joints an experiment leaves free (original numbers).

@@ -111,6 +111,13 @@ pub struct Plant {
     pub tilt: Vec2,
     /// Delivered / commanded thruster force (`thrust_scale`; 1 nominal).
     pub thrust_scale: f64,
+    /// Each firing thruster's own factor (parallel to `thrusters`; 1
+    /// nominal): `thruster_scale`, `thrust_axis_scale` and the share left by
+    /// `thrust_valve_decay` with all of them open at once.
+    pub thruster_factor: Vec<f64>,
+    /// The gradient of the in-plane gravity over the table (`table_slope`,
+    /// 1/s², Table frame): g = tilt + slope · r_cm.
+    pub slope: [[f64; 2]; 2],
     /// Base friction (`base_friction`): −c v_cm (N s/m) and −c_rot θ̇ (N m s/rad).
     pub base_friction: (f64, f64),
     /// Forces outside the vocabulary (`[[extra]]`), resolved onto the chain.
@@ -132,6 +139,9 @@ pub struct Instant {
     pub torque: [f64; MAX_JOINTS],
     /// Motor torques only (N m).
     pub motor_torque: [f64; MAX_JOINTS],
+    /// The in-plane gravity at the CM, link 0 components (m/s²): the part
+    /// of `cm_acc0` the accelerometer does not sense.
+    pub gravity0: Vec2,
 }
 
 impl Plant {
@@ -165,12 +175,13 @@ impl Plant {
             torque[j] = motor[j] + dr.friction(qd);
         }
         let mut g = self.model.zero_force();
-        for id in &self.thrusters {
+        for (i, id) in self.thrusters.iter().enumerate() {
             if let Some(t) = self.model.thruster(*id) {
+                let factor = self.thruster_factor.get(i).copied().unwrap_or(1.0);
                 ws.add_point_force(
                     &self.model,
                     &t.point,
-                    t.direction * (t.force * self.thrust_scale),
+                    t.direction * (t.force * self.thrust_scale * factor),
                     &mut g,
                 );
             }
@@ -189,9 +200,17 @@ impl Plant {
             g.v[1] += f0.y;
             g.v[2] -= self.base_friction.1 * y[d + 2];
         }
-        if self.tilt != Vec2::zeros() {
-            // Uniform gravity acts at the system CM: translation only.
-            let f0 = rotate(-theta, self.tilt) * self.model.total_mass();
+        let gravity = if self.slope == [[0.0; 2]; 2] {
+            self.tilt
+        } else {
+            let s = &self.slope;
+            self.tilt + Vec2::new(s[0][0] * y[0] + s[0][1] * y[1], s[1][0] * y[0] + s[1][1] * y[1])
+        };
+        let gravity0 = rotate(-theta, gravity);
+        if gravity != Vec2::zeros() {
+            // In-plane gravity acts at the system CM: translation only (a
+            // slope that varies over the table is evaluated at the CM).
+            let f0 = gravity0 * self.model.total_mass();
             g.v[0] += f0.x;
             g.v[1] += f0.y;
         }
@@ -208,6 +227,7 @@ impl Plant {
             current,
             torque,
             motor_torque: motor,
+            gravity0,
         }
     }
 
@@ -257,7 +277,48 @@ impl Plant {
                     self.base_friction.0 += c;
                     self.base_friction.1 += c_rot;
                 }
-                Effect::JointPosition { .. }
+                Effect::ThrusterScale { thruster, k } => {
+                    for (i, id) in self.thrusters.iter().enumerate() {
+                        if *id == thruster {
+                            self.thruster_factor[i] *= k;
+                        }
+                    }
+                }
+                Effect::ThrustAxisScale { axis, k } => {
+                    for (i, id) in self.thrusters.iter().enumerate() {
+                        if let Some(t) = self.model.thruster(*id)
+                            && crate::thrusters::axis_of(t.direction) == axis
+                        {
+                            self.thruster_factor[i] *= k;
+                        }
+                    }
+                }
+                Effect::ThrustValveDecay { m, n0 } => {
+                    // The experiment's thrusters are open together throughout.
+                    let share = crate::thrusters::valve_share(self.thrusters.len(), m, n0);
+                    for f in self.thruster_factor.iter_mut() {
+                        *f *= share;
+                    }
+                }
+                Effect::TableSlope {
+                    gx,
+                    gy,
+                    gxx,
+                    gxy,
+                    gyx,
+                    gyy,
+                } => {
+                    self.tilt += Vec2::new(gx, gy);
+                    let add = [[gxx, gxy], [gyx, gyy]];
+                    for (r, a) in self.slope.iter_mut().zip(add) {
+                        r[0] += a[0];
+                        r[1] += a[1];
+                    }
+                }
+                // Sensor effects (the tracked point among them) belong to
+                // the sensors; masses and inertias to the parameters.
+                Effect::TrackedPoint { .. }
+                | Effect::JointPosition { .. }
                 | Effect::CurrentClip { .. }
                 | Effect::ImuOffset { .. }
                 | Effect::GyroBias { .. }

@@ -64,6 +64,11 @@ pub struct SensorEffects {
     /// Current noise after the clip, before the ADC (form
     /// `current_noise_after`, A rms; 0 nominal).
     pub current_noise_after: f64,
+    /// The point the vision system reports (`tracked_point`), in link 0's
+    /// frame (m): [`SensorEffects::new`] holds the effect's offset from the
+    /// base CM, [`SensorEffects::with_base_cm`] adds the CM. None: the link
+    /// 0 frame origin.
+    pub tracked_point: Option<Vec2>,
 }
 
 impl Default for SensorEffects {
@@ -76,11 +81,19 @@ impl Default for SensorEffects {
             joint_offset: [0.0; MAX_JOINTS],
             accel_scale: 1.0,
             current_noise_after: 0.0,
+            tracked_point: None,
         }
     }
 }
 
 impl SensorEffects {
+    /// The tracked point made relative to link 0's frame, given the base
+    /// link's CM in that frame (`link[0].cm` of the parameters).
+    pub fn with_base_cm(mut self, cm: Vec2) -> SensorEffects {
+        self.tracked_point = self.tracked_point.map(|p| cm + p);
+        self
+    }
+
     /// Collect from the effect list only.
     pub fn from_effects(effects: &[Effect]) -> SensorEffects {
         Self::new(effects, &[], &Forms::default())
@@ -100,6 +113,7 @@ impl SensorEffects {
                         *o = angle;
                     }
                 }
+                Effect::TrackedPoint { x, y } => s.tracked_point = Some(Vec2::new(x, y)),
                 _ => {}
             }
         }
@@ -132,7 +146,6 @@ pub fn record(
     clock0: f64,
     joints: &[JointSource],
     thrust_n: f64,
-    tilt: Vec2,
     sensors: &Sensors,
     fx: &SensorEffects,
     noisy: bool,
@@ -143,7 +156,12 @@ pub fn record(
     let n = model.n_joints();
     let d = n + 3;
     let mut rec = Recording::with_capacity(std::path::PathBuf::new(), n_full, n_lines);
-    let origin = model.base_origin();
+    // The vision system's point: the link 0 frame origin, or the tracked
+    // point measured from the base link's CM.
+    let origin = match fx.tracked_point {
+        Some(p) => model.point_on_link(0, p),
+        None => model.base_origin(),
+    };
     let imu: BodyPoint = match fx.imu_offset {
         Some(p) => model.point_on_link(0, p),
         None => model.imu(),
@@ -220,7 +238,7 @@ pub fn record(
         // Accelerometer: specific force at the IMU point, link 0 axes; the
         // in-plane gravity of a tilted table is not sensed.
         let a_imu = s.cm_acc0 + ws.acceleration(model, &imu, &s.rot_acc[..d - 2]);
-        let f = (a_imu - rotate(-theta, tilt)) * fx.accel_scale;
+        let f = (a_imu - s.gravity0) * fx.accel_scale;
         let (ax, ay) = if noisy {
             (
                 accel_rng.normal() * sensors.accel_g * g,

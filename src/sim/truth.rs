@@ -5,7 +5,7 @@
 
 use super::extras::ExtraTruth;
 use super::forms::Forms;
-use crate::effects::Effect;
+use crate::effects::EffectTruth;
 use serde::{Deserialize, Serialize};
 
 /// A locked joint of a run.
@@ -60,8 +60,9 @@ pub struct RunTruth {
 pub struct Truth {
     /// Experiment name.
     pub experiment: String,
-    /// Effects switched on.
-    pub effects: Vec<Effect>,
+    /// Effects switched on: their (mean) parameters, and `spread` and
+    /// `per_run` when they differ from run to run.
+    pub effects: Vec<EffectTruth>,
     /// Physics outside the vocabulary (never under `effects`), each with
     /// the coordinates it acts on and a description; absent when none.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]

@@ -90,6 +90,8 @@ pub fn same_effect_kind(a: &Effect, b: &Effect) -> bool {
         | (MassError { link: x, .. }, MassError { link: y, .. }) => x == y,
         (JointOffset { joint: x, .. }, JointOffset { joint: y, .. })
         | (JointPosition { joint: x, .. }, JointPosition { joint: y, .. }) => x == y,
+        (ThrusterScale { thruster: x, .. }, ThrusterScale { thruster: y, .. }) => x == y,
+        (ThrustAxisScale { axis: x, .. }, ThrustAxisScale { axis: y, .. }) => x == y,
         _ => a.id() == b.id(),
     }
 }
@@ -113,6 +115,11 @@ pub fn effect_values(e: &Effect) -> Vec<f64> {
         ThrustScale { k } => vec![k],
         JointPosition { x, y, .. } => vec![x, y],
         BaseFriction { c, c_rot } => vec![c, c_rot],
+        ThrusterScale { .. }
+        | ThrustAxisScale { .. }
+        | ThrustValveDecay { .. }
+        | TableSlope { .. }
+        | TrackedPoint { .. } => e.real_parameters().iter().map(|(_, v)| *v).collect(),
     }
 }
 
@@ -127,7 +134,7 @@ pub fn effect_sizes(e: &Effect, p: &Params) -> Vec<f64> {
         TorqueConstant { joint, k_tau } => vec![(k_tau - p.file.joints[joint - 1].torque_constant).abs()],
         InertiaError { link, inertia } => vec![(inertia - p.file.links[link].inertia).abs()],
         MassError { link, mass } => vec![(mass - p.file.links[link].mass).abs()],
-        ThrustScale { k } => vec![(k - 1.0).abs()],
+        ThrustScale { k } | ThrusterScale { k, .. } | ThrustAxisScale { k, .. } => vec![(k - 1.0).abs()],
         ImuOffset { x, y } => {
             let d = (x - p.file.imu.at[0]).hypot(y - p.file.imu.at[1]);
             vec![d, d]
