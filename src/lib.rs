@@ -21,7 +21,8 @@
 //! * [`momentum`]: the torque-free core: what conservation predicts for the base along the
 //!   recorded joint path, with external forces propagated exactly;
 //! * [`torque_free`]: the diagnosis of recordings with no torque (SPOT): the momentum audit's fit;
-//! * [`thrusters`]: the thruster-controlled phase: delivered against commanded wrench;
+//! * [`thrusters`]: thruster effects, the allocation of a commanded wrench, and the
+//!   thruster-controlled phase: delivered against commanded wrench;
 //! * [`stats`]: small statistics shared by every analysis (least squares with honest σ);
 //! * [`plot`], [`report`]: figures and HTML reports.
 #![warn(missing_docs)]

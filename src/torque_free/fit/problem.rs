@@ -36,9 +36,14 @@ pub struct AuditProblem<'a> {
 /// The tracked point's offset (m, link 0, from the base CM) that a set of
 /// effects puts the camera at.
 pub fn tracked_point(effects: &[Effect]) -> Vec2 {
-    // MERGE(issue17): match Effect::TrackedPoint { x, y } once the vocabulary lands.
-    let _ = effects;
-    Vec2::zeros()
+    effects
+        .iter()
+        .rev()
+        .find_map(|e| match *e {
+            Effect::TrackedPoint { x, y } => Some(Vec2::new(x, y)),
+            _ => None,
+        })
+        .unwrap_or_else(Vec2::zeros)
 }
 
 impl<'a> AuditProblem<'a> {
