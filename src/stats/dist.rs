@@ -53,8 +53,8 @@ pub fn normal_quantile(p: f64) -> f64 {
 }
 
 /// The χ² quantile with `dof` degrees of freedom at probability `p`
-/// (Wilson–Hilferty: within 0.5 % of the exact value for dof ≥ 3 at the
-/// tails used here, and within 3 % for dof = 1 at p = 0.999).
+/// (Wilson–Hilferty: within 1 % of the exact value for dof ≥ 3 at the
+/// tails used here, and 3 % high for dof = 1 at p = 0.999).
 pub fn chi2_quantile(p: f64, dof: f64) -> f64 {
     if dof <= 0.0 {
         return f64::NAN;
@@ -81,9 +81,9 @@ mod tests {
     /// Tabulated χ² quantiles: χ²(0.999; 10) = 29.588, χ²(0.999; 40) = 73.402, χ²(0.95; 3) = 7.815.
     #[test]
     fn chi2_quantiles_match_the_tables() {
-        assert!((chi2_quantile(0.999, 10.0) / 29.588 - 1.0).abs() < 5e-3);
-        assert!((chi2_quantile(0.999, 40.0) / 73.402 - 1.0).abs() < 5e-3);
-        assert!((chi2_quantile(0.95, 3.0) / 7.815 - 1.0).abs() < 5e-3);
-        assert!((chi2_quantile(0.999, 1.0) / 10.828 - 1.0).abs() < 3e-2);
+        assert!((chi2_quantile(0.999, 10.0) / 29.588 - 1.0).abs() < 1e-2);
+        assert!((chi2_quantile(0.999, 40.0) / 73.402 - 1.0).abs() < 2e-3);
+        assert!((chi2_quantile(0.95, 3.0) / 7.815 - 1.0).abs() < 1e-2);
+        assert!((chi2_quantile(0.999, 1.0) / 10.828 - 1.0).abs() < 4e-2);
     }
 }

@@ -4,6 +4,7 @@
 //! ([`check`]), and the check on other days' runs ([`check_on`]).
 
 pub mod audit;
+pub mod characterise;
 pub mod check;
 pub mod fit;
 pub mod report;
@@ -44,14 +45,24 @@ pub struct TorqueFree {
     /// Every run checked with the effects (or the best-supported one), a
     /// fitted run with the effects refitted without it.
     pub held_out: Vec<RunCheck>,
+    /// The runs' drift read across the runs: vocabulary effects it shows
+    /// (a tilt, base friction) and what is left, characterised.
+    pub characterised: characterise::Characterised,
     /// Why no torque-based analysis was possible.
     pub reason: String,
 }
 
 impl TorqueFree {
-    /// The effects named.
+    /// The effects named: the vehicle's from the fit, and those the runs'
+    /// drift shows.
     pub fn effects(&self) -> Vec<Effect> {
-        self.selection.found.iter().map(|f| f.effect()).collect()
+        let mut v: Vec<Effect> = self.selection.found.iter().map(|f| f.effect()).collect();
+        v.extend(self.drift_effects().map(|e| e.effect));
+        v
+    }
+    /// The effects the runs' drift shows that pass the evidence.
+    pub fn drift_effects(&self) -> impl Iterator<Item = &characterise::DriftEffect> {
+        self.characterised.effects.iter().filter(|e| e.rejected.is_none())
     }
     /// The effects named, or the best-supported one when the runs cannot
     /// tell the candidates apart.
@@ -154,6 +165,20 @@ pub fn diagnose(
             None => effects.clone(),
         })
     };
+    let characterised = characterise::characterise(&nominal, &|run| {
+        let r = names.iter().position(|n| n == run)?;
+        let span = nominal.runs[r].span?;
+        let p = &prob.paths[r];
+        Some(
+            p.q.iter()
+                .map(|q| {
+                    let first = (span.start..span.end).find(|&i| q[i].is_finite())?;
+                    let m1 = span.motion_end.min(span.end - 1);
+                    Some(q[m1] - q[first.max(span.motion_start)])
+                })
+                .collect::<Option<Vec<f64>>>()?,
+        )
+    });
     TorqueFree {
         dir: dir.to_path_buf(),
         experiment,
@@ -165,6 +190,7 @@ pub fn diagnose(
         selection,
         residuals,
         held_out,
+        characterised,
         reason: "no run records a motor current, so the joint torques are unknown and Lagrange's equations cannot be compared; the momentum audit needs no torque and no trustworthy clock, so the diagnosis fits the audit".into(),
     }
 }

@@ -48,6 +48,7 @@ pub fn family_words(f: &Family) -> String {
         Family::JointPosition { joint } => format!("the position of joint {joint}"),
         Family::BaseFriction => "friction of the base on the table".into(),
         Family::TableTilt => "a tilt of the table".into(),
+        Family::TrackedPoint => "the camera's tracked point, off the base CM".into(),
     }
 }
 
@@ -165,6 +166,27 @@ pub fn findings(d: &TorqueFree) -> Vec<String> {
         v.push(pooled_sentence(p, "The base turns"));
     }
     v.extend(drift_sentence(&d.nominal));
+    for e in d.drift_effects() {
+        v.push(format!(
+            "Found from the runs' drift: {}: {}; {:.1}σ from none; the fit without each run predicts {} of {} runs better than none.",
+            crate::effects::term_name(&e.effect),
+            e.sentence,
+            e.z,
+            e.fit.improved,
+            e.fit.runs
+        ));
+    }
+    if !d.characterised.unexplained.is_empty() {
+        v.push(format!(
+            "Unexplained by the vocabulary, each with its per-run values (JSON `unexplained`, and below): {}.",
+            d.characterised
+                .unexplained
+                .iter()
+                .map(|u| format!("{} (acts on {})", u.label, u.acts_on.join(", ")))
+                .collect::<Vec<_>>()
+                .join("; ")
+        ));
+    }
     let jk = s.fitted_runs.len() >= MIN_RUNS_TO_NAME;
     for f in &s.found {
         v.push(format!("Found: {}.", candidate_sentence(f, jk)));
@@ -195,7 +217,7 @@ pub fn findings(d: &TorqueFree) -> Vec<String> {
         ));
     }
     if s.found.is_empty() && s.ambiguous.is_none() {
-        v.push("No candidate of the vocabulary (base inertia, arm masses, shoulder position, base friction, table tilt) passes the evidence.".into());
+        v.push("No candidate of the vehicle (base inertia, arm masses, shoulder position, tracked point) passes the evidence.".into());
     }
     let best = s.best_supported();
     if !best.is_empty() {
@@ -232,6 +254,82 @@ pub fn findings(d: &TorqueFree) -> Vec<String> {
     v
 }
 
+/// A run's audit as flat JSON: every estimate as `name` and `name_sigma`.
+pub fn run_audit_json(r: &super::audit::RunAudit) -> Value {
+    let mut o = serde_json::Map::new();
+    let mut put = |k: &str, v: Value| {
+        o.insert(k.into(), v);
+    };
+    put("run", json!(r.run));
+    put(
+        "status",
+        json!(
+            r.nothing
+                .as_ref()
+                .map_or("audited".to_string(), |w| format!("nothing to audit: {w}"))
+        ),
+    );
+    put("span", serde_json::to_value(r.span).unwrap_or(Value::Null));
+    put("predicted_rotation", json!(r.predicted_rotation));
+    put("recorded_rotation", json!(r.ratio.value * r.predicted_rotation));
+    put("predicted_translation", json!(r.predicted_translation));
+    put("ratio_timing_sigma", json!(r.ratio_timing_sigma));
+    put("position", json!(r.position));
+    put("noise_theta", json!(r.noise.0));
+    put("noise_position", json!(r.noise.1));
+    put("rms_theta", json!(r.rms.0));
+    put("rms_position", json!(r.rms.1));
+    put("lines_before", json!(r.lines.0));
+    put("lines_after", json!(r.lines.1));
+    let ests: [(&str, &Est); 8] = [
+        ("ratio", &r.ratio),
+        ("translation_ratio", &r.translation_ratio),
+        ("impulse", &r.impulse),
+        ("rate_step", &r.rate_step),
+        ("rate_after", &r.rate_after),
+        ("angular_acceleration", &r.angular_acceleration),
+        ("velocity_after_x", &r.velocity_after[0]),
+        ("velocity_after_y", &r.velocity_after[1]),
+    ];
+    let pairs: [(&str, &Est); 6] = [
+        ("velocity_step_x", &r.velocity_step[0]),
+        ("velocity_step_y", &r.velocity_step[1]),
+        ("acceleration_x", &r.acceleration[0]),
+        ("acceleration_y", &r.acceleration[1]),
+        ("velocity_before_x", &r.velocity_before[0]),
+        ("velocity_before_y", &r.velocity_before[1]),
+    ];
+    for (k, e) in ests.iter().chain(pairs.iter()) {
+        put(k, json!(e.value));
+        put(&format!("{k}_sigma"), json!(e.sigma));
+    }
+    Value::Object(o)
+}
+
+/// A run's check as flat JSON.
+pub fn run_check_json(r: &RunCheck) -> Value {
+    json!({
+        "run": r.run,
+        "status": r.status,
+        "ratio": r.ratio.value,
+        "ratio_sigma": r.ratio.sigma,
+        "ratio_after": r.ratio_after.value,
+        "ratio_after_sigma": r.ratio_after.sigma,
+        "translation_ratio": r.translation_ratio.value,
+        "translation_ratio_after": r.translation_ratio_after.value,
+        "predicted_rotation": r.predicted_rotation,
+        "predicted_rotation_after": r.predicted_rotation_after,
+        "recorded_rotation": r.recorded_rotation,
+        "theta_rms_before": r.theta_rms_before,
+        "theta_rms_after": r.theta_rms_after,
+        "position_rms_before": r.position_rms_before,
+        "position_rms_after": r.position_rms_after,
+        "ratio_improved": r.ratio_improved,
+        "residual_improved": r.residual_improved,
+        "improved": r.improved,
+    })
+}
+
 fn pooled_json(p: Option<&Pooled>) -> Value {
     p.map_or(Value::Null, |p| serde_json::to_value(p).unwrap_or(Value::Null))
 }
@@ -258,6 +356,37 @@ pub fn json(d: &TorqueFree, check: Option<&CheckOn>) -> Value {
             e
         })
         .collect();
+    let mut effects = effects;
+    for e in d.drift_effects() {
+        let mut j = serde_json::to_value(e.effect).unwrap_or(Value::Null);
+        let names = crate::effects::parameter_names(&e.effect);
+        let unc: serde_json::Map<String, Value> =
+            names.iter().zip(&e.sigma).map(|(n, s)| (n.clone(), json!(s))).collect();
+        if let Some(o) = j.as_object_mut() {
+            o.insert("uncertainty".into(), Value::Object(unc));
+            o.insert("z".into(), json!(e.z));
+            o.insert("sentence".into(), json!(e.sentence));
+            o.insert(
+                "evidence".into(),
+                json!("the runs' drift after the arm's motion, regressed over runs"),
+            );
+        }
+        effects.push(j);
+    }
+    let unexplained: Vec<Value> = d
+        .characterised
+        .unexplained
+        .iter()
+        .map(|u| {
+            json!({
+                "label": u.label,
+                "acts_on": u.acts_on,
+                "depends_on": u.depends_on,
+                "sentence": u.sentence,
+                "per_run": u.per_run.iter().map(|(r, v, s)| json!({"run": r, "value": v, "sigma": s})).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
     let pooled = d.nominal.pooled.as_ref();
     let mut v = json!({
         "written_by": "spacearm diagnose",
@@ -272,8 +401,9 @@ pub fn json(d: &TorqueFree, check: Option<&CheckOn>) -> Value {
             "paired_t": a.paired_t,
             "not_named": s.not_named,
         })),
-        "unexplained": [],
+        "unexplained": unexplained,
         "candidates": s.steps,
+        "drift_candidates": d.characterised.effects,
         "outliers": s.outliers,
         "momentum_audit": {
             "ratio": pooled.map(|p| p.ratio),
@@ -283,17 +413,17 @@ pub fn json(d: &TorqueFree, check: Option<&CheckOn>) -> Value {
             "drift": d.nominal.drift,
             "drift_tests": d.nominal.drift_tests,
             "audited": d.nominal.runs.iter().filter(|r| r.audited()).count(),
-            "runs": d.nominal.runs,
+            "runs": d.nominal.runs.iter().map(run_audit_json).collect::<Vec<_>>(),
         },
         "momentum_audit_after": {
             "ratio": d.after.pooled.as_ref().map(|p| p.ratio),
             "ratio_sigma": d.after.pooled.as_ref().map(|p| p.sigma),
             "pooled": pooled_json(d.after.pooled.as_ref()),
-            "runs": d.after.runs,
+            "runs": d.after.runs.iter().map(run_audit_json).collect::<Vec<_>>(),
         },
         "held_out": {
             "tally": d.held_out_tally(),
-            "runs": d.held_out,
+            "runs": d.held_out.iter().map(run_check_json).collect::<Vec<_>>(),
         },
         "residuals": d.residuals,
         "findings": findings(d),
@@ -311,7 +441,7 @@ pub fn check_json(c: &CheckOn) -> Value {
         "dir": c.dir.display().to_string(),
         "effects": c.effects,
         "drift": c.drift,
-        "momentum_audit": c.momentum_audit,
+        "momentum_audit": c.momentum_audit.iter().map(run_check_json).collect::<Vec<_>>(),
         "pooled_runs": c.pooled_runs,
         "ratio": c.pooled.as_ref().map(|p| p.ratio),
         "ratio_sigma": c.pooled.as_ref().map(|p| p.sigma),
@@ -507,6 +637,37 @@ pub fn markdown(d: &TorqueFree, check: Option<&CheckOn>) -> String {
                     .as_ref()
                     .map(|r| format!(" — not named: {r}"))
                     .unwrap_or_default()
+            );
+        }
+        let _ = writeln!(s);
+    }
+    if !d.characterised.effects.is_empty() {
+        let _ = writeln!(s, "## The runs' drift, read across the runs\n");
+        for e in &d.characterised.effects {
+            let _ = writeln!(
+                s,
+                "- {}: {}; {:.1}σ from none{}",
+                crate::effects::term_name(&e.effect),
+                e.sentence,
+                e.z,
+                e.rejected
+                    .as_ref()
+                    .map(|r| format!(" — not named: {r}"))
+                    .unwrap_or_default()
+            );
+        }
+        let _ = writeln!(s);
+    }
+    if !d.characterised.unexplained.is_empty() {
+        let _ = writeln!(s, "## Unexplained\n");
+        for u in &d.characterised.unexplained {
+            let _ = writeln!(
+                s,
+                "- {} (acts on {}; depends on {}): {}.",
+                u.label,
+                u.acts_on.join(", "),
+                u.depends_on.join(", "),
+                u.sentence
             );
         }
         let _ = writeln!(s);

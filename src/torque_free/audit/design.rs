@@ -159,8 +159,8 @@ pub struct Design {
     pub h_end: f64,
     /// Lines in the before- and after-windows with an attitude.
     pub lines: (usize, usize),
-    /// CM position at the motion's midpoint under the nominal start (m,
-    /// Table frame) and the line time of the midpoint (s).
+    /// The system CM's Table-frame position at the motion's start (m) and
+    /// the line time of the motion's midpoint (s).
     pub midpoint: (Vec2, f64),
 }
 
@@ -384,7 +384,18 @@ pub fn design(
         motion_duration: t[m1] - t[m0],
         h_end,
         lines,
-        midpoint: (forced.cm[m0], t_mid),
+        midpoint: (table_position(&pose, &offs, m0), t_mid),
+    })
+}
+
+/// The system CM's Table-frame position at line `i` or the nearest line
+/// with a pose: the tracked point less its offset from the CM.
+fn table_position(pose: &[Vec<f64>; 3], offs: &[Vec2], i: usize) -> Vec2 {
+    let ok = |k: usize| pose[0][k].is_finite() && pose[1][k].is_finite() && pose[2][k].is_finite();
+    let len = pose[0].len();
+    let k = (0..len).filter(|&k| ok(k)).min_by_key(|&k| k.abs_diff(i));
+    k.map_or(Vec2::new(f64::NAN, f64::NAN), |k| {
+        Vec2::new(pose[0][k], pose[1][k]) - rotate(pose[2][k], offs[k])
     })
 }
 

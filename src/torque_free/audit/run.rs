@@ -67,6 +67,10 @@ pub struct RunAudit {
     pub acceleration: [Est; 2],
     /// CM velocity before the motion (m/s, Table frame).
     pub velocity_before: [Est; 2],
+    /// The base's rate after the motion, (L + ΔL) / H_θθ (rad/s).
+    pub rate_after: Est,
+    /// CM velocity after the motion, v + Δv (m/s, Table frame).
+    pub velocity_after: [Est; 2],
     /// CM position at the motion (m, Table frame), for a slope's map.
     pub position: [f64; 2],
     /// Camera noise of attitude (rad) and position (m).
@@ -75,6 +79,8 @@ pub struct RunAudit {
     pub rms: (f64, f64),
     /// Lines in the before- and after-windows.
     pub lines: (usize, usize),
+    /// H_θθ at the end of the motion (kg m²).
+    pub h: f64,
 }
 
 impl RunAudit {
@@ -95,10 +101,13 @@ impl RunAudit {
             velocity_step: [Est::NONE; 2],
             acceleration: [Est::NONE; 2],
             velocity_before: [Est::NONE; 2],
+            rate_after: Est::NONE,
+            velocity_after: [Est::NONE; 2],
             position: [f64::NAN; 2],
             noise: (f64::NAN, f64::NAN),
             rms: (f64::NAN, f64::NAN),
             lines: (0, 0),
+            h: f64::NAN,
         }
     }
     /// Whether audited.
@@ -169,6 +178,23 @@ pub fn audit_design(name: &str, d: &Design) -> RunAudit {
         0.0
     };
     let rho = est(col::RHO);
+    // A sum of two fitted columns (the second absent: the first alone).
+    let sum = |a: usize, b: usize, scale: f64| -> Est {
+        match (d.index_of(a), d.index_of(b)) {
+            (Some(i), Some(j)) => Est {
+                value: (fit.beta[i] + fit.beta[j]) / scale,
+                sigma: (fit.cov[(i, i)] + fit.cov[(j, j)] + 2.0 * fit.cov[(i, j)])
+                    .max(0.0)
+                    .sqrt()
+                    / scale,
+            },
+            (Some(i), None) => Est {
+                value: fit.beta[i] / scale,
+                sigma: fit.sigma(i) / scale,
+            },
+            _ => Est::NONE,
+        }
+    };
     let rms = rms_parts(&fit, d);
     RunAudit {
         run: name.into(),
@@ -188,10 +214,13 @@ pub fn audit_design(name: &str, d: &Design) -> RunAudit {
         velocity_step: [est(col::DVX), est(col::DVY)],
         acceleration: [est(col::AX), est(col::AY)],
         velocity_before: [est(col::V0X), est(col::V0Y)],
+        rate_after: sum(col::L0, col::DL, d.h_end),
+        velocity_after: [sum(col::V0X, col::DVX, 1.0), sum(col::V0Y, col::DVY, 1.0)],
         position: [d.midpoint.0.x, d.midpoint.0.y],
         noise: d.noise,
         rms,
         lines: d.lines,
+        h: d.h_end,
     }
 }
 

@@ -29,6 +29,8 @@ pub enum Family {
     BaseFriction,
     /// A tilted table (`table_tilt`): in-plane gravity on the system CM.
     TableTilt,
+    /// The camera's tracked point off the base CM (`tracked_point`, link 0).
+    TrackedPoint,
 }
 
 impl Family {
@@ -38,7 +40,7 @@ impl Family {
             Family::Inertia { link } => vec![p.file.links[link].inertia],
             Family::Mass { link } => vec![p.file.links[link].mass],
             Family::JointPosition { joint } => p.file.links[joint - 1].next.to_vec(),
-            Family::BaseFriction | Family::TableTilt => vec![0.0, 0.0],
+            Family::BaseFriction | Family::TableTilt | Family::TrackedPoint => vec![0.0, 0.0],
         }
     }
 
@@ -54,6 +56,7 @@ impl Family {
             },
             Family::BaseFriction => Effect::BaseFriction { c: v[0], c_rot: v[1] },
             Family::TableTilt => Effect::TableTilt { gx: v[0], gy: v[1] },
+            Family::TrackedPoint => Effect::TrackedPoint { x: v[0], y: v[1] },
         }
     }
 
@@ -67,6 +70,8 @@ impl Family {
             Family::BaseFriction => vec![1e-3, 1e-4],
             // m/s²: 0.1 mrad of tilt.
             Family::TableTilt => vec![1e-3, 1e-3],
+            // m: a millimetre on the platform.
+            Family::TrackedPoint => vec![1e-3, 1e-3],
         }
     }
 
@@ -74,7 +79,9 @@ impl Family {
     pub fn physical(&self, v: &[f64]) -> bool {
         match self {
             Family::Inertia { .. } | Family::Mass { .. } => v[0] > 0.0,
-            Family::JointPosition { .. } | Family::TableTilt => v.iter().all(|x| x.is_finite() && x.abs() < 10.0),
+            Family::JointPosition { .. } | Family::TableTilt | Family::TrackedPoint => {
+                v.iter().all(|x| x.is_finite() && x.abs() < 10.0)
+            }
             Family::BaseFriction => v.iter().all(|x| *x >= 0.0),
         }
     }
@@ -89,13 +96,15 @@ impl Family {
     }
 
     /// The candidates for a vehicle: the base inertia, every arm link's
-    /// mass, the shoulder's position and the base's friction.
+    /// mass, the shoulder's position and the camera's tracked point. (A
+    /// tilt and base friction act after the motion, where every run's own
+    /// drift terms take them; they are read across the runs by
+    /// [`crate::torque_free::characterise`].)
     pub fn all(p: &Params) -> Vec<Family> {
         let mut v = vec![Family::Inertia { link: 0 }];
         v.extend((1..p.file.links.len()).map(|link| Family::Mass { link }));
         v.push(Family::JointPosition { joint: 1 });
-        v.push(Family::BaseFriction);
-        v.push(Family::TableTilt);
+        v.push(Family::TrackedPoint);
         v
     }
 
@@ -112,6 +121,10 @@ pub const PLAUSIBLE_FACTOR: f64 = 3.0;
 
 /// Largest plausible error of a joint's position (m).
 pub const PLAUSIBLE_JOINT_SHIFT: f64 = 0.1;
+
+/// Largest plausible offset of the tracked point from the base CM (m): the
+/// platform is about 0.3 m across.
+pub const PLAUSIBLE_TRACKED_OFFSET: f64 = 0.15;
 
 /// Largest plausible table tilt (m/s²; 5 mrad).
 pub const PLAUSIBLE_TILT: f64 = 0.05;
@@ -143,6 +156,16 @@ pub(super) fn implausible(f: &CandidateFit) -> Option<String> {
         Family::TableTilt => {
             let g = v[0].hypot(v[1]);
             (g > PLAUSIBLE_TILT).then(|| format!("a tilt of {:.1} mrad is not a plausible table", 1e3 * g / 9.80665))
+        }
+        Family::TrackedPoint => {
+            let d = v[0].hypot(v[1]);
+            (d > PLAUSIBLE_TRACKED_OFFSET).then(|| {
+                format!(
+                    "the fit puts the tracked point {:.0} mm from the base CM, more than {:.0} mm: off the platform",
+                    1e3 * d,
+                    1e3 * PLAUSIBLE_TRACKED_OFFSET
+                )
+            })
         }
         Family::BaseFriction => None,
     }
