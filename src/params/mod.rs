@@ -18,6 +18,7 @@
 //! Loading is `text → toml table → overrides → typed struct → validation`;
 //! the override step is what parameter sweeps use (see [`apply_override`]).
 
+pub mod prior;
 mod schema;
 mod validate;
 
@@ -117,6 +118,8 @@ impl Params {
                 message: e.to_string().trim_end().to_string(),
             })?;
             validate::validate(&file, path)?;
+            prior::validate(&file, path)?;
+            prior::validate(&file, path)?;
             return Ok(Params {
                 source: path.to_path_buf(),
                 file,
@@ -143,6 +146,7 @@ impl Params {
             message,
         })?;
         validate::validate(&file, path)?;
+        prior::validate(&file, path)?;
         Ok(Params {
             source: path.to_path_buf(),
             file,
@@ -152,7 +156,8 @@ impl Params {
     /// Re-validate after a programmatic change (used by effects and sweeps
     /// that edit the typed struct directly).
     pub fn revalidate(&self) -> Result<(), ParamsError> {
-        validate::validate(&self.file, &self.source)
+        validate::validate(&self.file, &self.source)?;
+        prior::validate(&self.file, &self.source)
     }
 
     /// Number of moving links (= joints) N.

@@ -72,6 +72,9 @@ pub struct LinkSpec {
     /// frame (m).
     #[serde(deserialize_with = "point")]
     pub next: [f64; 2],
+    /// How well the file knows this link's parameters ([`super::prior`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<super::prior::Uncertainty>,
 }
 
 /// A revolute joint and its drive.

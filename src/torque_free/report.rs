@@ -52,14 +52,37 @@ pub fn family_words(f: &Family) -> String {
     }
 }
 
+/// How the runs and the vehicle file's priors combine, in words.
+fn prior_text(f: &CandidateFit) -> String {
+    let Some(pc) = &f.prior else {
+        return String::new();
+    };
+    let names = crate::effects::parameter_names(&f.effect());
+    let parts: Vec<String> = pc
+        .iter()
+        .zip(&names)
+        .map(|(c, n)| {
+            format!(
+                "{n}: the runs say {}, the vehicle file {}, together {} (the runs and the file differ by {:.1}σ)",
+                value_pm(c.data, c.data_sigma),
+                value_pm(c.prior, c.prior_sigma),
+                value_pm(c.combined, c.combined_sigma),
+                c.tension
+            )
+        })
+        .collect();
+    format!(" [with the vehicle file's uncertainty: {}]", parts.join("; "))
+}
+
 /// A candidate in a sentence; `jackknife` says whether its σ may be called
 /// a jackknife over runs (enough runs were fitted).
 pub fn candidate_sentence(f: &CandidateFit, jackknife: bool) -> String {
     format!(
-        "{} ({}): {}; {}; held-out misfit {:.0} against {:.0} nominal, {} of {} runs improved",
+        "{} ({}): {}{}; {}; held-out misfit {:.0} against {:.0} nominal, {} of {} runs improved",
         f.term,
         family_words(&f.family),
         params_text(f),
+        prior_text(f),
         if jackknife {
             format!(
                 "{:.1}σ from the nominal (jackknife over runs and model-form floor)",

@@ -433,3 +433,161 @@ impl Design {
         self.used[c].then(|| self.used[..c].iter().filter(|&&u| u).count())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Assembly, Model};
+    use crate::params::Params;
+
+    fn spot() -> Model {
+        let p = Params::load(&crate::bundled::path("params/spot/red.toml")).unwrap();
+        Model::new(&p, &Assembly::default()).unwrap()
+    }
+
+    /// A run built from the model's own path integral: the arm at rest for
+    /// 10 s, a 1-s cosine move, 4 s of rest; the camera lags by `lag` and
+    /// the base gains a rate step `dw` at the motion's midpoint.
+    fn run(model: &Model, ratio: f64, lag: f64, dw: f64) -> (BasePath, f64) {
+        let dt = 0.05;
+        let n = 300;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
+        let start = [1.3, 1.45, 0.05];
+        let end = [std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2, 0.0];
+        let s = |tt: f64| ((tt - 10.0).clamp(0.0, 1.0) * std::f64::consts::PI).cos() * -0.5 + 0.5;
+        let q: Vec<Vec<f64>> = (0..3)
+            .map(|k| t.iter().map(|&tt| start[k] + (end[k] - start[k]) * s(tt)).collect())
+            .collect();
+        let zero = (0.0, 0.0, Vec2::zeros(), Vec2::zeros());
+        let thrust = vec![0.0; n];
+        let path = propagate(
+            model,
+            &ExternalModel::default(),
+            &t,
+            &q,
+            &thrust,
+            &vec![0.0; n],
+            zero,
+            true,
+        );
+        let at = |v: &[f64], tt: f64| {
+            let k = ((tt / dt).floor() as usize).min(n - 2);
+            let w = (tt / dt - k as f64).clamp(0.0, 1.0);
+            v[k] * (1.0 - w) + v[k + 1] * w
+        };
+        let theta: Vec<f64> = t
+            .iter()
+            .map(|&tt| {
+                let tc = (tt - lag).max(0.0);
+                0.4 + ratio * at(&path.theta, tc) + dw * (tc - 10.5).max(0.0)
+            })
+            .collect();
+        let offs = origin_offsets(model, &q);
+        let pose_x: Vec<f64> = (0..n).map(|i| 2.5 + rotate(theta[i], offs[i]).x).collect();
+        let pose_y: Vec<f64> = (0..n).map(|i| 1.2 + rotate(theta[i], offs[i]).y).collect();
+        let predicted = path.theta[n - 1];
+        (
+            BasePath {
+                name: "r".into(),
+                t,
+                q,
+                pose: [pose_x, pose_y, theta],
+                thrust,
+                free: vec![true; n],
+            },
+            predicted,
+        )
+    }
+
+    /// The audit's algebra on a constructed run: the recorded rotation is
+    /// 0.9 of the path integral and the camera lags 0.4 s; the ratio comes
+    /// back, because the quiet windows start clear of the lag.
+    #[test]
+    fn a_known_ratio_comes_back_through_the_camera_lag() {
+        let m = spot();
+        let (p, pred) = run(&m, 0.9, 0.4, 0.0);
+        assert!(pred.abs() > 0.01, "{pred}");
+        let d = design(
+            &m,
+            &ExternalModel::default(),
+            &p,
+            &Form::primary(Drift::default()),
+            Vec2::zeros(),
+        )
+        .unwrap();
+        let a = super::super::run::audit_design("r", &d);
+        assert!((a.ratio.value - 0.9).abs() < 1e-6, "{:?}", a.ratio);
+        // Without the settling time the lag would bias it.
+        let mut late = Form::primary(Drift::default());
+        late.settle = 0.0;
+        let d0 = design(&m, &ExternalModel::default(), &p, &late, Vec2::zeros()).unwrap();
+        let a0 = super::super::run::audit_design("r", &d0);
+        assert!((a0.ratio.value - 0.9).abs() > 1e-3, "{:?}", a0.ratio);
+    }
+
+    /// A rate step across the motion (an angular impulse): with the impulse
+    /// term the ratio and the step come back; the timing σ covers where in
+    /// the motion it happened.
+    #[test]
+    fn an_angular_momentum_step_is_a_nuisance_with_its_own_sigma() {
+        let m = spot();
+        let (p, _) = run(&m, 1.0, 0.3, 2e-3);
+        let drift = Drift {
+            impulse: true,
+            ..Default::default()
+        };
+        let d = design(&m, &ExternalModel::default(), &p, &Form::primary(drift), Vec2::zeros()).unwrap();
+        let a = super::super::run::audit_design("r", &d);
+        assert!((a.rate_step.value - 2e-3).abs() < 1e-4, "{:?}", a.rate_step);
+        assert!((a.ratio.value - 1.0).abs() < 3.0 * a.ratio.sigma, "{:?}", a.ratio);
+        assert!(a.ratio_timing_sigma > 0.0);
+        // Without it the quiet lines after the motion cannot be fitted.
+        let d1 = design(
+            &m,
+            &ExternalModel::default(),
+            &p,
+            &Form::primary(Drift::default()),
+            Vec2::zeros(),
+        )
+        .unwrap();
+        let a1 = super::super::run::audit_design("r", &d1);
+        assert!(a1.rms.0 > 10.0 * a.rms.0.max(1e-9), "{} vs {}", a1.rms.0, a.rms.0);
+    }
+
+    /// The folder's form test keeps a term the runs need and drops one they
+    /// do not.
+    #[test]
+    fn the_form_keeps_only_the_terms_the_runs_need() {
+        let m = spot();
+        let runs: Vec<BasePath> = [1e-3, -2e-3, 1.5e-3]
+            .iter()
+            .map(|&w| {
+                let (mut p, _) = run(&m, 1.0, 0.3, w);
+                // A whisker of camera noise so that the tests have a scale.
+                let mut g = crate::rng::Rng::new(7);
+                for c in 0..3 {
+                    for v in p.pose[c].iter_mut() {
+                        *v += 2e-5 * g.normal();
+                    }
+                }
+                p
+            })
+            .collect();
+        let designs: Vec<Design> = runs
+            .iter()
+            .map(|p| {
+                design(
+                    &m,
+                    &ExternalModel::default(),
+                    p,
+                    &Form::primary(Drift::ALL),
+                    Vec2::zeros(),
+                )
+                .unwrap()
+            })
+            .collect();
+        let (form, tests) = super::super::folder::drift_form(&designs.iter().collect::<Vec<_>>());
+        assert!(form.impulse, "{tests:#?}");
+        assert!(!form.torque && !form.slope && !form.push, "{tests:#?}");
+    }
+}

@@ -43,6 +43,63 @@ pub struct CandidateFit {
     pub loo: Vec<Vec<f64>>,
     /// Why it is not named, if it is not.
     pub rejected: Option<String>,
+    /// With a prior in the vehicle file: how the runs and the prior combine
+    /// (then `value`, `sigma` and `z` are the combination's).
+    pub prior: Option<Vec<PriorCombination>>,
+}
+
+/// One parameter: what the runs say, what the vehicle file says, and both.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct PriorCombination {
+    /// The runs' estimate (honest σ).
+    pub data: f64,
+    /// Its σ.
+    pub data_sigma: f64,
+    /// The file's value.
+    pub prior: f64,
+    /// Its stated σ.
+    pub prior_sigma: f64,
+    /// The inverse-variance combination.
+    pub combined: f64,
+    /// Its σ.
+    pub combined_sigma: f64,
+    /// |data − prior| in units of their combined σ.
+    pub tension: f64,
+}
+
+impl PriorCombination {
+    /// Combine the runs' `data ± data_sigma` with a prior.
+    pub fn of(data: f64, data_sigma: f64, p: crate::params::prior::Prior) -> PriorCombination {
+        let (wd, wp) = (1.0 / (data_sigma * data_sigma), 1.0 / (p.sigma * p.sigma));
+        let combined = if data_sigma > 0.0 && data_sigma.is_finite() {
+            (wd * data + wp * p.value) / (wd + wp)
+        } else {
+            p.value
+        };
+        PriorCombination {
+            data,
+            data_sigma,
+            prior: p.value,
+            prior_sigma: p.sigma,
+            combined,
+            combined_sigma: if data_sigma > 0.0 && data_sigma.is_finite() {
+                (wd + wp).sqrt().recip()
+            } else {
+                p.sigma
+            },
+            tension: (data - p.value).abs() / data_sigma.hypot(p.sigma),
+        }
+    }
+}
+
+/// The priors the vehicle file states for a family's parameters.
+pub fn priors_of(family: Family, p: &crate::params::Params) -> Option<Vec<crate::params::prior::Prior>> {
+    match family {
+        Family::Inertia { link } => p.inertia_prior(link).map(|x| vec![x]),
+        Family::Mass { link } => p.mass_prior(link).map(|x| vec![x]),
+        Family::JointPosition { joint } => p.joint_position_prior(joint).map(|x| x.to_vec()),
+        _ => None,
+    }
 }
 
 impl CandidateFit {
@@ -233,6 +290,26 @@ pub fn fit_candidate(
     let fit = prob.chi2(runs, &e);
     let improved = held_out.iter().zip(chi2_base).filter(|(h, b)| h < b).count();
     let physical = family.physical(&value);
+    let prior = priors_of(family, prob.params).filter(|p| p.len() == k).map(|p| {
+        (0..k)
+            .map(|c| PriorCombination::of(value[c], sigma[c], p[c]))
+            .collect::<Vec<_>>()
+    });
+    let (value, sigma, z) = match &prior {
+        Some(pc) => {
+            let v: Vec<f64> = pc.iter().map(|c| c.combined).collect();
+            let s: Vec<f64> = pc.iter().map(|c| c.combined_sigma).collect();
+            let zc = v
+                .iter()
+                .zip(&nominal)
+                .zip(&s)
+                .map(|((v, n), s)| ((v - n) / s).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            (v, s, zc)
+        }
+        None => (value, sigma, z),
+    };
     CandidateFit {
         family,
         term: family.term(),
@@ -242,6 +319,7 @@ pub fn fit_candidate(
         floor,
         sigma,
         z,
+        prior,
         chi2_nominal: chi2_base.iter().sum(),
         chi2_fit: fit.iter().sum(),
         chi2_held_out: held_out.iter().sum(),
