@@ -4,6 +4,9 @@
 //! valve duty cycles. Shared by the simulators and by any analysis that
 //! models the wrench a base receives, so that both use one definition.
 
+pub mod allocation;
+pub mod pwm;
+
 use crate::effects::ThrustAxis;
 use crate::math::Vec2;
 
