@@ -166,6 +166,8 @@ fn acts_on(x: &Extra) -> (BTreeSet<String>, BTreeSet<String>) {
             (s(&[&q]), s(&[&q]))
         }
         Extra::AccelScale { .. } => (s(&[]), s(&[])),
+        // SPOT only (tests/spot_matrix.rs): never in this matrix.
+        Extra::PowerOnImpulse { .. } => (s(&["theta"]), s(&["theta"])),
     }
 }
 

@@ -104,6 +104,9 @@ pub struct SimulateArgs {
     /// Integrator absolute tolerance.
     #[arg(long, default_value_t = 1e-10)]
     pub atol: f64,
+    /// Fields per line of a SPOT log: 81 (ApplyDataDictionaryCE.m) or 80 (the 2023-03-25 11:00 session's, without the control mode). Only with --experiment spot.
+    #[arg(long, value_name = "FIELDS")]
+    pub layout: Option<u32>,
     /// Output folder: new or empty (a folder of recordings is never replaced).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -121,6 +124,15 @@ fn parse_seed(s: &str) -> Result<u64, String> {
 /// Run it.
 pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.rtol > 0.0 && a.atol > 0.0, "--rtol and --atol must be positive");
+    if a.experiment == "spot" {
+        return run_spot(a);
+    }
+    if let Some(l) = a.layout {
+        anyhow::bail!(
+            "--layout {l}: only --experiment spot writes the lab's ExpLog layouts; the {} runs are Data.txt files",
+            a.experiment
+        );
+    }
     let params_path = a
         .params
         .clone()
@@ -176,6 +188,84 @@ pub fn run(a: SimulateArgs) -> anyhow::Result<()> {
             "wrote {} {} run(s), truth.json and experiment.toml to {}",
             a.runs,
             a.experiment,
+            a.out.display()
+        );
+    }
+    Ok(())
+}
+
+/// `simulate --experiment spot`: Carleton's SPOT logs.
+fn run_spot(a: SimulateArgs) -> anyhow::Result<()> {
+    use spacearm::sim::spot::{self, SpotConfig, scenario::SpotForms, scenario::SpotScenario, writer::Layout};
+    let params_path = a
+        .params
+        .clone()
+        .unwrap_or_else(|| resolve_default(Path::new("params/spot/red.toml")));
+    let scenario_path = a
+        .scenario
+        .clone()
+        .unwrap_or_else(|| resolve_default(Path::new("params/spot/scenario.toml")));
+    let columns_path = resolve_default(Path::new("params/columns/spot-red.toml"));
+    let layout = match a.layout {
+        None | Some(81) => Layout::Fields81,
+        Some(80) => Layout::Fields80,
+        Some(l) => anyhow::bail!(
+            "--layout {l}: the lab's logs have 81 fields (ApplyDataDictionaryCE.m) or 80 (the 2023-03-25 11:00 session); expected 81 or 80"
+        ),
+    };
+    let params = Params::load(&params_path)?;
+    let base = SpotScenario::load(&scenario_path)?;
+    let forms = SpotForms::parse(&a.forms).map_err(anyhow::Error::msg)?;
+    let spec = match &a.effects {
+        Some(p) => effects::load_with_extras(p, params.n_joints())?,
+        None => Default::default(),
+    };
+    spacearm::io::check_output_dir(&a.out)?;
+    sim::output::check_new_folder(&a.out)?;
+    let cfg = SpotConfig {
+        scenario: forms.apply(&base),
+        forms,
+        params,
+        effects: spec.effects,
+        spread: spec.spread,
+        extras: spec.extras,
+        seed: a.seed,
+        noise_free: a.noise_free,
+        tol: Tolerances {
+            rtol: a.rtol,
+            atol: a.atol,
+            ..Default::default()
+        },
+        layout,
+    };
+    cfg.check().with_context(|| {
+        format!(
+            "cannot simulate SPOT with {}",
+            a.effects
+                .as_deref()
+                .map_or("these settings".into(), |p| p.display().to_string())
+        )
+    })?;
+    let pb = progress::bar(a.runs as u64, a.quiet, "simulating");
+    let runs: Vec<_> = {
+        use rayon::prelude::*;
+        (0..a.runs)
+            .into_par_iter()
+            .map(|i| {
+                let r = spot::simulate_run(&cfg, i);
+                pb.inc(1);
+                r
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?
+    };
+    pb.finish_and_clear();
+    spot::write_folder(&a.out, &cfg, &runs, &params_path, &scenario_path, &columns_path)
+        .with_context(|| format!("cannot write the logs to {}", a.out.display()))?;
+    if !a.quiet {
+        eprintln!(
+            "wrote {} SPOT log(s) in {}/, truth.json and experiment.toml to {}",
+            a.runs,
+            spot::session_name(a.seed),
             a.out.display()
         );
     }

@@ -85,6 +85,28 @@ pub enum Extra {
         /// Dimensionless, > 0.
         k: f64,
     },
+    /// An angular impulse on the base while the arm powers on (SPOT only):
+    /// a torque J / duration about +z on link 0 from the power-on for
+    /// `duration` s, with J drawn per run from N(impulse, spread²) and, with
+    /// `random_sign`, a random sign; the base keeps the angular momentum it
+    /// gives after the arm has stopped.
+    PowerOnImpulse {
+        /// Mean size of J (N m s).
+        impulse: f64,
+        /// 1σ of J between runs (N m s), ≥ 0.
+        #[serde(default)]
+        spread: f64,
+        /// Duration of the torque (s), > 0.
+        #[serde(default = "power_on_impulse_duration")]
+        duration: f64,
+        /// Each run's J gets a random sign.
+        #[serde(default)]
+        random_sign: bool,
+    },
+}
+
+fn power_on_impulse_duration() -> f64 {
+    0.5
 }
 
 /// An extra as `truth.json` lists it.
@@ -142,6 +164,7 @@ impl Extra {
             Extra::BaseForce { .. } => "base_force",
             Extra::JointSpring { .. } => "joint_spring",
             Extra::AccelScale { .. } => "accel_scale",
+            Extra::PowerOnImpulse { .. } => "power_on_impulse",
         }
     }
 
@@ -188,6 +211,22 @@ impl Extra {
                     Err(format!("`k` = {k}: expected a positive, finite number"))
                 }
             }
+            Extra::PowerOnImpulse {
+                impulse,
+                spread,
+                duration,
+                ..
+            } => {
+                if !impulse.is_finite() {
+                    Err(format!(
+                        "`impulse` = {impulse}: expected a finite angular impulse (N m s)"
+                    ))
+                } else if !(duration.is_finite() && duration > 0.0) {
+                    Err(format!("`duration` = {duration}: expected a positive, finite time (s)"))
+                } else {
+                    nonneg("spread", spread)
+                }
+            }
         }
     }
 
@@ -214,7 +253,8 @@ impl Extra {
                 let pos = model.free_joints().iter().position(|&j| j == joint)?;
                 Some(ExtraForce::JointSpring { joint: pos + 1, k, q0 })
             }
-            Extra::AccelScale { .. } => None,
+            // Not a force of the state: the SPOT simulator applies it in time.
+            Extra::AccelScale { .. } | Extra::PowerOnImpulse { .. } => None,
         }
     }
 
@@ -235,6 +275,8 @@ impl Extra {
                 }
             }
             Extra::AccelScale { .. } => vec![],
+            // A pure torque on link 0: δW = n δθ, nothing on the CM or the joints.
+            Extra::PowerOnImpulse { .. } => vec!["theta".into()],
         }
     }
 
@@ -275,6 +317,15 @@ impl Extra {
             }
             Extra::AccelScale { k } => format!(
                 "the accelerometer reads {k} times the specific force on both axes (fields 6–7): a sensor error, no generalized force"
+            ),
+            Extra::PowerOnImpulse {
+                impulse,
+                spread,
+                duration,
+                random_sign,
+            } => format!(
+                "an angular impulse of {}{impulse} N m s (1σ {spread} between runs; each run's value in runs[].power_on_impulse) about +z on the base, spread over the {duration} s after the arm powers on: the base keeps turning after the arm stops",
+                if random_sign { "± " } else { "" }
             ),
         }
     }

@@ -20,6 +20,7 @@ pub mod output;
 pub mod plant;
 pub mod scenario;
 pub mod sensors;
+pub mod spot;
 mod truth;
 
 pub use truth::{RunTruth, Truth};
@@ -227,6 +228,13 @@ fn build_plant_with(
                 cfg.params.source.display()
             );
         }
+    }
+    if let Some(x) = cfg.extras.iter().find(|x| matches!(x, Extra::PowerOnImpulse { .. })) {
+        anyhow::bail!(
+            "extra {}: only --experiment spot has a power-on (the arm's servos switching on); the {} maneuver commands its joints at line 101 instead",
+            x.id(),
+            cfg.experiment
+        );
     }
     let extras = cfg.extras.iter().filter_map(|x| x.resolve(&model)).collect();
     let mut plant = Plant {

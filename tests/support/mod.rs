@@ -5,6 +5,7 @@
 
 pub mod dual;
 pub mod lagrange;
+pub mod spot_audit;
 
 use spacearm::effects::Effect;
 use spacearm::params::Params;
