@@ -129,3 +129,139 @@ fn unknown_experiment_lists_the_known_ones() {
     let err = String::from_utf8(out.get_output().stderr.clone()).unwrap();
     assert!(err.contains("1dof") && err.contains("thruster"), "{err}");
 }
+
+/// `simulate --experiment spot`: the lab's folder layout, read back by the
+/// real column map through the written experiment.toml, and diagnosed and
+/// analysed with no flags; the same arguments give the same bytes.
+#[test]
+fn spot_logs_are_read_diagnosed_and_analysed_as_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let sim = |out: &std::path::Path| {
+        spacearm()
+            .args([
+                "simulate",
+                "--experiment",
+                "spot",
+                "--params",
+                "params/spot/red.toml",
+                "--runs",
+                "2",
+                "--seed",
+                "4",
+                "--form",
+                "duration=60",
+                "--quiet",
+                "--out",
+            ])
+            .arg(out)
+            .assert()
+            .success();
+    };
+    let out = dir.path().join("spot");
+    sim(&out);
+    let session = spacearm::sim::spot::session_name(4);
+    for log in ["ExpLog", "ExpLog1"] {
+        let text = std::fs::read_to_string(out.join(&session).join(log)).unwrap();
+        assert!(text.lines().all(|l| l.split(',').count() == 81));
+    }
+    let map = ColumnMap::load(&repo("params/columns/spot-red.toml")).unwrap();
+    let runs = spacearm::recording::read_runs(&out, &map).unwrap();
+    assert!(runs.failures.is_empty(), "{:?}", runs.failures);
+    assert_eq!(runs.runs.len(), 2);
+    let again = dir.path().join("again");
+    sim(&again);
+    for f in ["truth.json", "experiment.toml", &format!("{session}/ExpLog1")] {
+        assert_eq!(
+            std::fs::read(out.join(f)).unwrap(),
+            std::fs::read(again.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("truth.json")).unwrap()).unwrap();
+    assert_eq!(truth["experiment"], "spot");
+    assert_eq!(truth["runs"][1]["file"], format!("{session}/ExpLog1"));
+    let d = spacearm()
+        .args(["diagnose", "--quiet", "--out"])
+        .arg(dir.path().join("d"))
+        .arg(&out)
+        .assert()
+        .success();
+    let _ = d;
+    let a = spacearm()
+        .args(["analyze", "--out"])
+        .arg(dir.path().join("a"))
+        .arg(&out)
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&a.get_output().stdout).to_string();
+    assert!(text.contains("thrust check of 2 run(s)"), "{text}");
+}
+
+/// What SPOT cannot simulate is refused, naming it and why: an effect on the
+/// motor current, joint friction the servos hide, a thruster the vehicle
+/// lacks, a run too short for its phases, a layout the lab never wrote, a
+/// form of another simulator; and nothing is written into a folder that
+/// holds anything.
+#[test]
+fn spot_refuses_what_it_cannot_simulate() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let run = |extra: &[&str], out: &std::path::Path| {
+        let mut c = spacearm();
+        c.args(["simulate", "--experiment", "spot", "--runs", "1", "--quiet"]);
+        c.args(extra);
+        c.arg("--out").arg(out);
+        let o = c.assert().failure();
+        String::from_utf8_lossy(&o.get_output().stderr).to_string()
+    };
+    let out = dir.path().join("never");
+    let clip = write("clip.toml", "[[effect]]\nid = \"current_clip\"\ni_max = 0.5\n");
+    let e = run(&["--effects", clip.to_str().unwrap()], &out);
+    assert!(
+        e.contains("current_clip") && e.contains("no") && e.contains("current"),
+        "{e}"
+    );
+    let visc = write("visc.toml", "[[effect]]\nid = \"joint_viscous\"\njoint = 1\nb = 0.1\n");
+    let e = run(&["--effects", visc.to_str().unwrap()], &out);
+    assert!(e.contains("joint_viscous") && e.contains("servos"), "{e}");
+    let thr = write(
+        "thr.toml",
+        "[[effect]]\nid = \"thruster_scale\"\nthruster = 9\nk = 0.5\n",
+    );
+    let e = run(&["--effects", thr.to_str().unwrap()], &out);
+    assert!(e.contains("thruster 9"), "{e}");
+    let e = run(&["--form", "duration=20"], &out);
+    assert!(e.contains("too short") && e.contains("45"), "{e}");
+    let e = run(&["--layout", "82"], &out);
+    assert!(e.contains("--layout 82"), "{e}");
+    let e = run(&["--form", "coulomb_smoothing=0.1"], &out);
+    assert!(e.contains("unknown form `coulomb_smoothing`"), "{e}");
+    assert!(!out.exists(), "nothing written");
+    let full = dir.path().join("full");
+    std::fs::create_dir(&full).unwrap();
+    std::fs::write(full.join("ExpLog"), "a recording").unwrap();
+    let e = run(&[], &full);
+    assert!(e.contains("not empty"), "{e}");
+    assert_eq!(std::fs::read_to_string(full.join("ExpLog")).unwrap(), "a recording");
+    // --layout belongs to SPOT.
+    let o = spacearm()
+        .args([
+            "simulate",
+            "--experiment",
+            "2dof",
+            "--runs",
+            "1",
+            "--layout",
+            "80",
+            "--out",
+        ])
+        .arg(dir.path().join("abv"))
+        .assert()
+        .failure();
+    assert!(String::from_utf8_lossy(&o.get_output().stderr).contains("only --experiment spot"));
+}

@@ -282,3 +282,130 @@ fn the_logs_read_back_through_the_real_column_map() {
         assert!(!rec.current_recorded);
     }
 }
+
+/// Each effect changes what its physics says (noise-free logs, the same
+/// seed with and without it): a tracked point moves the logged pose by
+/// R(θ)(x, y) and, until the controller acts on it, nothing else; a table slope moves the floating base but
+/// not the accelerometer, which feels no gravity; the power-on impulse
+/// adds exactly J to the angular momentum about the system CM, which the
+/// base keeps after the arm stops.
+#[test]
+fn effects_change_what_their_physics_says() {
+    let clean = run(&config(vec![], &[], true), 0);
+    let (x, y) = (0.025, -0.01);
+    let tp = run(&config(vec![Effect::TrackedPoint { x, y }], &[], true), 0);
+    // Until the controlled phase: from then on the lab's controller acts on
+    // the point it is shown, so the motion differs too.
+    let ctrl = clean.truth.control_start_line;
+    for (a, b) in clean.rows[..ctrl]
+        .iter()
+        .zip(&tp.rows)
+        .skip(clean.truth.unstamped_lines)
+    {
+        let off = rotate(a[6], Vec2::new(x, y));
+        // Single-precision millimetres and six printed digits: 1e-5 m.
+        assert!((b[4] - a[4] - off.x).abs() < 2e-5 && (b[5] - a[5] - off.y).abs() < 2e-5);
+        assert_eq!(a[6], b[6]);
+        assert_eq!(a[64..67], b[64..67]);
+    }
+    let slope = Effect::TableSlope {
+        gx: 0.002,
+        gy: -0.001,
+        gxx: 0.001,
+        gxy: 0.0,
+        gyx: 0.0,
+        gyy: -0.001,
+    };
+    let sl = run(&config(vec![slope], &[], true), 0);
+    let tl = &clean.timeline;
+    let (k0, k1) = (tl.k_on + 1, tl.k_ctrl - 1);
+    let moved = (sl.rows[k1][4] - clean.rows[k1][4]).hypot(sl.rows[k1][5] - clean.rows[k1][5]);
+    assert!(moved > 1e-3, "the slope pulls the floating base: {moved} m");
+    for k in k0..k1 {
+        assert!(
+            (sl.rows[k][13] - clean.rows[k][13]).abs() < 1e-6,
+            "line {k}: the accelerometer feels no gravity"
+        );
+        // The servos' path is the same (to the integrators' steps).
+        assert!((0..3).all(|j| (sl.rows[k][64 + j] - clean.rows[k][64 + j]).abs() < 1e-9));
+    }
+    let j = 0.003;
+    let mut cfg = config(vec![], &[], true);
+    cfg.extras = vec![spacearm::sim::extras::Extra::PowerOnImpulse {
+        impulse: j,
+        spread: 0.0,
+        duration: 0.5,
+        random_sign: false,
+    }];
+    let kick = run(&cfg, 0);
+    assert_eq!(kick.truth.power_on_impulse, Some(j));
+    let direct = Direct::from_params(&cfg.params);
+    let l = |r: &SpotRun, k: usize| {
+        let (u, ud) = state(r, k);
+        direct.invariants(&u, &ud).1
+    };
+    let after = tl.k_ctrl - 1;
+    assert!(((l(&kick, after) - l(&kick, tl.k_on)) - j).abs() < 1e-9);
+    assert!((l(&clean, after) - l(&clean, tl.k_on)).abs() < 1e-9);
+    let rate = |r: &SpotRun| r.lines[after].inst.y[8];
+    assert!(rate(&kick) - rate(&clean) > 0.5 * j / 0.3, "the base keeps turning");
+}
+
+/// An arm left unpowered reads exactly 0 throughout and stays rigid at its
+/// rest pose, with the lab's mode 1 (`unpowered`, as in the 2023-03-26
+/// 11:07 log) or 0 (`off`); the thrusters still hold the base.
+#[test]
+fn an_unpowered_arm_reads_zero_and_stays_rigid() {
+    for (form, mode) in [("arm=unpowered", 1.0), ("arm=off", 0.0)] {
+        let r = run(&config(vec![], &[form], false), 0);
+        assert!(r.rows.iter().all(|f| f[64..70].iter().all(|&v| v == 0.0)));
+        let on = r.truth.power_on_line - 1;
+        assert!(r.rows[on..].iter().all(|f| f[80] == mode), "{form}");
+        let q0 = &r.lines[0].inst.y[3..6];
+        assert!(
+            r.lines.iter().all(|l| &l.inst.y[3..6] == q0),
+            "{form}: the arm is rigid"
+        );
+        assert!(r.rows[r.truth.control_start_line..].iter().any(|f| f[1] != 0.0));
+    }
+}
+
+/// Effects that do not apply to SPOT are refused by name, and a spread
+/// gives each run its own value, which its physics follows.
+#[test]
+fn refusals_and_run_to_run_spread() {
+    for e in [
+        Effect::CurrentClip { i_max: 0.5 },
+        Effect::TorqueConstant { joint: 1, k_tau: 2.0 },
+        Effect::JointCoulomb { joint: 2, f: 0.01 },
+        Effect::PuckDrag { c: 0.1 },
+    ] {
+        let err = spot::simulate_run(&config(vec![e], &[], true), 0)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains(e.id()) && err.contains("cannot be simulated on SPOT"),
+            "{err}"
+        );
+    }
+    let mut cfg = config(vec![Effect::MassError { link: 2, mass: 0.335 }], &[], true);
+    cfg.spread = vec![[("mass".to_string(), 0.05)].into_iter().collect()];
+    let masses: Vec<f64> = (0..3)
+        .map(|i| {
+            let r = run(&cfg, i);
+            match r.effects[0] {
+                Effect::MassError { mass, .. } => {
+                    let total: f64 = cfg.params.file.links.iter().map(|l| l.mass).sum::<f64>() - 0.335 + mass;
+                    assert!((r.plant.model.total_mass() - total).abs() < 1e-12);
+                    mass
+                }
+                _ => unreachable!(),
+            }
+        })
+        .collect();
+    assert!(masses[0] != masses[1] && masses[1] != masses[2], "{masses:?}");
+    let t = spot::folder_truth(&cfg, &(0..3).map(|i| run(&cfg, i)).collect::<Vec<_>>(), "p", "s");
+    let j = serde_json::to_value(&t.effects[0]).unwrap();
+    assert_eq!(j["spread"]["mass"], 0.05);
+    assert_eq!(j["per_run"][&t.runs[2].file]["mass"], masses[2]);
+}

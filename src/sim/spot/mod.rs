@@ -427,7 +427,7 @@ pub fn simulate_run(cfg: &SpotConfig, index: usize) -> anyhow::Result<SpotRun> {
         thrust: [0.0; MAX_THRUSTERS],
         base_torque: impulse.map_or(0.0, |(j, dur)| j / dur),
     };
-    let impulse_end = impulse.map_or(f64::INFINITY, |(_, dur)| t_on + dur);
+    let mut impulse_end = impulse.map_or(f64::INFINITY, |(_, dur)| t_on + dur);
     let t_ctrl = tl.t[tl.k_ctrl];
     let mut pd = LabPd::new(&sc.controller, sc.timing.line_period);
     let mut next_pwm = t_ctrl;
@@ -463,6 +463,7 @@ pub fn simulate_run(cfg: &SpotConfig, index: usize) -> anyhow::Result<SpotRun> {
             t_cur = edge;
             if edge == impulse_end {
                 drive.base_torque = 0.0;
+                impulse_end = f64::INFINITY;
             }
             if edge == piece_end {
                 piece += 1;
