@@ -9,6 +9,9 @@
 
 pub mod measure;
 
+pub mod allocation;
+pub mod pwm;
+
 use crate::effects::ThrustAxis;
 use crate::math::Vec2;
 
