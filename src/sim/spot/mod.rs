@@ -420,9 +420,14 @@ pub fn simulate_run(cfg: &SpotConfig, index: usize) -> anyhow::Result<SpotRun> {
     y[d] = plan.kick[0];
     y[d + 1] = plan.kick[1];
     y[d + 2] = plan.kick[2];
+    // The servos engage after their first powered reading, as in the lab's
+    // logs: the line of the power-on reads 0, the next one the resting
+    // pose (servo rate 0, the gyro still), and the motion shows from the
+    // line after (ExperimentData_RED_2023_4_7_11_26/ExpLog1, lines 294-297).
+    let engage_after = (tl.k_on + 1).min(tl.len() - 1);
     let mut drive = Drive {
         floating: true,
-        powered: arm == ArmForm::Powered,
+        powered: false,
         command: arm_cmd,
         thrust: [0.0; MAX_THRUSTERS],
         base_torque: impulse.map_or(0.0, |(j, dur)| j / dur),
@@ -518,6 +523,9 @@ pub fn simulate_run(cfg: &SpotConfig, index: usize) -> anyhow::Result<SpotRun> {
             command,
             arm_command: arm_cmd,
         });
+        if k == engage_after {
+            drive.powered = arm == ArmForm::Powered;
+        }
         drive.command = arm_cmd;
     }
 
