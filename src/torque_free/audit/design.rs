@@ -11,7 +11,7 @@
 //!   keeps turning at a few mrad/s and drifting at a few mm/s: the angular
 //!   and linear momentum changed during the motion. The state after the
 //!   motion therefore has unknowns of its own: an angular momentum step
-//!   ΔL and a velocity step Δv, both counted from the motion's midpoint;
+//!   ΔL and a velocity step Δv, both counted from the motion's start;
 //! - **something keeps acting after it.** A slope of the table pulls the
 //!   floating base (a constant acceleration a of the CM), and the attitude
 //!   may accelerate (a torque, as an angular acceleration α).
@@ -160,7 +160,7 @@ pub struct Design {
     /// Lines in the before- and after-windows with an attitude.
     pub lines: (usize, usize),
     /// The system CM's Table-frame position at the motion's start (m) and
-    /// the line time of the motion's midpoint (s).
+    /// the time the state changes are counted from (s): the motion's start.
     pub midpoint: (Vec2, f64),
 }
 
@@ -257,7 +257,11 @@ pub fn design(
     if predicted_rotation.abs() < crate::momentum::MIN_ROTATION || m1 <= m0 {
         return Err(NoDesign::TooSmall(span, predicted_rotation));
     }
-    let t_mid = 0.5 * (t[m0] + t[m1]);
+    // The state changes are counted from the motion's start: the air
+    // bearings' kick and a power-on impulse come with it (the real logs
+    // switch the air and the servos on together). Where in the motion a
+    // change really happens is the timing σ of the audit ([`super::run::timing_sigma`]).
+    let t_mid = t[m0];
     let before = |i: usize| t[i] < t[m0] - form.lead && i < m0;
     let after = |i: usize| t[i] >= t[m1] + form.settle;
     let quiet = |i: usize| before(i) || after(i);

@@ -50,6 +50,8 @@ pub struct RunAudit {
     pub ratio: Est,
     /// The timing part of the ratio's σ alone.
     pub ratio_timing_sigma: f64,
+    /// The timing part of the translation ratio's σ alone.
+    pub translation_timing_sigma: f64,
     /// Predicted translation of the tracked point over the motion (m).
     pub predicted_translation: f64,
     /// Recorded over predicted translation (NaN when the motion moves the
@@ -93,6 +95,7 @@ impl RunAudit {
             predicted_rotation: f64::NAN,
             ratio: Est::NONE,
             ratio_timing_sigma: f64::NAN,
+            translation_timing_sigma: f64::NAN,
             predicted_translation: f64::NAN,
             translation_ratio: Est::NONE,
             impulse: Est::NONE,
@@ -121,11 +124,12 @@ impl RunAudit {
 pub const MIN_TRANSLATION_NOISE: f64 = 3.0;
 
 /// The σ a state change inside the motion adds to the level after it:
-/// the change happens at an unknown time within the motion's duration T,
-/// taken as uniform, so the rotation it adds before the after-window is
-/// known to |Δω| T / √12.
-pub fn timing_sigma(rate_step: f64, duration: f64) -> f64 {
-    rate_step.abs() * duration / 12f64.sqrt()
+/// the audit counts it from the motion's start, but it happens at an
+/// unknown time within the motion's duration T (taken as uniform over
+/// [0, T]), so the rotation or travel it adds before the after-window is
+/// known to |Δ| T / √3 (the RMS of the uniform about the start).
+pub fn timing_sigma(step: f64, duration: f64) -> f64 {
+    step.abs() * duration / 3f64.sqrt()
 }
 
 /// Audit one run with `model`, the external forces `ext`, the form and
@@ -178,6 +182,13 @@ pub fn audit_design(name: &str, d: &Design) -> RunAudit {
         0.0
     };
     let rho = est(col::RHO);
+    let dv = [est(col::DVX), est(col::DVY)];
+    let kappa = est(col::KAPPA);
+    let timing_kappa = if dv[0].is_some() && kappa.is_some() && d.predicted_translation > 0.0 {
+        timing_sigma(dv[0].value.hypot(dv[1].value), d.motion_duration) / d.predicted_translation
+    } else {
+        0.0
+    };
     // A sum of two fitted columns (the second absent: the first alone).
     let sum = |a: usize, b: usize, scale: f64| -> Est {
         match (d.index_of(a), d.index_of(b)) {
@@ -207,11 +218,15 @@ pub fn audit_design(name: &str, d: &Design) -> RunAudit {
         },
         ratio_timing_sigma: timing,
         predicted_translation: d.predicted_translation,
-        translation_ratio: est(col::KAPPA),
+        translation_ratio: Est {
+            value: kappa.value,
+            sigma: kappa.sigma.hypot(timing_kappa),
+        },
+        translation_timing_sigma: timing_kappa,
         impulse,
         rate_step,
         angular_acceleration: est(col::ALPHA),
-        velocity_step: [est(col::DVX), est(col::DVY)],
+        velocity_step: dv,
         acceleration: [est(col::AX), est(col::AY)],
         velocity_before: [est(col::V0X), est(col::V0Y)],
         rate_after: sum(col::L0, col::DL, d.h_end),
