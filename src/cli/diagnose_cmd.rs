@@ -201,6 +201,7 @@ fn check_other(
     default_params: &Path,
     strict: bool,
     effects: &[spacearm::effects::Effect],
+    basis: Option<String>,
 ) -> anyhow::Result<CheckOn> {
     let f = spacearm::diagnose::read_folder(dir, overrides, default_params, strict)
         .with_context(|| format!("--check-on {}", dir.display()))?;
@@ -211,6 +212,7 @@ fn check_other(
         &f.runs,
         &f.failures,
         effects,
+        basis,
     ))
 }
 
@@ -257,11 +259,18 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
         super::runs_args::report_skipped(o.failures(), &pb);
         let check = match &a.check_on {
             Some(b) => {
-                let effects = match &o {
-                    Outcome::Full(d) => d.identification.found.iter().map(|f| f.effect).collect(),
-                    Outcome::TorqueFree(d) => d.best_supported(),
+                let (effects, basis) = match &o {
+                    Outcome::Full(d) => (d.identification.found.iter().map(|f| f.effect).collect(), None),
+                    Outcome::TorqueFree(d) => d.to_check(),
                 };
-                Some(check_other(b, &overrides, &default_params, a.runs.strict, &effects)?)
+                Some(check_other(
+                    b,
+                    &overrides,
+                    &default_params,
+                    a.runs.strict,
+                    &effects,
+                    basis,
+                )?)
             }
             None => None,
         };

@@ -69,6 +69,29 @@ impl TorqueFree {
     pub fn best_supported(&self) -> Vec<Effect> {
         self.selection.best_supported().iter().map(|f| f.effect()).collect()
     }
+    /// What a check on other runs evaluates, and on what basis: the
+    /// effects named or best supported, else the leading candidate that
+    /// failed only the significance rule (never named; checked to see
+    /// whether other runs would confirm it), else nothing.
+    pub fn to_check(&self) -> (Vec<Effect>, Option<String>) {
+        let e = self.best_supported();
+        if !e.is_empty() {
+            let basis =
+                (self.selection.found.is_empty()).then(|| "the best-supported candidate, not named".to_string());
+            return (e, basis);
+        }
+        match &self.selection.leading {
+            Some(l) => (
+                vec![l.effect()],
+                Some(format!(
+                    "the leading candidate, not named ({:.1}σ, below {:.0}σ): checked to see whether other runs confirm it",
+                    l.z,
+                    crate::stats::rules::MIN_Z_HONEST
+                )),
+            ),
+            None => (Vec::new(), None),
+        }
+    }
     /// The held-out tally over the runs the fit used.
     pub fn held_out_tally(&self) -> Tally {
         let fitted: Vec<String> = self
@@ -143,15 +166,26 @@ pub fn diagnose(
     let mut selection = fit::select(&prob, &alt, &names);
     let keep: Vec<bool> = (0..runs.len()).map(|r| selection.fitted_runs.contains(&r)).collect();
     let nominal = audit_with(&prob, &[], &keep, drift, &tests);
-    if !report::beyond_noise(nominal.pooled.as_ref()) && !report::beyond_noise(nominal.pooled_translation.as_ref()) {
-        selection.demote(match &nominal.pooled {
-            Some(p) => format!(
-                "the mismatch it would explain is not beyond the noise: the pooled rotation ratio {} and translation ratio lie within {:.0}σ of 1, or too few runs were pooled",
-                report::value_pm(p.ratio, p.sigma),
-                report::BEYOND_NOISE_Z
-            ),
-            None => "no run has a pooled audit".into(),
-        });
+    // A candidate is named only when the mismatch of the channel it
+    // corrects is beyond the noise: the tracked point moves the
+    // translation, every vehicle parameter the rotation (a link's mass
+    // moves the translation too, but the rotation is where the audit
+    // resolves it).
+    let channel = |f: &fit::CandidateFit| match f.family {
+        fit::Family::TrackedPoint => ("translation", nominal.pooled_translation.as_ref()),
+        _ => ("rotation", nominal.pooled.as_ref()),
+    };
+    if let Some((what, pooled)) = selection.found.first().map(channel) {
+        if !report::beyond_noise(pooled) {
+            selection.demote(match pooled {
+                Some(p) => format!(
+                    "the {what} mismatch it would explain is not beyond the noise: the pooled {what} ratio {} lies within {:.0}σ of 1, or too few runs were pooled",
+                    report::value_pm(p.ratio, p.sigma),
+                    report::BEYOND_NOISE_Z
+                ),
+                None => format!("no run has a pooled {what} audit"),
+            });
+        }
     }
     let effects: Vec<Effect> = selection.best_supported().iter().map(|f| f.effect()).collect();
     let after = audit_with(&prob, &effects, &keep, drift, &tests);
@@ -202,6 +236,8 @@ pub struct CheckOn {
     pub dir: PathBuf,
     /// The effects, as found (unchanged).
     pub effects: Vec<Effect>,
+    /// Why these effects when they were not named (see [`TorqueFree::to_check`]).
+    pub basis: Option<String>,
     /// The checked folder's drift form (decided on its own runs).
     pub drift: Drift,
     /// Per run.
@@ -223,9 +259,13 @@ pub struct CheckOn {
 impl CheckOn {
     /// Most runs improve, in both the ratio and the residual.
     pub fn confirmed(&self) -> bool {
-        self.tally.confirmed()
+        self.tally.confirmed() && self.tally.audited >= MIN_RUNS_TO_CONFIRM
     }
 }
+
+/// Fewest audited runs of another folder on which a check can confirm a
+/// finding (with fewer, "most runs improve" is one or two runs' luck).
+pub const MIN_RUNS_TO_CONFIRM: usize = 3;
 
 /// Evaluate `effects`, unchanged, on the runs of another folder.
 pub fn check_on(
@@ -235,6 +275,7 @@ pub fn check_on(
     runs: &[(Recording, Model)],
     failures: &[(PathBuf, String)],
     effects: &[Effect],
+    basis: Option<String>,
 ) -> CheckOn {
     let (drift, tests) = folder_form(runs, params, experiment);
     let prob = AuditProblem::new(runs, params, experiment, Form::primary(drift));
@@ -247,6 +288,7 @@ pub fn check_on(
     CheckOn {
         dir: dir.to_path_buf(),
         effects: effects.to_vec(),
+        basis,
         drift,
         tally: Tally::of(&checks, Some(&pooled_runs)),
         momentum_audit: checks,

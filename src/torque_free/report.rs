@@ -463,6 +463,7 @@ pub fn check_json(c: &CheckOn) -> Value {
     json!({
         "dir": c.dir.display().to_string(),
         "effects": c.effects,
+        "basis": c.basis,
         "drift": c.drift,
         "momentum_audit": c.momentum_audit.iter().map(run_check_json).collect::<Vec<_>>(),
         "pooled_runs": c.pooled_runs,
@@ -503,6 +504,7 @@ pub fn check_sentence(c: &CheckOn) -> String {
             .map(crate::effects::term_name)
             .collect::<Vec<_>>()
             .join(", ")
+            + &c.basis.as_ref().map_or(String::new(), |b| format!(" ({b})"))
     };
     let pooled = match (&c.pooled, &c.pooled_after) {
         (Some(b), Some(a)) => format!(
@@ -517,10 +519,11 @@ pub fn check_sentence(c: &CheckOn) -> String {
         "Checked unchanged on {}: {}{pooled}. {}",
         c.dir.display(),
         tally_sentence(&c.tally, &with),
-        if c.confirmed() {
-            "Confirmed: most runs improve."
-        } else {
-            "Not confirmed: most runs do not improve in both."
+        match (c.tally.confirmed(), c.tally.audited) {
+            (true, n) if n < super::MIN_RUNS_TO_CONFIRM =>
+                format!("Most runs improve, but only {n} could be audited: too few to confirm it."),
+            (true, _) => "Confirmed: most runs improve.".to_string(),
+            (false, _) => "Not confirmed: most runs do not improve in both.".to_string(),
         }
     )
 }

@@ -50,6 +50,13 @@ pub struct Selection {
     /// Why the best-supported candidate is not named when it passed every
     /// test of its own (the mismatch it explains is within the noise).
     pub not_named: Option<String>,
+    /// When nothing is named nor best supported: the first step's
+    /// candidate with the least held-out misfit among those that failed
+    /// only the significance rule (physical, plausible, consistent with the
+    /// bench, improving most held-out runs). Never named: it is what a
+    /// check on other runs evaluates, to say whether more runs would
+    /// confirm it.
+    pub leading: Option<CandidateFit>,
 }
 
 /// A best-supported candidate that the runs cannot tell apart from others.
@@ -161,6 +168,7 @@ pub fn select(prob: &AuditProblem, alt: &AuditProblem, names: &[String]) -> Sele
         outliers,
         too_few_runs: false,
         not_named: None,
+        leading: None,
     };
     if fitted.len() < 3 {
         return sel;
@@ -179,6 +187,8 @@ pub fn select(prob: &AuditProblem, alt: &AuditProblem, names: &[String]) -> Sele
                 Some("its fitted parameters are not physical".into())
             } else if let Some(why) = implausible(f) {
                 Some(why)
+            } else if let Some(why) = against_the_bench(f) {
+                Some(why)
             } else if f.chi2_held_out.partial_cmp(&f.chi2_nominal) != Some(std::cmp::Ordering::Less) {
                 Some("it does not improve the runs it did not see".into())
             } else if f.improved < need {
@@ -196,6 +206,19 @@ pub fn select(prob: &AuditProblem, alt: &AuditProblem, names: &[String]) -> Sele
             } else {
                 None
             };
+        }
+        if base.is_empty() {
+            sel.leading = fits
+                .iter()
+                .filter(|f| {
+                    f.physical
+                        && implausible(f).is_none()
+                        && against_the_bench(f).is_none()
+                        && f.chi2_held_out < f.chi2_nominal
+                        && f.improved >= need
+                })
+                .min_by(|a, b| a.chi2_held_out.total_cmp(&b.chi2_held_out))
+                .cloned();
         }
         let best = fits
             .iter()
@@ -240,6 +263,9 @@ pub fn select(prob: &AuditProblem, alt: &AuditProblem, names: &[String]) -> Sele
         families.retain(|f| *f != chosen.family);
         sel.found.push(chosen);
     }
+    if !sel.found.is_empty() || sel.ambiguous.is_some() {
+        sel.leading = None;
+    }
     sel
 }
 
@@ -280,4 +306,31 @@ pub fn held_out_effects(sel: &Selection) -> Vec<Vec<Effect>> {
                 .collect()
         })
         .collect()
+}
+
+/// A candidate whose runs' estimate contradicts what the vehicle file
+/// states it knows from the bench (its `uncertainty`) by more than
+/// [`crate::stats::rules::MAX_PRIOR_TENSION`]σ: the runs would need the
+/// parameter where the bench says it is not, so another explanation is
+/// likelier than the change.
+fn against_the_bench(f: &CandidateFit) -> Option<String> {
+    let pc = f.prior.as_ref()?;
+    let (c, worst) = pc
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.tension.total_cmp(&b.1.tension))?;
+    (worst.tension > crate::stats::rules::MAX_PRIOR_TENSION).then(|| {
+        format!(
+            "the runs put {} at {:.4} ± {:.4}, {:.1}σ from the vehicle file's {:.4} ± {:.4} (more than {:.0}σ)",
+            crate::effects::parameter_names(&f.family.effect(&f.value))
+                .get(c)
+                .map_or(f.term.as_str(), String::as_str),
+            worst.data,
+            worst.data_sigma,
+            worst.tension,
+            worst.prior,
+            worst.prior_sigma,
+            crate::stats::rules::MAX_PRIOR_TENSION
+        )
+    })
 }
