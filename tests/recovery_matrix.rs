@@ -102,6 +102,7 @@ fn experiment(kind: &str) -> Experiment {
         columns: ColumnMap::data_txt(),
         inferred: None,
         warnings: Vec::new(),
+        glitches: Vec::new(),
     }
 }
 

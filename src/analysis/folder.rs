@@ -5,7 +5,7 @@
 
 use super::stats::{ChannelStats, run_stats};
 use super::thrust::{FolderThrust, RunThrust, ThrustOptions, analyze_run_thrust};
-use super::{AnalysisError, AnalysisOptions, RunAnalysis, analyze_run, run_model};
+use super::{AnalysisError, AnalysisOptions, RunAnalysis, analyze_run, run_model_repaired};
 use crate::params::Params;
 use crate::recording::{Experiment, ExperimentKind, ExperimentOverrides, list_runs_for, read_run_in, resolve};
 use rayon::prelude::*;
@@ -59,23 +59,25 @@ pub fn analyze_folder(
     strict: bool,
     progress: &(dyn Fn() + Sync),
 ) -> anyhow::Result<FolderAnalysis> {
-    let experiment = resolve(dir, overrides, default_params)?;
+    let mut experiment = resolve(dir, overrides, default_params)?;
     let params = experiment.load_params(dir)?;
-    let paths = list_runs_for(dir, &experiment.columns)?;
+    let (paths, copies) = crate::recording::folder::distinct_runs(&list_runs_for(dir, &experiment.columns)?);
     let thrust_options = ThrustOptions::default();
-    let results: Vec<(PathBuf, Result<Outcome, String>)> = paths
+    type Read = (Outcome, Vec<crate::recording::glitch::Glitch>);
+    let results: Vec<(PathBuf, Result<Read, String>)> = paths
         .par_iter()
         .map(|p| {
-            let r = (|| -> Result<Outcome, String> {
-                let rec = read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
-                let (model, locks) =
-                    run_model(&params, &experiment, &rec).map_err(|e| crate::recording::run_error(p, e))?;
+            let r = (|| -> Result<Read, String> {
+                let mut rec = read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
+                let (model, locks) = run_model_repaired(&params, &experiment, &mut rec)?;
+                let glitches = std::mem::take(&mut rec.glitches);
                 match analyze_run(&model, &locks, &experiment.thrusters, &rec, options) {
-                    Ok(a) => Ok(Outcome::Chapter4(Box::new(a))),
+                    Ok(a) => Ok((Outcome::Chapter4(Box::new(a)), glitches)),
                     // No current, but the commanded thrust: the thrust check.
-                    Err(AnalysisError::NoCurrent { .. }) if rec.wrench.is_some() => Ok(Outcome::Thrust(Box::new(
-                        analyze_run_thrust(&model, &rec, &thrust_options),
-                    ))),
+                    Err(AnalysisError::NoCurrent { .. }) if rec.wrench.is_some() => Ok((
+                        Outcome::Thrust(Box::new(analyze_run_thrust(&model, &rec, &thrust_options))),
+                        glitches,
+                    )),
                     Err(e) => Err(crate::recording::run_error(p, e)),
                 }
             })();
@@ -85,11 +87,17 @@ pub fn analyze_folder(
         .collect();
     let mut runs = Vec::new();
     let mut thrust_runs = Vec::new();
-    let mut failures = Vec::new();
+    let mut failures = copies;
     for (p, r) in results {
         match r {
-            Ok(Outcome::Chapter4(a)) => runs.push(*a),
-            Ok(Outcome::Thrust(t)) => thrust_runs.push(*t),
+            Ok((Outcome::Chapter4(a), g)) => {
+                runs.push(*a);
+                experiment.glitches.extend(g);
+            }
+            Ok((Outcome::Thrust(t), g)) => {
+                thrust_runs.push(*t);
+                experiment.glitches.extend(g);
+            }
             Err(e) => failures.push((p, e)),
         }
     }

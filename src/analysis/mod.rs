@@ -239,6 +239,23 @@ pub fn run_model(
     Ok((model, locks.iter().map(|l| (l.0, l.1)).collect()))
 }
 
+/// [`run_model`] for a run whose physically impossible samples are taken
+/// out first ([`crate::recording::glitch`]): the joints, currents, gyro and
+/// attitude before the model is built (a locked joint's angle comes from
+/// the recording), the pose through the model after. Every reader of a
+/// folder of runs goes through it; the error names the run.
+pub fn run_model_repaired(
+    params: &Params,
+    experiment: &Experiment,
+    rec: &mut Recording,
+) -> Result<(Model, Vec<(usize, f64)>), String> {
+    use crate::recording::glitch;
+    glitch::repair_channels(rec, params, &experiment.columns).map_err(|e| e.to_string())?;
+    let (model, locks) = run_model(params, experiment, rec).map_err(|e| crate::recording::run_error(&rec.source, e))?;
+    glitch::repair_pose(rec, &model, params, &experiment.columns).map_err(|e| e.to_string())?;
+    Ok((model, locks))
+}
+
 /// Analyse one run with a prepared model.
 pub fn analyze_run(
     model: &Model,

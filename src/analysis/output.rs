@@ -124,8 +124,25 @@ pub fn skipped_section(skipped: &[(std::path::PathBuf, String)]) -> String {
         return String::new();
     }
     let mut s = format!("\n## Skipped runs\n\n{} run(s) could not be used:\n\n", skipped.len());
-    for (p, e) in skipped {
-        let _ = writeln!(s, "- `{}`: {e}", p.display());
+    // Runs skipped for the same reason (copies of one run) share a line.
+    for line in crate::recording::folder::group_failures(skipped) {
+        let _ = writeln!(s, "- {line}");
+    }
+    s
+}
+
+/// The physically impossible samples taken out of the runs, as Markdown
+/// (empty when there are none).
+pub fn glitches_section(glitches: &[crate::recording::glitch::Glitch]) -> String {
+    if glitches.is_empty() {
+        return String::new();
+    }
+    let mut s = format!(
+        "\n## Physically impossible samples\n\n{} stretch(es) of lines show what no motion of the vehicle can produce (spacearm's glitch checks: src/recording/glitch.rs); they were taken out before the analysis, which does not use them:\n\n",
+        glitches.len()
+    );
+    for g in glitches {
+        let _ = writeln!(s, "- {}", g.describe());
     }
     s
 }
@@ -232,7 +249,7 @@ pub fn write_tables(
     stats: &[ChannelStats],
     skipped: &[(std::path::PathBuf, String)],
 ) -> anyhow::Result<()> {
-    write_tables_with(dir, title, runs, stats, skipped, None)
+    write_tables_with(dir, title, runs, stats, skipped, None, &[])
 }
 
 /// [`write_tables`], and the thrust check of the runs without currents
@@ -246,6 +263,7 @@ pub fn write_tables_with(
     stats: &[ChannelStats],
     skipped: &[(std::path::PathBuf, String)],
     thrust: Option<&super::thrust::FolderThrust>,
+    glitches: &[crate::recording::glitch::Glitch],
 ) -> anyhow::Result<()> {
     crate::io::create_dir_all(dir)?;
     for a in runs {
@@ -266,6 +284,7 @@ pub fn write_tables_with(
         super::thrust::write_files(dir, ft)?;
     }
     md += &skipped_section(skipped);
+    md += &glitches_section(glitches);
     let p = dir.join("summary.md");
     atomic_write(&p, md.as_bytes()).with_context(|| format!("cannot write {}", p.display()))?;
     atomic_write(&dir.join("COLUMNS.md"), columns.as_bytes())?;

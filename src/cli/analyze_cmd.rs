@@ -116,8 +116,16 @@ pub fn analyze_dirs(
 
 /// Tables and figures of one folder.
 pub fn write_outputs(fa: &FolderAnalysis, dest: &Path, formats: &[Format], figures: bool) -> anyhow::Result<()> {
-    output::write_tables_with(dest, &fa.title(), &fa.runs, &fa.stats, &fa.failures, fa.thrust.as_ref())
-        .with_context(|| format!("cannot write the tables to {}", dest.display()))?;
+    output::write_tables_with(
+        dest,
+        &fa.title(),
+        &fa.runs,
+        &fa.stats,
+        &fa.failures,
+        fa.thrust.as_ref(),
+        &fa.experiment.glitches,
+    )
+    .with_context(|| format!("cannot write the tables to {}", dest.display()))?;
     if figures {
         use rayon::prelude::*;
         if !fa.runs.is_empty() {

@@ -177,12 +177,17 @@ pub fn write_torque_free(
     figures: bool,
 ) -> anyhow::Result<serde_json::Value> {
     spacearm::io::create_dir_all(dest)?;
-    let json = tfr::json(d, check);
+    let mut json = tfr::json(d, check);
+    // The physically impossible samples taken out of the runs (issue 20).
+    if let Some(o) = json.as_object_mut() {
+        o.insert("glitches".into(), serde_json::to_value(&d.experiment.glitches)?);
+    }
     atomic_write(
         &dest.join("diagnosis.json"),
         (serde_json::to_string_pretty(&json)? + "\n").as_bytes(),
     )?;
-    atomic_write(&dest.join("report.md"), tfr::markdown(d, check).as_bytes())?;
+    let md = tfr::markdown(d, check) + &spacearm::analysis::output::glitches_section(&d.experiment.glitches);
+    atomic_write(&dest.join("report.md"), md.as_bytes())?;
     let figs = if figures { torque_free_figures(d, check) } else { vec![] };
     for f in &figs {
         plot::render(&f.figure, dest, formats)?;

@@ -196,18 +196,29 @@ pub fn report_experiment(
     for w in &e.warnings {
         pb.suspend(|| eprintln!("warning: {}: {w}", dir.display()));
     }
+    for g in &e.glitches {
+        pb.suspend(|| eprintln!("warning: physically impossible, taken out: {}", g.describe()));
+    }
 }
 
-/// Say on stderr which runs were skipped and why (also with `--quiet`).
+/// Say on stderr which runs were skipped and why (also with `--quiet`);
+/// runs skipped for the same reason (the copies of one run) share a line.
 pub fn report_skipped(failures: &[(PathBuf, String)], pb: &indicatif::ProgressBar) {
-    for (p, e) in failures {
-        // Most reasons already start with the file (and line): not twice.
-        let path = p.display().to_string();
-        if e.starts_with(&path) {
-            pb.suspend(|| eprintln!("warning: skipped {e}"));
-        } else {
-            pb.suspend(|| eprintln!("warning: skipped {path}: {e}"));
-        }
+    // Most reasons already start with the file (and line): not twice.
+    let with_path: Vec<(PathBuf, String)> = failures
+        .iter()
+        .map(|(p, e)| {
+            let path = p.display().to_string();
+            let e = if e.starts_with(&path) {
+                e.clone()
+            } else {
+                format!("{path}: {e}")
+            };
+            (p.clone(), e)
+        })
+        .collect();
+    for line in spacearm::recording::folder::group_failures(&with_path) {
+        pb.suspend(|| eprintln!("warning: skipped {line}"));
     }
 }
 

@@ -323,27 +323,32 @@ pub fn read_folder(
     strict: bool,
 ) -> anyhow::Result<Folder> {
     use rayon::prelude::*;
-    let experiment = crate::recording::resolve(dir, overrides, default_params)?;
+    let mut experiment = crate::recording::resolve(dir, overrides, default_params)?;
     let params = experiment.load_params(dir)?;
-    let paths = crate::recording::list_runs_for(dir, &experiment.columns)?;
+    // A run copied under two names is one run: used once (issue 20).
+    let (paths, copies) =
+        crate::recording::folder::distinct_runs(&crate::recording::list_runs_for(dir, &experiment.columns)?);
     type ReadRun = (std::path::PathBuf, Result<(Recording, Model), String>);
     let read: Vec<ReadRun> = paths
         .par_iter()
         .map(|p| {
             let r = (|| -> Result<(Recording, Model), String> {
-                let rec = crate::recording::read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
-                let (m, _) = crate::analysis::run_model(&params, &experiment, &rec)
-                    .map_err(|e| format!("{}: {e}", p.display()))?;
+                let mut rec = crate::recording::read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
+                // Physically impossible samples are taken out first.
+                let (m, _) = crate::analysis::run_model_repaired(&params, &experiment, &mut rec)?;
                 Ok((rec, m))
             })();
             (p.clone(), r)
         })
         .collect();
     let mut runs = Vec::new();
-    let mut failures = Vec::new();
+    let mut failures = copies;
     for (p, r) in read {
         match r {
-            Ok(x) => runs.push(x),
+            Ok(x) => {
+                experiment.glitches.extend(x.0.glitches.iter().cloned());
+                runs.push(x)
+            }
             Err(e) => failures.push((p, e)),
         }
     }

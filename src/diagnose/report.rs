@@ -461,6 +461,7 @@ pub fn json(d: &Diagnosis) -> Value {
         "ambiguous": ambiguous,
         "unexplained": unexplained,
         "floors": d.identification.floors,
+        "glitches": d.experiment.glitches,
         "momentum_audit": {"nominal": d.identification.audit, "with_effects": d.identification.audit_after},
         "fit": {
             "folder": d.dir.display().to_string(),
@@ -905,5 +906,7 @@ pub fn markdown(d: &Diagnosis) -> String {
         );
     }
     let _ = parameter_names;
+    s += &crate::analysis::output::skipped_section(&d.failures);
+    s += &crate::analysis::output::glitches_section(&d.experiment.glitches);
     s
 }

@@ -338,7 +338,14 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
             qq[k] = s.q[k][i];
             rates[k + 1] = s.qd[k][i];
         }
-        if !(rates[..nb].iter().all(|v| v.is_finite()) && qq[..n].iter().all(|v| v.is_finite()) && theta[i].is_finite())
+        // A line with an unknown reading (a glitch taken out as NaN,
+        // `recording::glitch`) is left out with every window over it.
+        let readings =
+            s.accel[0][i].is_finite() && s.accel[1][i].is_finite() && s.current.iter().all(|c| c[i].is_finite());
+        if !(rates[..nb].iter().all(|v| v.is_finite())
+            && qq[..n].iter().all(|v| v.is_finite())
+            && theta[i].is_finite()
+            && readings)
         {
             continue;
         }

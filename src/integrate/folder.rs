@@ -4,7 +4,6 @@ use super::fit::{FitResult, current_noise_envelopes, fit_pd_auto, fit_torque_sca
 use super::{
     IntegrateOptions, PdLaw, PdVariant, Prepared, TorqueLaw, Trajectory, fill_gaps, integrate_run, prepare, thesis_pd,
 };
-use crate::analysis::run_model;
 use crate::recording::{Experiment, ExperimentOverrides, list_runs_for, read_run_in, resolve};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -247,27 +246,32 @@ pub fn integrate_folder(
     strict: bool,
     progress: &(dyn Fn() + Sync),
 ) -> anyhow::Result<FolderIntegration> {
-    let experiment = resolve(dir, overrides, default_params)?;
+    let mut experiment = resolve(dir, overrides, default_params)?;
     let params = experiment.load_params(dir)?;
-    let paths = list_runs_for(dir, &experiment.columns)?;
-    let results: Vec<(PathBuf, Result<RunIntegration, String>)> = paths
+    let (paths, copies) = crate::recording::folder::distinct_runs(&list_runs_for(dir, &experiment.columns)?);
+    type Read = (RunIntegration, Vec<crate::recording::glitch::Glitch>);
+    let results: Vec<(PathBuf, Result<Read, String>)> = paths
         .par_iter()
         .map(|p| {
-            let r = (|| -> Result<RunIntegration, String> {
-                let rec = read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
-                let (model, _) =
-                    run_model(&params, &experiment, &rec).map_err(|e| crate::recording::run_error(p, e))?;
-                integrate_recording(&model, &experiment.thrusters, &rec, s).map_err(|e| format!("{e:#}"))
+            let r = (|| -> Result<Read, String> {
+                let mut rec = read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
+                let (model, _) = crate::analysis::run_model_repaired(&params, &experiment, &mut rec)?;
+                integrate_recording(&model, &experiment.thrusters, &rec, s)
+                    .map(|i| (i, rec.glitches))
+                    .map_err(|e| format!("{e:#}"))
             })();
             progress();
             (p.clone(), r)
         })
         .collect();
     let mut runs = Vec::new();
-    let mut failures = Vec::new();
+    let mut failures = copies;
     for (p, r) in results {
         match r {
-            Ok(a) => runs.push(a),
+            Ok((a, g)) => {
+                runs.push(a);
+                experiment.glitches.extend(g);
+            }
             Err(e) => failures.push((p, e)),
         }
     }

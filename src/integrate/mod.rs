@@ -235,14 +235,22 @@ pub fn prepare(
             why: ": the joint angles before the alignment line are not measurements (NaN: the run is aligned on the arm's power-on, before which the servos report no angle), so the state before the maneuver is not known and the equations of motion cannot be integrated from it".into(),
         });
     }
+    // A current left out as a glitch (NaN, `recording::glitch`) is an
+    // input the integrator cannot skip: it is interpolated from the lines
+    // either side, over at most a few lines of one run.
     let torque: Vec<Vec<f64>> = free
         .iter()
         .enumerate()
         .map(|(k, &j)| {
-            rec.current[j - 1]
+            let tau: Vec<f64> = rec.current[j - 1]
                 .iter()
                 .map(|i| i * model.drives()[k].torque_constant)
-                .collect()
+                .collect();
+            if tau.iter().all(|v| v.is_finite()) {
+                tau
+            } else {
+                fill_gaps(&tau).0
+            }
         })
         .collect();
     let theta = unwrap_angles(&rec.theta);

@@ -217,6 +217,10 @@ pub struct Experiment {
     /// joint moves, a free joint that never moves, thrust recorded that no
     /// thruster accounts for ([`Experiment::check_sample`]).
     pub warnings: Vec<String>,
+    /// The physically impossible samples the folder's runs had, taken out
+    /// before any analysis ([`crate::recording::glitch`]), in run order;
+    /// filled as the runs are read.
+    pub glitches: Vec<crate::recording::glitch::Glitch>,
 }
 
 /// The file form of `experiment.toml`.
@@ -547,6 +551,7 @@ fn resolve_parsed(
         columns,
         inferred: None,
         warnings,
+        glitches: Vec::new(),
     })
 }
 

@@ -300,6 +300,56 @@ pub fn read_runs(dir: &Path, map: &ColumnMap) -> Result<FolderRuns, FolderError>
     Ok(read_paths(dir, &list_runs_for(dir, map)?, map))
 }
 
+/// The runs of `paths` whose content is not a copy of an earlier one, and
+/// the copies with why they are left out ("the same content as …"):
+/// identical bytes under two names (a copy, a hard link, a link) are one
+/// run, which must not count twice in any pooled result. Files are
+/// compared by length and a 64-bit hash, then byte for byte, in parallel;
+/// a file that cannot be read is kept (reading it reports why).
+pub fn distinct_runs(paths: &[PathBuf]) -> (Vec<PathBuf>, Vec<(PathBuf, String)>) {
+    use std::hash::{Hash, Hasher};
+    let keys: Vec<Option<(usize, u64)>> = paths
+        .par_iter()
+        .map(|p| {
+            let bytes = crate::bundled::read(p).ok()?;
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            bytes.hash(&mut h);
+            Some((bytes.len(), h.finish()))
+        })
+        .collect();
+    let mut first: std::collections::HashMap<(usize, u64), Vec<usize>> = std::collections::HashMap::new();
+    let mut keep = Vec::with_capacity(paths.len());
+    let mut copies = Vec::new();
+    for (i, (p, k)) in paths.iter().zip(&keys).enumerate() {
+        let Some(k) = k else {
+            keep.push(p.clone());
+            continue;
+        };
+        let same = first.get(k).and_then(|earlier| {
+            let mine = crate::bundled::read(p).ok()?;
+            earlier
+                .iter()
+                .copied()
+                .find(|&e| crate::bundled::read(&paths[e]).is_ok_and(|b| b == mine))
+        });
+        match same {
+            Some(e) => copies.push((
+                p.clone(),
+                format!(
+                    "{}: the same content as {}, byte for byte (a copy of one run, used once)",
+                    p.display(),
+                    paths[e].display()
+                ),
+            )),
+            None => {
+                first.entry(*k).or_default().push(i);
+                keep.push(p.clone());
+            }
+        }
+    }
+    (keep, copies)
+}
+
 /// Why run `path` failed, starting with its path once: `e`'s message is
 /// prefixed with the path unless it already starts with it.
 pub fn run_error(path: &Path, e: impl std::fmt::Display) -> String {

@@ -12,7 +12,11 @@
 //! * [`reader`]: [`read_run`] / [`parse_run`], text → [`Recording`], with
 //!   the time base and the alignment of the map (`reader::timebase`);
 //! * [`writer`]: [`write_run`] / [`format_data_txt`], [`Recording`] → text;
-//! * [`folder`]: [`list_runs`] / [`read_runs`], a folder of runs;
+//! * [`folder`]: [`list_runs`] / [`read_runs`], a folder of runs, and
+//!   the runs that are copies of another ([`folder::distinct_runs`]);
+//! * [`glitch`]: the physically impossible samples of a run (an encoder
+//!   that jumps farther in one line than its drive can turn it), found,
+//!   listed and taken out, or the run refused;
 //! * [`experiment`]: `experiment.toml`, presets and flags → [`Experiment`];
 //! * [`consistency`]: the experiment inferred from its runs, and checked
 //!   against them.
@@ -21,6 +25,7 @@ pub mod columns;
 pub mod consistency;
 pub mod experiment;
 pub mod folder;
+pub mod glitch;
 pub mod limits;
 pub mod quantity;
 pub mod reader;
@@ -141,6 +146,13 @@ pub struct Recording {
     /// What the reader did to the lines, in words (dropped lines, held
     /// poses read as dropouts, the alignment event, a cut at a gap).
     pub notes: Vec<String>,
+    /// The 1-based line of the file each sample was read from (counting
+    /// header lines), for messages; empty for a recording not read from a
+    /// file (then sample `i` is line `i + 1`).
+    pub line_no: Vec<usize>,
+    /// The physically impossible samples found and taken out of the run
+    /// ([`glitch`]): each names its line, channel and size.
+    pub glitches: Vec<glitch::Glitch>,
 }
 
 impl Recording {
@@ -215,6 +227,15 @@ impl Recording {
                 keep(v, &range);
             }
         }
+        if !self.line_no.is_empty() {
+            self.line_no.truncate(range.end);
+            self.line_no.drain(..range.start);
+        }
+    }
+
+    /// The 1-based file line of sample `i` ([`Recording::line_no`]).
+    pub fn line_of(&self, i: usize) -> usize {
+        self.line_no.get(i).copied().unwrap_or(i + 1)
     }
 
     /// True when ARToolkit reported a pose at sample `i`.
@@ -244,6 +265,8 @@ impl Recording {
             command: None,
             wrench: None,
             notes: Vec::new(),
+            line_no: Vec::new(),
+            glitches: Vec::new(),
         }
     }
 }

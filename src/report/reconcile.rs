@@ -68,11 +68,13 @@ pub fn scale_on(
     let params = experiment.load_params(dir)?;
     let opt = IntegrateOptions::default();
     let tol = opt.tolerances();
-    let fits: Vec<(f64, f64)> = crate::recording::list_runs_for(dir, &experiment.columns)?
+    let (paths, _copies) =
+        crate::recording::folder::distinct_runs(&crate::recording::list_runs_for(dir, &experiment.columns)?);
+    let fits: Vec<(f64, f64)> = paths
         .par_iter()
         .filter_map(|path| {
-            let rec = crate::recording::read_run_in(dir, path, &experiment.columns).ok()?;
-            let (model, _) = crate::analysis::run_model(&params, &experiment, &rec).ok()?;
+            let mut rec = crate::recording::read_run_in(dir, path, &experiment.columns).ok()?;
+            let (model, _) = crate::analysis::run_model_repaired(&params, &experiment, &mut rec).ok()?;
             let p = prepare(&model, &experiment.thrusters, &rec, &opt).ok()?;
             let f = crate::integrate::fit::fit_torque_scale(&model, &p, &tol);
             (f.rms.is_finite() && f.n > 0).then(|| (f.params[0].value, f.rms))
@@ -112,14 +114,15 @@ pub fn effects_but_torque_constants(d: &Diagnosis) -> Vec<Effect> {
 /// s. Runs that cannot be read or integrated are left out.
 pub fn scale_with(d: &Diagnosis, effects: &[Effect]) -> Option<ScaleFit> {
     let aug = Augmented::new(&d.params, effects);
-    let paths = crate::recording::list_runs_for(&d.dir, &d.experiment.columns).ok()?;
+    let (paths, _copies) =
+        crate::recording::folder::distinct_runs(&crate::recording::list_runs_for(&d.dir, &d.experiment.columns).ok()?);
     let opt = IntegrateOptions::default();
     let tol = opt.tolerances();
     let fits: Vec<(f64, f64)> = paths
         .par_iter()
         .filter_map(|path| {
-            let rec = crate::recording::read_run_in(&d.dir, path, &d.experiment.columns).ok()?;
-            let (model, _) = crate::analysis::run_model(&aug.params, &d.experiment, &rec).ok()?;
+            let mut rec = crate::recording::read_run_in(&d.dir, path, &d.experiment.columns).ok()?;
+            let (model, _) = crate::analysis::run_model_repaired(&aug.params, &d.experiment, &mut rec).ok()?;
             let rec = aug.recording(&model, &rec);
             let p = prepare(&model, &d.experiment.thrusters, &rec, &opt).ok()?;
             let residuals = |u: &[f64]| -> Option<Vec<f64>> {

@@ -182,7 +182,7 @@ pub fn load(
     let mut runs: Vec<Run> = Vec::new();
     let shorts = short_names(dirs);
     for (dir, short) in dirs.iter().zip(shorts) {
-        let experiment = resolve(dir, overrides, default_params)?;
+        let mut experiment = resolve(dir, overrides, default_params)?;
         // The experiment must fit its vehicle (thrusters, locks, braces).
         experiment.load_params(dir)?;
         let canon = std::fs::canonicalize(&experiment.params_path).unwrap_or_else(|_| experiment.params_path.clone());
@@ -215,18 +215,23 @@ pub fn load(
             }
         };
         let nominal = &params[pidx].nominal;
-        let paths = list_runs_for(dir, &experiment.columns)?;
+        let (paths, copies) = crate::recording::folder::distinct_runs(&list_runs_for(dir, &experiment.columns)?);
         type Prepared = (Recording, Vec<(usize, f64, Option<String>)>, Model, PreparedRun);
         let read: Vec<(PathBuf, Result<Prepared, String>)> = paths
             .par_iter()
             .map(|p| {
                 let r = (|| -> Result<Prepared, String> {
-                    let rec = read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
+                    let mut rec = read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
+                    // Physically impossible samples are taken out first.
+                    crate::recording::glitch::repair_channels(&mut rec, nominal, &experiment.columns)
+                        .map_err(|e| e.to_string())?;
                     experiment
                         .check_run(&rec)
                         .map_err(|e| crate::recording::run_error(p, e))?;
                     let locks = experiment.lock_angles(&rec);
                     let model = build_model(nominal, &locks).map_err(|e| crate::recording::run_error(p, e))?;
+                    crate::recording::glitch::repair_pose(&mut rec, &model, nominal, &experiment.columns)
+                        .map_err(|e| e.to_string())?;
                     let short_locks: Vec<(usize, f64)> = locks.iter().map(|l| (l.0, l.1)).collect();
                     let prepared = PreparedRun::new(&model, &short_locks, &experiment.thrusters, &rec, analysis)
                         .map_err(|e| crate::recording::run_error(p, e))?;
@@ -236,7 +241,7 @@ pub fn load(
                 (p.clone(), r)
             })
             .collect();
-        let mut failures = Vec::new();
+        let mut failures = copies;
         let mut groups: Vec<LockGroup> = Vec::new();
         let fidx = folders.len();
         for (p, r) in read {
@@ -254,6 +259,7 @@ pub fn load(
                         }
                     };
                     groups[g].runs.push(runs.len());
+                    experiment.glitches.extend(rec.glitches.iter().cloned());
                     runs.push(Run {
                         folder: fidx,
                         group: g,

@@ -40,6 +40,14 @@ pub(super) struct LimitsFile {
     pub max_step_s: Option<f64>,
     #[serde(default)]
     pub max_step_ratio: Option<f64>,
+    #[serde(default)]
+    pub max_joint_rate: Option<f64>,
+    #[serde(default)]
+    pub max_cm_acceleration: Option<f64>,
+    #[serde(default)]
+    pub max_base_rate: Option<f64>,
+    #[serde(default)]
+    pub spike_sigmas: Option<f64>,
 }
 
 /// One `[[column]]`.

@@ -115,7 +115,14 @@
 //! [limits]
 //! max_step_s = 1.0         # no time step longer than this (s); default 1
 //! max_step_ratio = 100     # nor longer than this many median steps; default 100
+//! max_joint_rate = 6.0     # rad/s: the glitch checks' joint rate (default: the drive's no_load_speed, else 20)
+//! max_cm_acceleration = 1  # m/s²: the system CM's (default: thrusters / total mass + a 2° tilt)
+//! max_base_rate = 5        # rad/s: the base's (default: 1 + the joints' rates)
+//! spike_sigmas = 10        # the glitch checks' noise margin (inf switches them off)
 //! ```
+//!
+//! The last four bound the physically impossible samples a run may not
+//! have ([`glitch`](super::glitch)).
 //!
 //! [`ColumnMap::data_txt`] is the conventions' 14-field `Data.txt` layout;
 //! `params/columns/data-txt.toml` is the same layout written as a file, and
@@ -276,6 +283,8 @@ pub struct ColumnMap {
     ignore: Vec<usize>,
     /// The time-step rule (`[limits]`).
     steps: StepLimits,
+    /// The glitch checks' bounds (`[limits]`, see [`crate::recording::glitch`]).
+    glitch: crate::recording::glitch::GlitchLimits,
     /// `[runs]`.
     runs: Option<RunPattern>,
     /// `[time]`.
@@ -333,6 +342,7 @@ impl ColumnMap {
             ],
             ignore: vec![],
             steps: StepLimits::default(),
+            glitch: Default::default(),
             runs: None,
             time: TimePolicy::default(),
             align: AlignRule::default(),
@@ -415,6 +425,11 @@ impl ColumnMap {
     /// The time-step rule.
     pub fn step_limits(&self) -> StepLimits {
         self.steps
+    }
+
+    /// The bounds the glitch checks take from the map (`[limits]`).
+    pub fn glitch_limits(&self) -> crate::recording::glitch::GlitchLimits {
+        self.glitch
     }
 
     /// The column that holds `quantity` (of `joint`, 1-based, for the

@@ -217,6 +217,42 @@ pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, Colum
             )?;
         }
     }
+    let mut glitch = crate::recording::glitch::GlitchLimits::default();
+    if let Some(l) = &f.limits {
+        for (k, v, slot, what) in [
+            (
+                "max_joint_rate",
+                l.max_joint_rate,
+                &mut glitch.max_joint_rate,
+                "expected the largest rate of any joint in rad/s, positive (or inf for no check)",
+            ),
+            (
+                "max_cm_acceleration",
+                l.max_cm_acceleration,
+                &mut glitch.max_cm_acceleration,
+                "expected the largest acceleration of the system CM in m/s², positive (or inf for no check)",
+            ),
+            (
+                "max_base_rate",
+                l.max_base_rate,
+                &mut glitch.max_base_rate,
+                "expected the largest rate of the base in rad/s, positive (or inf for no check)",
+            ),
+            (
+                "spike_sigmas",
+                l.spike_sigmas,
+                &mut glitch.spike_sigmas,
+                "expected the noise margin of the glitch checks in standard deviations, positive (or inf to switch the checks off)",
+            ),
+        ] {
+            if let Some(v) = v {
+                if !(v > 0.0) {
+                    return Err(err(format!("limits.{k}"), v.to_string(), what.into()));
+                }
+                *slot = Some(v);
+            }
+        }
+    }
     let runs = match &f.runs {
         None => None,
         Some(r) => Some(RunPattern::new(&r.pattern).ok_or_else(|| {
@@ -260,6 +296,7 @@ pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, Colum
         columns,
         ignore,
         steps,
+        glitch,
         runs,
         time,
         align,

@@ -204,6 +204,23 @@ pub enum RecordingError {
         /// 1-based line of the first kept line.
         first: usize,
     },
+    /// A physically impossible sample that cannot be taken out as a glitch
+    /// ([`glitch`](crate::recording::glitch)): a joint or the pose that
+    /// jumps and stays, a reading beyond its limit for longer than a spike,
+    /// a commanded thrust beyond the thrusters.
+    #[error("{path}, line {line}{} ({channel}): {detail}", field_text(.field))]
+    Glitch {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// 1-based field, when the channel is a column.
+        field: Option<usize>,
+        /// The channel.
+        channel: String,
+        /// What it does, and the bound.
+        detail: String,
+    },
     /// The alignment rule finds no line.
     #[error("{path}: {what}, so this run has nothing to align on (the column map's [align] {rule}); it cannot be used")]
     NoAlignment {
@@ -235,6 +252,7 @@ impl RecordingError {
             | RecordingError::UnknownMode { path, .. }
             | RecordingError::NoStamps { path, .. }
             | RecordingError::TooFewStamps { path, .. }
+            | RecordingError::Glitch { path, .. }
             | RecordingError::NoAlignment { path, .. } => path,
         }
     }
@@ -250,8 +268,14 @@ impl RecordingError {
             | RecordingError::PartialDropout { line, .. }
             | RecordingError::TimeNotIncreasing { line, .. }
             | RecordingError::DuplicateTime { line, .. }
-            | RecordingError::UnknownMode { line, .. } => Some(*line),
+            | RecordingError::UnknownMode { line, .. }
+            | RecordingError::Glitch { line, .. } => Some(*line),
             _ => None,
         }
     }
+}
+
+/// ", field F" for a field, or nothing.
+fn field_text(field: &Option<usize>) -> String {
+    field.map(|f| format!(", field {f}")).unwrap_or_default()
 }

@@ -145,6 +145,7 @@ pub(in crate::recording) fn finish(raw: RawRun, path: &Path, map: &ColumnMap) ->
                 rec.notes.push(format!(
                     "the run is cut before line {cut_line}, where the time stamps jump by {step:.3} s ([time] on_gap = \"truncate\")"
                 ));
+                rec.line_no = line_no;
                 return Ok(rec);
             }
             // Too little is left before the gap: the gap is the reason.
@@ -155,6 +156,7 @@ pub(in crate::recording) fn finish(raw: RawRun, path: &Path, map: &ColumnMap) ->
     if let Some((_, e)) = gap(&rec, &line_no) {
         return Err(e);
     }
+    rec.line_no = line_no;
     Ok(rec)
 }
 
