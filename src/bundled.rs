@@ -116,13 +116,57 @@ pub fn summary() -> String {
     tops.join(", ")
 }
 
+/// The built-in twin of a path on disk that names a file or folder of the
+/// repository (`params/spot/red.toml`, `../x/data/spot`): the `bundled:`
+/// path of its part from the last `params` or `data` component on, when
+/// spacearm carries it. For the messages of a missing input, since the
+/// README's paths are the checkout's.
+pub fn twin(path: &Path) -> Option<PathBuf> {
+    if is_bundled(path) {
+        return None;
+    }
+    let parts: Vec<String> = path
+        .components()
+        .filter_map(|c| match c {
+            Component::Normal(n) => Some(n.to_string_lossy().into_owned()),
+            _ => None,
+        })
+        .collect();
+    let start = parts.iter().rposition(|p| p == "params" || p == "data")?;
+    let t = self::path(parts[start..].join("/"));
+    exists(&t).then_some(t)
+}
+
+/// "; spacearm carries a built-in copy: bundled:/…" for a missing path
+/// with a [`twin`], else nothing.
+pub fn twin_hint(path: &Path) -> String {
+    match twin(path) {
+        Some(t) if !path.exists() => format!(
+            "; spacearm carries a built-in copy, which works from any folder: {}",
+            t.display()
+        ),
+        _ => String::new(),
+    }
+}
+
+/// An I/O error of reading `path`, with the built-in twin suggested when
+/// the file is not there.
+fn with_twin(path: &Path, e: std::io::Error) -> std::io::Error {
+    let hint = twin_hint(path);
+    if e.kind() == std::io::ErrorKind::NotFound && !hint.is_empty() {
+        std::io::Error::new(e.kind(), format!("{e}{hint}"))
+    } else {
+        e
+    }
+}
+
 /// Read a whole input file: the built-in copy for a `bundled:` path, the
 /// disk otherwise.
 pub fn read(path: &Path) -> std::io::Result<Cow<'static, [u8]>> {
     if is_bundled(path) {
         return file(path).map(Cow::Borrowed).ok_or_else(|| not_found(path));
     }
-    std::fs::read(path).map(Cow::Owned)
+    std::fs::read(path).map(Cow::Owned).map_err(|e| with_twin(path, e))
 }
 
 /// [`read`] as UTF-8 text.
@@ -131,7 +175,7 @@ pub fn read_to_string(path: &Path) -> std::io::Result<String> {
         let bytes = file(path).ok_or_else(|| not_found(path))?;
         return String::from_utf8(bytes.to_vec()).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e));
     }
-    std::fs::read_to_string(path)
+    std::fs::read_to_string(path).map_err(|e| with_twin(path, e))
 }
 
 /// True when `path` is a file (built in, or on disk).
@@ -211,6 +255,21 @@ mod tests {
             join(Path::new("runs"), Path::new("x.toml")),
             PathBuf::from("runs/x.toml")
         );
+    }
+
+    #[test]
+    fn a_missing_repository_path_names_its_built_in_twin() {
+        let dir = tempfile::tempdir().unwrap();
+        let missing = dir.path().join("params/spot/red.toml");
+        assert_eq!(twin(&missing), Some(PathBuf::from("bundled:/params/spot/red.toml")));
+        assert_eq!(
+            twin(Path::new("./data/spot")),
+            Some(PathBuf::from("bundled:/data/spot"))
+        );
+        assert_eq!(twin(Path::new("params/nothing.toml")), None);
+        let e = read(&missing).unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::NotFound);
+        assert!(e.to_string().contains("bundled:/params/spot/red.toml"), "{e}");
     }
 
     #[test]

@@ -6,6 +6,8 @@ mod cli;
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
+    // Ctrl-C stops every command, even one started with SIGINT ignored.
+    spacearm::io::interrupt::install();
     let parsed = cli::Cli::parse();
     match cli::run(parsed) {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -24,7 +24,7 @@ pub struct DiagnoseArgs {
     /// Output folder; each input folder gets a subfolder of its name.
     #[arg(long, default_value = "out/diagnose", value_name = "OUT")]
     pub out: PathBuf,
-    /// Also write the machine-readable report here.
+    /// Also write the machine-readable report here; `-` writes it to standard output (which then holds nothing else: the summary lines are left out, as with -q).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
     /// Also refit the motion effects (friction, drag, tilt, torque constants,
@@ -219,20 +219,73 @@ fn check_other(
     ))
 }
 
+/// A check on other days must be on other runs: `--check-on` the folder
+/// diagnosed, or a folder that holds any of its runs (the same bytes under
+/// any name), is refused, for the full and the torque-free diagnosis alike.
+fn refuse_same_runs(
+    dirs: &[PathBuf],
+    check: &Path,
+    overrides: &spacearm::recording::ExperimentOverrides,
+) -> anyhow::Result<()> {
+    let canon = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let default_params = resolve_default(Path::new("params/abv.toml"));
+    let runs_of = |d: &Path| -> Vec<PathBuf> {
+        let map = spacearm::recording::resolve(d, overrides, &default_params)
+            .map(|e| e.columns)
+            .unwrap_or_else(|_| spacearm::recording::ColumnMap::data_txt());
+        spacearm::recording::list_runs_for(d, &map).unwrap_or_default()
+    };
+    let checked = runs_of(check);
+    for d in dirs {
+        anyhow::ensure!(
+            canon(d) != canon(check),
+            "--check-on {}: is the folder diagnosed; a check on other days needs other runs (a fit evaluated on the runs it was fitted to checks nothing)",
+            check.display()
+        );
+        let shared = spacearm::recording::folder::shared_runs(&runs_of(d), &checked);
+        if !shared.is_empty() {
+            anyhow::bail!(
+                "--check-on {}: {} of its {} run(s) are runs of {} (the same bytes): {}; a check on other days needs other runs (a fit evaluated on the runs it was fitted to checks nothing)",
+                check.display(),
+                shared.len(),
+                checked.len(),
+                d.display(),
+                shared
+                    .iter()
+                    .take(5)
+                    .map(|(x, y)| format!("{} = {}", y.display(), x.display()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+                    + if shared.len() > 5 { ", …" } else { "" }
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Run it.
 pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
     let overrides = a.runs.overrides()?;
     if let Some(b) = &a.check_on {
         anyhow::ensure!(
-            b.is_dir(),
-            "--check-on {}: {}; it names a folder of runs to check the effects on",
+            spacearm::bundled::is_dir(b),
+            "--check-on {}: {}; it names a folder of runs to check the effects on{}",
             b.display(),
-            if b.exists() { "not a folder" } else { "no such folder" }
+            if spacearm::bundled::exists(b) {
+                "not a folder"
+            } else {
+                "no such folder"
+            },
+            spacearm::bundled::twin_hint(b)
         );
         spacearm::io::register_input(b);
+        refuse_same_runs(&a.runs.dirs, b, &overrides)?;
     }
+    // `--json -`: the report on standard output, and nothing else there.
+    let json_stdout = a.json.as_deref() == Some(Path::new("-"));
+    let quiet = a.runs.quiet || json_stdout;
     super::runs_args::check_out_dirs(&a.out, &a.runs.dirs)?;
-    if let Some(p) = &a.json {
+    if let Some(p) = a.json.as_ref().filter(|_| !json_stdout) {
         spacearm::io::check_user_json(p)?;
     }
     let default_params = resolve_default(Path::new("params/abv.toml"));
@@ -305,7 +358,7 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
             ));
         }
         pb.suspend(|| {
-            if a.runs.quiet {
+            if quiet {
                 return;
             }
             println!("{} ({} runs) → {}", o.dir().display(), o.run_count(), dest.display());
@@ -322,7 +375,13 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
         } else {
             serde_json::Value::Array(jsons)
         };
-        spacearm::io::write_user_json(path, &v)?;
+        if json_stdout {
+            use std::io::Write;
+            let mut out = std::io::stdout().lock();
+            writeln!(out, "{}", serde_json::to_string_pretty(&v)?)?;
+        } else {
+            spacearm::io::write_user_json(path, &v)?;
+        }
     }
     failed.finish(a.runs.dirs.len(), "diagnosed")
 }

@@ -138,9 +138,36 @@ pub fn write_outputs(fi: &FolderIntegration, dest: &Path, formats: &[Format], fi
     Ok(())
 }
 
+/// `--pd-gains` gives one (k_d, k_p) pair per free joint of every folder:
+/// a shorter list would silently repeat its last pair (issue 20).
+fn check_pd_gains(a: &IntegrateArgs) -> anyhow::Result<()> {
+    let Some(g) = &a.pd_gains else { return Ok(()) };
+    let overrides = a.runs.overrides()?;
+    let default_params = resolve_default(Path::new("params/abv.toml"));
+    for dir in &a.runs.dirs {
+        // A folder that cannot be resolved fails later with its own error.
+        let Ok(e) = spacearm::recording::resolve(dir, &overrides, &default_params) else {
+            continue;
+        };
+        let Ok(p) = e.load_params(dir) else { continue };
+        let free = p.n_joints() - e.locks.len().min(p.n_joints());
+        anyhow::ensure!(
+            g.len() == 2 * free,
+            "--pd-gains {}: {} value(s) for the {free} free joint(s) of {}; expected {} values, kd,kp for each free joint in turn ({})",
+            g.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(","),
+            g.len(),
+            dir.display(),
+            2 * free,
+            (1..=free).map(|j| format!("kd{j},kp{j}")).collect::<Vec<_>>().join(",")
+        );
+    }
+    Ok(())
+}
+
 /// Run it.
 pub fn run(a: IntegrateArgs) -> anyhow::Result<()> {
     let s = settings(&a)?;
+    check_pd_gains(&a)?;
     let (done, failed) = integrate_dirs(&a.runs, &a.out, &s, &a.figures.format, !a.figures.no_figures)?;
     for (fi, dest) in done.iter().filter(|_| !a.runs.quiet) {
         println!(

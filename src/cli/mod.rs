@@ -57,6 +57,22 @@ pub fn whole(min: usize, what: &'static str) -> impl Fn(&str) -> Result<usize, S
     }
 }
 
+/// [`whole`] with an upper bound too (a count that would exhaust the
+/// machine is refused before any work, as the sweep refuses more than
+/// `MAX_VARIANTS` variants).
+pub fn whole_in(
+    min: usize,
+    max: usize,
+    what: &'static str,
+    why: &'static str,
+) -> impl Fn(&str) -> Result<usize, String> + Clone + Send + Sync + 'static {
+    move |s: &str| match s.trim().parse::<usize>() {
+        Ok(n) if (min..=max).contains(&n) => Ok(n),
+        Ok(n) if n > max => Err(format!("{n} {what}: expected at most {max} ({why})")),
+        _ => Err(format!("expected a whole number of {what}, from {min} to {max}")),
+    }
+}
+
 /// An error and its causes on one line, each cause once: the library's
 /// messages already quote their source (`file: cannot read: No such file`),
 /// so a cause whose text is already shown is left out.

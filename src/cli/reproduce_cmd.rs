@@ -173,7 +173,8 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
         for (k, e) in EXPERIMENTS.iter().enumerate() {
             let (fi, d) = (&integrations[k], &diagnoses[k].0);
             let clean_dir = clean.join(e);
-            let clean_fit = if clean_dir.is_dir() { reconcile::scale_on(&clean_dir, &overrides, &params_path)? } else { None };
+            // The built-in data/clean too (bundled::is_dir, not the disk's).
+            let clean_fit = if spacearm::bundled::is_dir(&clean_dir) { reconcile::scale_on(&clean_dir, &overrides, &params_path)? } else { None };
             pb.inc(spacearm::recording::list_runs(&clean_dir).map(|v| v.len()).unwrap_or(0) as u64);
             let others = reconcile::effects_but_torque_constants(d);
             let with_effects = if others.is_empty() { None } else { reconcile::scale_with(d, &others) };

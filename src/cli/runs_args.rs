@@ -93,16 +93,47 @@ impl RunsArgs {
             ),
             None => None,
         };
+        // A bad --params or --columns is the same for every folder: said
+        // once, as the whole command's error, before any folder is read.
+        if let Some(p) = &self.params {
+            spacearm::params::Params::load(p).map_err(|e| {
+                anyhow::anyhow!("--params: {e}\n  (--params applies to every folder given, so no folder can be read)")
+            })?;
+        }
+        if let Some(c) = &self.columns {
+            spacearm::recording::ColumnMap::load(c).map_err(|e| {
+                anyhow::anyhow!("--columns: {e}\n  (--columns applies to every folder given, so no folder can be read)")
+            })?;
+        }
         let locks = if self.lock.is_empty() {
             None
         } else if self.lock.iter().any(|l| l == "none") {
+            let others: Vec<&String> = self.lock.iter().filter(|l| *l != "none").collect();
+            anyhow::ensure!(
+                others.is_empty(),
+                "--lock none says that no joint is locked, and --lock {} locks one; give one or the other",
+                others.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(" --lock ")
+            );
             Some(Vec::new())
         } else {
             Some(
                 self.lock
                     .iter()
                     .map(|l| parse_lock(l))
-                    .collect::<anyhow::Result<Vec<_>>>()?,
+                    .collect::<anyhow::Result<Vec<LockSpec>>>()
+                    .and_then(|v| {
+                        for i in 0..v.len() {
+                            if let Some(j) = (0..i).find(|&j| v[j].joint == v[i].joint) {
+                                anyhow::bail!(
+                                    "--lock {} and --lock {} both lock joint {}; give one --lock per joint",
+                                    self.lock[j],
+                                    self.lock[i],
+                                    v[i].joint
+                                );
+                            }
+                        }
+                        Ok(v)
+                    })?,
             )
         };
         Ok(ExperimentOverrides {

@@ -63,6 +63,9 @@ absent = today's simulator):
                             H-bridge: |R i + K_b qd| <= V with K_b = the true k_tau
   supply_voltage=V, armature_resistance=OHM   of back_emf (default 18 V, 2.5 ohm)";
 
+/// The most runs one `simulate` makes (about 0.6 GB in memory).
+pub const MAX_RUNS: usize = 10_000;
+
 /// Arguments of `spacearm simulate`.
 #[derive(Debug, Args)]
 #[command(after_help = AFTER_HELP)]
@@ -70,8 +73,8 @@ pub struct SimulateArgs {
     /// Experiment: a maneuver of the scenario file (1dof, 2dof, thruster, or your own).
     #[arg(long, value_name = "NAME")]
     pub experiment: String,
-    /// Number of runs.
-    #[arg(long, default_value_t = 10, allow_negative_numbers = true, value_parser = super::whole(1, "runs"))]
+    /// Number of runs, at most 10000 (every run is held in memory until the folder is written: about 60 kB a run).
+    #[arg(long, default_value_t = 10, allow_negative_numbers = true, value_parser = super::whole_in(1, MAX_RUNS, "runs", "the runs are held in memory, about 60 kB each, until the folder is written; simulate several folders for more"))]
     pub runs: usize,
     /// Seed; each run draws its own stream from it (a whole number from 0 to 18446744073709551615).
     #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = parse_seed)]

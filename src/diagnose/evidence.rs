@@ -163,6 +163,11 @@ fn mahalanobis(beta: &[f64], cov: &DMatrix<f64>) -> f64 {
     }
 }
 
+/// Runs a jackknife over runs needs: with fewer, its σ is not computed
+/// (the fit's σ and the model-form floor stand alone, and the report says
+/// "—").
+pub const MIN_JACKKNIFE_RUNS: usize = 3;
+
 /// The uncertainty evidence of every chosen candidate: fit, jackknife and
 /// floor under the alternative forms.
 pub fn evidence_for(ctx: &Context, forms: &[(String, RowForm)]) -> BTreeMap<usize, Evidence> {
@@ -190,7 +195,7 @@ pub fn evidence_for(ctx: &Context, forms: &[(String, RowForm)]) -> BTreeMap<usiz
         })
         .collect();
     let k = cols.len();
-    let jack_cov = if loo.len() >= 3 {
+    let jack_cov = if loo.len() >= MIN_JACKKNIFE_RUNS {
         let m = loo.len() as f64;
         let mean: Vec<f64> = (0..k).map(|i| loo.iter().map(|b| b[i]).sum::<f64>() / m).collect();
         DMatrix::from_fn(k, k, |i, j| {
@@ -212,7 +217,18 @@ pub fn evidence_for(ctx: &Context, forms: &[(String, RowForm)]) -> BTreeMap<usiz
         let pos = positions_of(cands, &h.chosen, ci);
         let beta: Vec<f64> = pos.iter().map(|&p| fit.beta[p]).collect();
         let sigma_formal: Vec<f64> = pos.iter().map(|&p| (fit.cov[(p, p)] * birge).sqrt()).collect();
-        let sigma_jackknife: Vec<f64> = pos.iter().map(|&p| jack_cov[(p, p)].max(0.0).sqrt()).collect();
+        // Fewer runs than the jackknife needs: no jackknife σ (NaN, shown
+        // as "—" and null), never a 0 that reads as a measured one.
+        let sigma_jackknife: Vec<f64> = pos
+            .iter()
+            .map(|&p| {
+                if loo.len() >= MIN_JACKKNIFE_RUNS {
+                    jack_cov[(p, p)].max(0.0).sqrt()
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect();
         let mut floor = vec![0.0; pos.len()];
         let mut cause = String::new();
         let mut worst = 0.0;

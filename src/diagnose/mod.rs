@@ -423,6 +423,9 @@ impl Outcome {
     }
 }
 
+/// Why an effect is not named when the nominal model shows no mismatch.
+pub const NO_MISMATCH: &str = "the nominal model shows no mismatch for it to explain: every physics check and every chapter-4 residual is at its sensors' noise";
+
 /// Diagnose a folder: in full when its runs record currents, by the
 /// momentum audit when none does.
 pub fn diagnose_any(
@@ -563,6 +566,19 @@ fn diagnose_read(
         .collect();
     let located = locate::locate(&nominal_analyses, &pooled, &floors);
     let unexplained = locate::locate(&augmented_analyses, &pooled, &floors);
+    // Nothing is named for a mismatch within the noise (issue 20): when
+    // the nominal model passes every physics check and leaves no chapter-4
+    // residual above the noise, an effect significant in the pooled rows
+    // has nothing to explain, and is reported, not named.
+    if !id.found.is_empty() && checks.iter().all(|c| c.pass) && located.is_empty() {
+        for f in std::mem::take(&mut id.found) {
+            id.ambiguous.push(identify::Ambiguous {
+                found: f,
+                reasons: vec![NO_MISMATCH.into()],
+                alternatives: Vec::new(),
+            });
+        }
+    }
     let (accelerations, positions) = augment::summarize(&comparisons);
     let mut warnings = Vec::new();
     let thrusting: Vec<String> = runs

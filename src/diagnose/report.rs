@@ -179,8 +179,18 @@ pub fn findings(d: &Diagnosis) -> Vec<String> {
     v.extend(id.found.iter().map(|f| sentence(f, d)));
     let failing = id.failing();
     if id.found.is_empty() {
-        if failing.is_empty() {
+        let nothing_to_explain = id
+            .ambiguous
+            .iter()
+            .any(|a| a.reasons.iter().any(|r| r == super::NO_MISMATCH));
+        if nothing_to_explain {
+            v.push("No effect named: the nominal model passes every physics check and leaves no chapter-4 residual above its sensors' noise, so there is no mismatch for an effect to explain (the fit's best effects are listed below, not named).".into());
+        } else if failing.is_empty() && d.unexplained.is_empty() {
             v.push("No effect found: none of the vocabulary's effects improves the fit beyond the noise and on held-out runs, and every physics check is at its sensors' noise.".into());
+        } else if failing.is_empty() {
+            // The checks hold but the chapter-4 residual does not (listed
+            // below as unexplained): never "everything is at the noise".
+            v.push("No effect found: none of the vocabulary's effects improves the fit beyond the noise and on held-out runs; the physics checks are at their sensors' noise, but the chapter-4 residuals below are not.".into());
         } else {
             let partial = if id.unconfirmed.is_empty() {
                 String::new()
@@ -635,7 +645,12 @@ pub fn markdown(d: &Diagnosis) -> String {
     if id.found.is_empty() && failing.is_empty() {
         let _ = writeln!(
             s,
-            "**No effect found.** None of the dictionary's effects (the vocabulary of conventions.md) improves the fit beyond the noise and on held-out runs, and the physics checks hold.\n"
+            "**No effect found.** None of the dictionary's effects (the vocabulary of conventions.md) improves the fit beyond the noise and on held-out runs, and the physics checks hold{}.\n",
+            if d.unexplained.is_empty() {
+                ""
+            } else {
+                "; the chapter-4 residuals listed under Unexplained do not"
+            }
         );
     } else if id.found.is_empty() {
         let _ = writeln!(

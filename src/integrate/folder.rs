@@ -153,11 +153,20 @@ pub fn integrate_recording(
     s: &Settings,
 ) -> anyhow::Result<RunIntegration> {
     // Measured torques are k_τ × the recorded current: a log without
-    // currents has none to integrate with.
+    // currents has none to integrate with. Whether another torque law can
+    // be integrated depends on the state before the maneuver: a run aligned
+    // on the arm's power-on (SPOT) has no joint angle before it, so none
+    // can, and advising one would only move the failure.
+    let no_initial_state = rec.align > 0 && rec.q.iter().any(|q| q[..rec.align].iter().all(|v| v.is_nan()));
     anyhow::ensure!(
         rec.current_recorded || !s.choices.contains(&Choice::Measured),
-        "{}: the log records no motor current (the column map maps no current column), so there are no measured torques (k_τ × current) to integrate with; leave `measured` out of --torque (e.g. --torque fitted)",
-        rec.source.display()
+        "{}: the log records no motor current (the column map maps no current column), so there are no measured torques (k_τ × current) to integrate with; {}",
+        rec.source.display(),
+        if no_initial_state {
+            "and no joint angle before the alignment line (the run is aligned on the arm's power-on, before which the servos report none), so there is no state before the maneuver to integrate any torque law from: this run cannot be integrated (`spacearm diagnose` audits such runs by their momentum instead)"
+        } else {
+            "leave `measured` out of --torque (e.g. --torque fitted)"
+        }
     );
     // A span longer than the recording before the command would silently
     // be cut to it.

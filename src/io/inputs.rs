@@ -111,7 +111,7 @@ pub fn check_output_dir(dest: &Path) -> anyhow::Result<()> {
             );
         }
     }
-    Ok(())
+    super::check_writable(dest)
 }
 
 /// An output file must not be an input file, nor lie inside an input folder.

@@ -101,7 +101,14 @@ pub fn clean_up_all() {
     }
 }
 
-fn install() {
+/// Install the handler of SIGINT and SIGTERM (once): remove the work in
+/// progress and exit with status 130. The `spacearm` binary calls it
+/// first thing, so that every command stops on Ctrl-C whatever
+/// disposition it inherited: a process started with SIGINT ignored (a
+/// shell's `trap '' INT`, a background job, `nohup`) would otherwise
+/// ignore it to the end, since an ignored signal stays ignored across
+/// `exec`. Installing a handler replaces the inherited disposition.
+pub fn install() {
     INSTALL.call_once(|| {
         // A library user may have installed a handler of their own; then
         // theirs stays and the leftovers are removed on the next run.

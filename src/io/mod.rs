@@ -55,6 +55,45 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     result
 }
 
+/// Check, before any work, that an output at `path` (a folder built in a
+/// temporary sibling and renamed into place, or a file written through a
+/// temporary sibling) can be written: a file is created and removed in
+/// the nearest existing folder above it, where the temporary sibling (and
+/// any missing parent) will go. A read-only mount fails here, not after
+/// the work is done.
+pub fn check_writable(path: &Path) -> anyhow::Result<()> {
+    let mut dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    };
+    while !dir.exists() {
+        match dir.parent() {
+            Some(d) if !d.as_os_str().is_empty() => dir = d.to_path_buf(),
+            _ => {
+                dir = std::path::PathBuf::from(".");
+                break;
+            }
+        }
+    }
+    let probe = dir.join(format!(".spacearm-probe.{}", std::process::id()));
+    let guard = interrupt::Pending::temp(&probe);
+    let made = std::fs::OpenOptions::new().write(true).create_new(true).open(&probe);
+    let result = match made {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(()),
+        Err(e) => Err(anyhow::anyhow!(
+            "{}: cannot be written: nothing can be created in {} ({e}); give an output on a writable file system (checked before any work)",
+            path.display(),
+            dir.display()
+        )),
+    };
+    drop(guard);
+    result
+}
+
 /// What identifies a JSON file as spacearm's own: its top-level object (or
 /// every element of its top-level array) has this key, with a value that
 /// starts with "spacearm".
@@ -79,6 +118,7 @@ pub fn write_user_json(path: &Path, value: &serde_json::Value) -> anyhow::Result
 /// produces the report, so that a bad path fails at once.
 pub fn check_user_json(path: &Path) -> anyhow::Result<()> {
     check_output_file(path)?;
+    check_writable(path)?;
     if path.is_dir() {
         anyhow::bail!(
             "{}: is a folder; --json names the file to write the report to",

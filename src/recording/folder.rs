@@ -25,7 +25,7 @@ pub const DATA_TXT: &str = "Data.txt";
 #[derive(Debug, thiserror::Error)]
 pub enum FolderError {
     /// The folder does not exist.
-    #[error("{dir}: no such folder of runs")]
+    #[error("{dir}: no such folder of runs{}", crate::bundled::twin_hint(.dir))]
     NotFound {
         /// The folder.
         dir: PathBuf,
@@ -307,16 +307,7 @@ pub fn read_runs(dir: &Path, map: &ColumnMap) -> Result<FolderRuns, FolderError>
 /// compared by length and a 64-bit hash, then byte for byte, in parallel;
 /// a file that cannot be read is kept (reading it reports why).
 pub fn distinct_runs(paths: &[PathBuf]) -> (Vec<PathBuf>, Vec<(PathBuf, String)>) {
-    use std::hash::{Hash, Hasher};
-    let keys: Vec<Option<(usize, u64)>> = paths
-        .par_iter()
-        .map(|p| {
-            let bytes = crate::bundled::read(p).ok()?;
-            let mut h = std::collections::hash_map::DefaultHasher::new();
-            bytes.hash(&mut h);
-            Some((bytes.len(), h.finish()))
-        })
-        .collect();
+    let keys = content_keys(paths);
     let mut first: std::collections::HashMap<(usize, u64), Vec<usize>> = std::collections::HashMap::new();
     let mut keep = Vec::with_capacity(paths.len());
     let mut copies = Vec::new();
@@ -348,6 +339,40 @@ pub fn distinct_runs(paths: &[PathBuf]) -> (Vec<PathBuf>, Vec<(PathBuf, String)>
         }
     }
     (keep, copies)
+}
+
+/// Each file's length and 64-bit content hash (`None` when it cannot be
+/// read), in parallel.
+fn content_keys(paths: &[PathBuf]) -> Vec<Option<(usize, u64)>> {
+    use std::hash::{Hash, Hasher};
+    paths
+        .par_iter()
+        .map(|p| {
+            let bytes = crate::bundled::read(p).ok()?;
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            bytes.hash(&mut h);
+            Some((bytes.len(), h.finish()))
+        })
+        .collect()
+}
+
+/// The pairs (a run of `a`, a run of `b`) with the same content, byte for
+/// byte: two folders that share runs (`diagnose A --check-on B`).
+pub fn shared_runs(a: &[PathBuf], b: &[PathBuf]) -> Vec<(PathBuf, PathBuf)> {
+    let (ka, kb) = (content_keys(a), content_keys(b));
+    let mut out = Vec::new();
+    for (pb, k) in b.iter().zip(&kb) {
+        let Some(k) = k else { continue };
+        for (pa, _) in a.iter().zip(&ka).filter(|(_, x)| x.as_ref() == Some(k)) {
+            if let (Ok(x), Ok(y)) = (crate::bundled::read(pa), crate::bundled::read(pb))
+                && x == y
+            {
+                out.push((pa.clone(), pb.clone()));
+                break;
+            }
+        }
+    }
+    out
 }
 
 /// Why run `path` failed, starting with its path once: `e`'s message is

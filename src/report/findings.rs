@@ -317,7 +317,17 @@ fn not_explained(e: &Experiment) -> Vec<Inline> {
         .filter(|c| !c.pass)
         .map(|c| {
             if c.what.starts_with("momentum audit") {
-                format!("{} off by {:.1}σ (limit {:.0}σ)", c.what, c.ratio, c.limit)
+                // The audit fails by its ratio or by the drift; the card
+                // says which, from the check itself, never a ratio within
+                // its limit as the reason.
+                if c.ratio > c.limit {
+                    format!("{} off by {:.1}σ (limit {:.0}σ)", c.what, c.ratio, c.limit)
+                } else {
+                    format!(
+                        "{}: the ratio is within its noise ({:.1}σ, limit {:.0}σ), but {}",
+                        c.what, c.ratio, c.limit, c.verdict
+                    )
+                }
             } else {
                 format!("{} {:.1}× its sensors' noise (limit {:.2}×)", c.what, c.ratio, c.limit)
             }
@@ -534,6 +544,8 @@ fn range(v: &[f64], unit: &str) -> String {
     let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     if (hi - lo).abs() < 0.5 {
         format!("{hi:.0}{unit}")
+    } else if lo < 0.0 {
+        format!("{lo:.0} to {hi:.0}{unit}")
     } else {
         format!("{lo:.0}–{hi:.0}{unit}")
     }
@@ -593,16 +605,43 @@ fn headline(ex: &[Experiment]) -> Vec<Inline> {
             },
             list.join(", ")
         );
-        let gains: Vec<f64> = ex
-            .iter()
-            .flat_map(|e| e.diagnosis.accelerations.iter())
-            .filter(|b| b.after <= 0.8 * b.before)
-            .map(|b| 100.0 * (b.before - b.after) / b.before)
-            .collect();
-        if !gains.is_empty() {
+        // Every channel's held-out change, from the same numbers as the
+        // cards: the channels that improve by 20 % or more, and the others
+        // (the CM accelerations, on which the drag acts, fall little: their
+        // residual is the accelerometer's noise), never the first alone.
+        let (mut up, mut flat): (Vec<(String, f64)>, Vec<(String, f64)>) = (Vec::new(), Vec::new());
+        for b in ex.iter().flat_map(|e| e.diagnosis.accelerations.iter()) {
+            let g = 100.0 * (b.before - b.after) / b.before.max(1e-300);
+            if b.after <= 0.8 * b.before {
+                up.push((symbol(&b.channel), g));
+            } else {
+                flat.push((symbol(&b.channel), g));
+            }
+        }
+        let names = |v: &[(String, f64)]| {
+            let mut n: Vec<String> = Vec::new();
+            for (c, _) in v {
+                if !n.contains(c) {
+                    n.push(c.clone());
+                }
+            }
+            n.join(", ")
+        };
+        let gains = |v: &[(String, f64)]| v.iter().map(|x| x.1).collect::<Vec<f64>>();
+        if !up.is_empty() {
             t += &format!(
-                " With them, fitted on other runs, the held-out residuals of the accelerations they act on fall by {}",
-                range(&gains, " %")
+                " With them, fitted on other runs, the held-out residuals fall by {} for {}",
+                range(&gains(&up), " %"),
+                names(&up)
+            );
+            if !flat.is_empty() {
+                t += &format!(" and by {} for {}", range(&gains(&flat), " %"), names(&flat));
+            }
+        } else if !flat.is_empty() {
+            t += &format!(
+                " With them, fitted on other runs, the held-out residuals change by {} only ({})",
+                range(&gains(&flat), " %"),
+                names(&flat)
             );
         }
         let adequate = ex

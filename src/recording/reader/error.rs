@@ -63,7 +63,8 @@ pub enum RecordingError {
     },
     /// A gap in the time stamps far beyond the logger's cycle.
     #[error(
-        "{path}, line {line}: the time stamp jumps from {previous} s (line {previous_line}) to {value} s, a step of {step:.6} s, {ratio:.0} times the run's median step of {median:.6} s; expected {rule} (a logger stall lasts a few cycles; a longer gap is a pause or a clock jump, across which no derivative can be taken; a column map's [limits] changes the rule)"
+        "{path}, line {line}: the time stamp jumps from {} s (line {previous_line}) to {} s, a step of {} s, {} times the run's median step of {median:.6} s; expected {rule} (a logger stall lasts a few cycles; a longer gap is a pause or a clock jump, across which no derivative can be taken; a column map's [limits] changes the rule)",
+        stamp(*.previous), stamp(*.value), step_text(*.step), ratio_text(*.ratio)
     )]
     TimeGap {
         /// The file.
@@ -126,7 +127,8 @@ pub enum RecordingError {
     },
     /// A time stamp is earlier than the previous line's.
     #[error(
-        "{path}, line {line}: time {value} s is earlier than the previous line's {previous} s; expected strictly increasing time stamps"
+        "{path}, line {line}: time {} s is earlier than the previous line's {} s; expected strictly increasing time stamps",
+        stamp(*.value), stamp(*.previous)
     )]
     TimeNotIncreasing {
         /// The file.
@@ -138,9 +140,31 @@ pub enum RecordingError {
         /// This line's time (s).
         value: f64,
     },
+    /// A time stamp far ahead of both neighbours: the line after it is
+    /// earlier, but later than the line before it, so this stamp (not the
+    /// next) is the one that is wrong.
+    #[error(
+        "{path}, line {line}: time {} s lies ahead of the next line's {} s (line {next_line}), which follows the previous line's {} s; a stamp that jumps ahead for one line is corrupt; expected strictly increasing time stamps",
+        stamp(*.value), stamp(*.next), stamp(*.previous)
+    )]
+    TimeJumpsAhead {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line of the stamp that jumps ahead.
+        line: usize,
+        /// Its time (s).
+        value: f64,
+        /// The previous line's time (s).
+        previous: f64,
+        /// The next line's time (s).
+        next: f64,
+        /// 1-based line of the next line.
+        next_line: usize,
+    },
     /// A time stamp equals the previous line's.
     #[error(
-        "{path}, line {line}: time {value} s repeats the previous line's; expected strictly increasing time stamps"
+        "{path}, line {line}: time {} s repeats the previous line's; expected strictly increasing time stamps",
+        stamp(*.value)
     )]
     DuplicateTime {
         /// The file.
@@ -247,6 +271,7 @@ impl RecordingError {
             | RecordingError::UnexpectedNan { path, .. }
             | RecordingError::PartialDropout { path, .. }
             | RecordingError::TimeNotIncreasing { path, .. }
+            | RecordingError::TimeJumpsAhead { path, .. }
             | RecordingError::DuplicateTime { path, .. }
             | RecordingError::TooShort { path, .. }
             | RecordingError::UnknownMode { path, .. }
@@ -267,6 +292,7 @@ impl RecordingError {
             | RecordingError::UnexpectedNan { line, .. }
             | RecordingError::PartialDropout { line, .. }
             | RecordingError::TimeNotIncreasing { line, .. }
+            | RecordingError::TimeJumpsAhead { line, .. }
             | RecordingError::DuplicateTime { line, .. }
             | RecordingError::UnknownMode { line, .. }
             | RecordingError::Glitch { line, .. } => Some(*line),
@@ -278,4 +304,30 @@ impl RecordingError {
 /// ", field F" for a field, or nothing.
 fn field_text(field: &Option<usize>) -> String {
     field.map(|f| format!(", field {f}")).unwrap_or_default()
+}
+
+/// A time stamp for a message: as written for any real clock, in exponent
+/// notation beyond 10¹⁵ s (1e308 is `1e308`, not 309 digits).
+pub(crate) fn stamp(t: f64) -> String {
+    if t.is_finite() && t.abs() >= 1e15 {
+        format!("{t:e}")
+    } else {
+        format!("{t}")
+    }
+}
+
+fn step_text(step: f64) -> String {
+    if step.abs() >= 1e6 {
+        format!("{step:.3e}")
+    } else {
+        format!("{step:.6}")
+    }
+}
+
+fn ratio_text(ratio: f64) -> String {
+    if ratio.abs() >= 1e6 {
+        format!("{ratio:.2e}")
+    } else {
+        format!("{ratio:.0}")
+    }
 }

@@ -75,6 +75,18 @@ pub(in crate::recording) fn finish(raw: RawRun, path: &Path, map: &ColumnMap) ->
     for i in 1..n {
         let (prev, t) = (rec.t[i - 1], rec.t[i]);
         if t < prev {
+            // The stamp before jumped ahead (the line after it follows the
+            // one before it): that stamp is the wrong one.
+            if i >= 2 && t > rec.t[i - 2] {
+                return Err(RecordingError::TimeJumpsAhead {
+                    path: err_path(),
+                    line: line_no[i - 1],
+                    value: prev,
+                    previous: rec.t[i - 2],
+                    next: t,
+                    next_line: line_no[i],
+                });
+            }
             return Err(RecordingError::TimeNotIncreasing {
                 path: err_path(),
                 line: line_no[i],
