@@ -451,7 +451,7 @@ fn negative_runs_say_what_is_expected() {
             .arg(tmp.path().join("r")),
     );
     assert!(
-        err.contains("'-1' for '--runs <RUNS>': expected a whole number of runs, at least 1"),
+        err.contains("'-1' for '--runs <RUNS>': expected a whole number of runs, from 1 to 10000"),
         "{err}"
     );
 }
@@ -540,4 +540,348 @@ fn reproduce_with_one_bad_run_skips_it_and_says_so() {
     );
     let index = std::fs::read_to_string(tmp.path().join("out/index.html")).unwrap();
     assert!(index.contains(&format!("the recordings in {}", data.display())), "lead");
+}
+
+// ---------------------------------------------------------------- issue 20
+
+/// Case 7: `--pd-gains 1,2` on two free joints gives one pair for two: an
+/// error saying the four values it needs, before any work.
+#[test]
+fn pd_gains_must_give_a_pair_per_free_joint() {
+    let tmp = tempfile::tempdir().unwrap();
+    let err = stderr_of_failure(
+        spacearm()
+            .args([
+                "integrate",
+                "data/2dof",
+                "--torque",
+                "pd",
+                "--pd-gains",
+                "1,2",
+                "--no-figures",
+                "--out",
+            ])
+            .arg(tmp.path().join("o")),
+    );
+    assert!(
+        err.contains("--pd-gains 1,2: 2 value(s) for the 2 free joint(s) of data/2dof; expected 4 values"),
+        "{err}"
+    );
+    assert!(err.contains("kd1,kp1,kd2,kp2"), "{err}");
+    assert!(!tmp.path().join("o").exists());
+}
+
+/// Case 8: `--lock none --lock 2:brace` asks for two things: an error, not
+/// one flag silently ignored; so is a joint locked twice.
+#[test]
+fn lock_none_with_a_lock_and_a_joint_locked_twice_are_errors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let err = stderr_of_failure(
+        spacearm()
+            .args([
+                "analyze",
+                "data/1dof",
+                "--lock",
+                "none",
+                "--lock",
+                "2:brace",
+                "--no-figures",
+                "--out",
+            ])
+            .arg(tmp.path().join("o")),
+    );
+    assert!(
+        err.contains("--lock none says that no joint is locked, and --lock 2:brace locks one"),
+        "{err}"
+    );
+    let err = stderr_of_failure(
+        spacearm()
+            .args([
+                "analyze",
+                "data/1dof",
+                "--lock",
+                "2:brace",
+                "--lock",
+                "2=0.1",
+                "--no-figures",
+                "--out",
+            ])
+            .arg(tmp.path().join("o")),
+    );
+    assert!(err.contains("both lock joint 2"), "{err}");
+}
+
+/// `--json -` writes the report on standard output, and nothing else
+/// there (no file named `-`).
+#[test]
+fn json_dash_is_standard_output() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = folder(tmp.path(), "two", "data/2dof", &["run01.txt", "run02.txt"]);
+    let (stdout, _) = out_err(
+        spacearm().current_dir(tmp.path()).args([
+            "diagnose",
+            "two",
+            "--experiment",
+            "2dof",
+            "--no-figures",
+            "--json",
+            "-",
+            "--out",
+            "o",
+        ]),
+        true,
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    assert!(v["effects"].is_array() && v["written_by"].is_string(), "{v}");
+    assert!(!tmp.path().join("-").exists());
+    assert!(d.join("run01.txt").exists());
+}
+
+/// `simulate --runs` has an upper bound, as the sweep's variants have: a
+/// billion runs is refused at once (it was killed at 24.4 GB).
+#[test]
+fn simulate_runs_has_an_upper_bound() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t0 = std::time::Instant::now();
+    let err = stderr_of_failure(
+        spacearm()
+            .args(["simulate", "--experiment", "2dof", "--runs", "1000000000", "--out"])
+            .arg(tmp.path().join("o")),
+    );
+    assert!(err.contains("expected at most 10000"), "{err}");
+    assert!(t0.elapsed().as_secs() < 10);
+    assert!(!tmp.path().join("o").exists());
+}
+
+/// A folder no output can be written to: a read-only folder for a user,
+/// or a kernel file system when the tests run as root (who can write a
+/// read-only folder).
+fn unwritable(tmp: &Path) -> Option<PathBuf> {
+    use std::os::unix::fs::PermissionsExt;
+    let d = tmp.join("ro");
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::set_permissions(&d, std::fs::Permissions::from_mode(0o555)).unwrap();
+    if std::fs::write(d.join("probe"), b"x").is_err() {
+        return Some(d);
+    }
+    let sys = PathBuf::from("/sys");
+    (sys.is_dir() && std::fs::write(sys.join("spacearm-probe"), b"x").is_err()).then_some(sys)
+}
+
+/// Outputs are checked as writable before the work starts: a read-only
+/// --out fails at once, and a read-only --json fails before anything of
+/// --out is written.
+#[test]
+fn outputs_are_checked_as_writable_before_the_work() {
+    let tmp = tempfile::tempdir().unwrap();
+    let Some(ro) = unwritable(tmp.path()) else {
+        panic!("no unwritable folder to test with");
+    };
+    let err = stderr_of_failure(
+        spacearm()
+            .args(["analyze", "data/2dof", "--no-figures", "--out"])
+            .arg(ro.join("out")),
+    );
+    assert!(
+        err.contains("cannot be written") && err.contains("before any work"),
+        "{err}"
+    );
+    let out = tmp.path().join("o");
+    let err = stderr_of_failure(
+        spacearm()
+            .args(["diagnose", "data/2dof", "--no-figures", "--json"])
+            .arg(ro.join("d.json"))
+            .arg("--out")
+            .arg(&out),
+    );
+    assert!(err.contains("d.json: cannot be written"), "{err}");
+    assert!(!out.exists(), "--out was written");
+}
+
+/// A bad --columns or --params applies to every folder: one error that
+/// says so, not "(this folder is skipped; the others go on)" per folder.
+#[test]
+fn a_bad_global_columns_or_params_file_says_it_is_global() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bad = tmp.path().join("bad.toml");
+    std::fs::write(&bad, "joints = 2\n[[column]]\nindex = 1\nquantity = \"time\"\n").unwrap();
+    for flag in ["--columns", "--params"] {
+        let err = stderr_of_failure(
+            spacearm()
+                .args(["analyze", "data/1dof", "data/2dof", "--no-figures", flag])
+                .arg(&bad)
+                .arg("--out")
+                .arg(tmp.path().join("o")),
+        );
+        assert!(err.contains(&format!("{flag} applies to every folder given")), "{err}");
+        assert!(!err.contains("this folder is skipped"), "{err}");
+        assert_eq!(err.matches("bad.toml").count(), 1, "{err}");
+    }
+}
+
+/// A time stamp of 1e308 is printed readably (not 300 digits) and blamed
+/// on its own line, not on the line after it.
+#[test]
+fn a_1e308_time_stamp_is_readable_and_blamed_on_its_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = folder(tmp.path(), "runs", "data/clean/2dof", &["run01.txt"]);
+    set_field(&d.join("run01.txt"), 150, 1, "1e308");
+    let err = stderr_of_failure(&mut analyze(&d, &tmp.path().join("o")));
+    assert!(
+        err.contains("run01.txt, line 150: time 1e308 s lies ahead of the next line's"),
+        "{err}"
+    );
+    assert!(!err.contains("000000000000"), "{err}");
+    // At the end of the run it is a gap, also readable.
+    let d = folder(tmp.path(), "end", "data/clean/2dof", &["run01.txt"]);
+    let n = std::fs::read_to_string(d.join("run01.txt")).unwrap().lines().count();
+    set_field(&d.join("run01.txt"), n, 1, "1e308");
+    let err = stderr_of_failure(&mut analyze(&d, &tmp.path().join("o2")));
+    assert!(
+        err.contains(&format!("line {n}: the time stamp jumps")) && err.contains("to 1e308 s"),
+        "{err}"
+    );
+    assert!(!err.contains("000000000000"), "{err}");
+}
+
+/// `integrate` on SPOT's logs, which have no current and no joint angle
+/// before the power-on, says no torque law can be integrated, instead of
+/// advising `--torque fitted` (which failed the same way).
+#[test]
+fn integrate_on_spot_does_not_advise_a_torque_that_fails_too() {
+    let tmp = tempfile::tempdir().unwrap();
+    let err = stderr_of_failure(
+        spacearm()
+            .args([
+                "integrate",
+                "data/spot",
+                "--params",
+                "params/spot/red.toml",
+                "--columns",
+                "params/columns/spot-red.toml",
+                "--no-figures",
+                "--out",
+            ])
+            .arg(tmp.path().join("o")),
+    );
+    assert!(!err.contains("--torque fitted"), "{err}");
+    assert!(err.contains("cannot be integrated"), "{err}");
+}
+
+/// The README's SPOT commands from another folder: a missing `params/…`
+/// or `data/…` path names its `bundled:` twin, and the `bundled:` form
+/// works.
+#[test]
+fn a_missing_repository_path_suggests_its_bundled_twin() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut c = Command::cargo_bin("spacearm").unwrap();
+    let err = stderr_of_failure(c.current_dir(tmp.path()).args([
+        "diagnose",
+        "data/spot",
+        "--params",
+        "params/spot/red.toml",
+        "--columns",
+        "params/columns/spot-red.toml",
+        "--no-figures",
+    ]));
+    assert!(err.contains("bundled:/params/spot/red.toml"), "{err}");
+    let mut c = Command::cargo_bin("spacearm").unwrap();
+    let err = stderr_of_failure(c.current_dir(tmp.path()).args([
+        "diagnose",
+        "data/spot",
+        "--params",
+        "bundled:/params/spot/red.toml",
+        "--columns",
+        "bundled:/params/columns/spot-red.toml",
+        "--no-figures",
+    ]));
+    assert!(
+        err.contains("data/spot: no such folder of runs") && err.contains("bundled:/data/spot"),
+        "{err}"
+    );
+    let mut c = Command::cargo_bin("spacearm").unwrap();
+    let (stdout, _) = out_err(
+        c.current_dir(tmp.path()).args([
+            "diagnose",
+            "bundled:/data/spot",
+            "--params",
+            "bundled:/params/spot/red.toml",
+            "--columns",
+            "bundled:/params/columns/spot-red.toml",
+            "--no-figures",
+            "--out",
+            "o",
+        ]),
+        true,
+    );
+    assert!(stdout.contains("3 runs"), "{stdout}");
+}
+
+/// Every command stops on SIGINT whatever disposition it inherited: each
+/// is started from a shell that ignores SIGINT (`trap '' INT`, inherited
+/// across `exec`), sent SIGINT while it works, and must exit with 130
+/// within seconds instead of running to completion with status 0.
+#[test]
+fn sigint_stops_every_command_even_when_inherited_as_ignored() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bin = assert_cmd::cargo::cargo_bin("spacearm");
+    let commands: [(&str, String); 4] = [
+        (
+            "simulate",
+            format!(
+                "simulate --experiment 2dof --runs 5000 --seed 1 -q --out {}",
+                tmp.path().join("s").display()
+            ),
+        ),
+        (
+            "diagnose",
+            format!(
+                "diagnose data/1dof data/2dof data/thruster --no-figures -q --out {}",
+                tmp.path().join("d").display()
+            ),
+        ),
+        (
+            "integrate",
+            format!(
+                "integrate data/1dof data/2dof data/thruster --no-figures -q --out {}",
+                tmp.path().join("i").display()
+            ),
+        ),
+        (
+            "sweep",
+            format!(
+                "sweep data/2dof --variants params/variants-mc-10k.toml --level accel --no-figures -q --out {}",
+                tmp.path().join("w").display()
+            ),
+        ),
+    ];
+    for (name, args) in commands {
+        let mut child = std::process::Command::new("sh")
+            .current_dir(repo("."))
+            .arg("-c")
+            .arg(format!("trap '' INT; exec '{}' {args}", bin.display()))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(1500));
+        assert!(child.try_wait().unwrap().is_none(), "{name} ended before the signal");
+        let kill = std::process::Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(kill.success());
+        let t0 = std::time::Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            if t0.elapsed().as_secs() > 20 {
+                let _ = child.kill();
+                panic!("{name} did not stop on SIGINT");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        };
+        assert_eq!(status.code(), Some(130), "{name}: {status:?}");
+    }
 }

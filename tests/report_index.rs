@@ -297,3 +297,211 @@ fn vision_dropouts_have_a_legend_entry() {
             .any(|s| s.style == Style::Filled && s.points.iter().any(|p| p.1.is_finite()))
     );
 }
+
+// ------------------------------------------------ one source for every number
+
+/// A card of the findings, read back from the page: its title and its
+/// items by their label ("Explained", "Not explained", …).
+struct PageCard {
+    title: String,
+    items: Vec<(String, String)>,
+}
+
+impl PageCard {
+    fn item(&self, label: &str) -> &str {
+        &self
+            .items
+            .iter()
+            .find(|(l, _)| l == label)
+            .unwrap_or_else(|| panic!("{}: no item {label}", self.title))
+            .1
+    }
+}
+
+/// The cards of the findings, in page order.
+fn page_cards() -> Vec<PageCard> {
+    section("findings")
+        .split("<div class=\"card\">")
+        .skip(1)
+        .map(|c| {
+            let c = &c[..c.find("</div>").unwrap()];
+            let title = text(&c[..c.find("</h3>").unwrap()]);
+            let items = c
+                .split("<li>")
+                .skip(1)
+                .map(|li| {
+                    let t = text(&li[..li.find("</li>").unwrap()]);
+                    let cut = t.find([':', ',']).unwrap_or(t.len());
+                    (t[..cut].to_string(), t[cut..].to_string())
+                })
+                .collect();
+            PageCard { title, items }
+        })
+        .collect()
+}
+
+/// The diagnosis JSON `reproduce` wrote for one folder.
+fn diagnosis_json(key: &str) -> Value {
+    let p = out().root.join(format!("diagnose/{key}/diagnosis.json"));
+    serde_json::from_str(&std::fs::read_to_string(&p).unwrap()).unwrap()
+}
+
+/// Every "X (limit L)" ratio a card states: a check listed under Not
+/// explained is beyond its limit, or the item says why it still fails.
+fn stated_ratios(s: &str) -> Vec<(f64, f64, String)> {
+    let mut v = Vec::new();
+    for part in s.split(';') {
+        let Some(at) = part.find("(limit ") else { continue };
+        let limit: f64 = part[at + 7..]
+            .trim_start()
+            .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        let before = &part[..at];
+        let num = before
+            .split_whitespace()
+            .rev()
+            .find_map(|w| w.trim_end_matches(['σ', '×', ',']).parse::<f64>().ok())
+            .unwrap_or(f64::NAN);
+        v.push((num, limit, part.trim().to_string()));
+    }
+    v
+}
+
+/// The bundled half of the page-consistency test: for each experiment's
+/// card, its stated counts and verdicts against the diagnosis JSON the
+/// page was made from (the SPOT half is added by `spot_card_matches_json`
+/// beside it, from the same helpers).
+fn bundled_card_matches_json(card: &PageCard, key: &str, json: &Value) {
+    let runs = json["fit"]["runs"].as_array().unwrap().len();
+    assert!(
+        card.title.contains(&format!("{runs} runs")),
+        "{}: {runs} runs in the JSON",
+        card.title
+    );
+    // Not explained: every failing nominal check, each beyond its limit
+    // or saying what else fails.
+    let not = card.item("Not explained");
+    for (x, limit, part) in stated_ratios(not) {
+        assert!(
+            x > limit || part.contains(", but "),
+            "{key}: `{part}` is listed as not explained but is within its limit"
+        );
+    }
+    let explained = card.item("Explained");
+    for c in json["fit"]["checks"].as_array().unwrap() {
+        let what = c["what"].as_str().unwrap();
+        let stem = what.trim_end_matches(" x").trim_end_matches(" y");
+        let pass = c["pass"].as_bool().unwrap();
+        let (here, there) = if pass { (explained, not) } else { (not, explained) };
+        assert!(
+            here.contains(stem),
+            "{key}: check `{what}` (pass {pass}) missing from its item"
+        );
+        if !pass {
+            assert!(!there.contains(what), "{key}: failing check `{what}` called explained");
+        }
+    }
+    // Missing physics: one entry per parameter of the named effects, and
+    // the sentence about what remains follows the JSON's unexplained list.
+    let missing = card.item("Missing physics");
+    let effects = json["effects"].as_array().unwrap();
+    let params: usize = effects
+        .iter()
+        .map(|e| {
+            e.as_object()
+                .unwrap()
+                .iter()
+                .filter(|(k, v)| v.is_f64() && !["joint", "link"].contains(&k.as_str()))
+                .count()
+        })
+        .sum();
+    let entries = missing.split(". With them").next().unwrap().matches(" ± ").count();
+    assert_eq!(entries, params, "{key}: {missing}");
+    if !effects.is_empty() {
+        let nothing_left = json["unexplained"].as_array().unwrap().is_empty();
+        assert_eq!(
+            missing.contains("nothing is left unexplained"),
+            nothing_left,
+            "{key}: {missing}"
+        );
+    }
+    // Held-out runs: each channel that improves by 20 % or more, with the
+    // JSON's percentage.
+    let held = card.item("Held-out runs");
+    for b in json["fit"]["accelerations_held_out"].as_array().unwrap() {
+        let (before, after) = (b["before"].as_f64().unwrap(), b["after"].as_f64().unwrap());
+        if after <= 0.8 * before {
+            let pct = format!("{:+.0} %", 100.0 * (after - before) / before);
+            assert!(held.contains(&pct), "{key}: {} {pct} not in `{held}`", b["channel"]);
+        }
+    }
+}
+
+#[test]
+fn every_card_and_sentence_of_the_page_takes_its_numbers_from_the_json() {
+    let keys = ["1dof", "2dof", "thruster"];
+    let cards = page_cards();
+    let jsons: Vec<Value> = keys.iter().map(|k| diagnosis_json(k)).collect();
+    assert_eq!(cards.len(), keys.len());
+    for ((card, key), json) in cards.iter().zip(keys).zip(&jsons) {
+        bundled_card_matches_json(card, key, json);
+    }
+    // "In short": the held-out ranges are the JSON's, over every channel
+    // (the improved ones, and the others beside them).
+    let t = text(section("findings"));
+    let short = &t[t.find("In short:").unwrap()..];
+    let short = &short[..short.find("Against the truth").unwrap_or(short.len())];
+    let (mut up, mut flat) = (Vec::new(), Vec::new());
+    for j in &jsons {
+        for b in j["fit"]["accelerations_held_out"].as_array().unwrap() {
+            let (before, after) = (b["before"].as_f64().unwrap(), b["after"].as_f64().unwrap());
+            let g = (100.0 * (before - after) / before).round();
+            if after <= 0.8 * before {
+                up.push(g)
+            } else {
+                flat.push(g)
+            }
+        }
+    }
+    // The range as the page prints it: "74–90 %", "-3 to 2 %", "2 %".
+    let span = |v: &[f64]| {
+        let z = |x: f64| if x == 0.0 { 0.0 } else { x };
+        let lo = z(v.iter().copied().fold(f64::INFINITY, f64::min));
+        let hi = z(v.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        if lo == hi {
+            format!("{hi:.0} %")
+        } else if lo < 0.0 {
+            format!("{lo:.0} to {hi:.0} %")
+        } else {
+            format!("{lo:.0}–{hi:.0} %")
+        }
+    };
+    assert!(!up.is_empty());
+    assert!(short.contains(&format!("fall by {} for", span(&up))), "{short}");
+    if !flat.is_empty() {
+        assert!(short.contains(&format!("and by {} for", span(&flat))), "{short}");
+    }
+    let adequate = jsons.iter().all(|j| j["unexplained"].as_array().unwrap().is_empty());
+    assert_eq!(
+        short.contains("every physics check returns to its noise"),
+        adequate,
+        "{short}"
+    );
+    // §4.6 against the diagnosis: the clean runs' scale is measured in the
+    // default reproduce too (it was "—" unless --data was given).
+    let rec = section("reconcile");
+    let table = rec
+        .split("<table")
+        .find(|t| t.contains("data/clean, no effect"))
+        .expect("the reconciliation table");
+    let table = &table[..table.find("</table>").unwrap()];
+    for row in table.split("<tr>").skip(2) {
+        let cells: Vec<String> = row.split("<td>").skip(1).map(text).collect();
+        if cells.len() >= 3 {
+            assert!(!cells[2].trim().starts_with('—'), "data/clean column empty: {cells:?}");
+        }
+    }
+}

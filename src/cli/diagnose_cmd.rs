@@ -369,7 +369,8 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
         jsons.push(json);
     }
     pb.finish_and_clear();
-    if let Some(path) = &a.json {
+    // No folder diagnosed: no report (an empty array would be no one's).
+    if let Some(path) = a.json.as_ref().filter(|_| !jsons.is_empty()) {
         let v = if jsons.len() == 1 {
             jsons.pop().expect("one")
         } else {

@@ -322,6 +322,10 @@ fn cm_drift(model: &Model, rec: &Recording) -> Vec2 {
         for (k, &j) in free.iter().enumerate() {
             q[k] = rec.q[j - 1][i];
         }
+        // A line with an unknown joint angle has no vision CM.
+        if q[..free.len()].iter().any(|x| !x.is_finite()) {
+            continue;
+        }
         ws.set_configuration(model, &q[..free.len()]);
         let r = rotate(theta[i], ws.position(model, &origin));
         pts.push((t[i], Vec2::new(rec.base_x[i] - r.x, rec.base_y[i] - r.y)));

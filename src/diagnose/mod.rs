@@ -362,9 +362,10 @@ pub fn read_folder(
         "{}: a diagnosis needs at least two good runs (cross-validation holds one out); found {}{}",
         dir.display(),
         runs.len(),
-        failures
+        // Runs skipped for one reason (the copies of a run) share a line.
+        crate::recording::folder::group_failures(&failures)
             .iter()
-            .map(|f| format!("\n  skipped {}", f.1))
+            .map(|f| format!("\n  skipped {f}"))
             .collect::<String>()
     );
     Ok(Folder {

@@ -28,7 +28,8 @@
 //!
 //! **Repair.** A glitch that returns within [`MAX_SPIKE_LINES`] lines (a
 //! spike) is taken out: the pose of those lines reads as a vision dropout
-//! (NaN x, y and θ), and any other channel is NaN on them, which every
+//! (NaN x, y and θ), and any other channel is NaN on them (a joint's lines
+//! lose their pose too: the CM the pose implies needs the joints), which every
 //! analysis already skips (the chapter-4 comparison, the diagnosis's
 //! momentum windows, the momentum audit and the integrator's fits leave
 //! out lines with an unknown value). It is listed in
@@ -510,7 +511,12 @@ pub fn repair_channels(rec: &mut Recording, params: &Params, map: &ColumnMap) ->
             why: &why,
         };
         let found = chord_check(&t, &rec.q[k], &Physics::Rate(w), b.sigmas);
-        apply(rec, found, &ch, |r, i| r.q[k][i] = f64::NAN)?;
+        // The system CM the pose implies needs the joints: the line's pose
+        // is a dropout too.
+        apply(rec, found, &ch, |r, i| {
+            r.q[k][i] = f64::NAN;
+            blank_pose(r, i);
+        })?;
     }
     // The current of each joint, when recorded.
     if rec.current_recorded {
@@ -739,6 +745,11 @@ fn apply(
                 let lines = (s.start..s.end).count();
                 let repair = if ch.name.starts_with("base") || ch.name.starts_with("attitude") {
                     "the pose of the line(s) reads as a vision dropout".to_string()
+                } else if ch.name.starts_with("joint") {
+                    format!(
+                        "the {} of the line(s) is left out (NaN), and the pose reads as a vision dropout (the CM it implies needs the joints)",
+                        ch.name
+                    )
                 } else {
                     format!("the {} of the line(s) is left out (NaN)", ch.name)
                 };

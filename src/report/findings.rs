@@ -540,9 +540,11 @@ fn data_statement(ex: &[Experiment]) -> Vec<Inline> {
 }
 
 fn range(v: &[f64], unit: &str) -> String {
-    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if (hi - lo).abs() < 0.5 {
+    // Rounded as printed (so that −0.3 is "0", never "-0").
+    let round = |x: f64| if x.round() == 0.0 { 0.0 } else { x.round() };
+    let lo = round(v.iter().copied().fold(f64::INFINITY, f64::min));
+    let hi = round(v.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+    if hi == lo {
         format!("{hi:.0}{unit}")
     } else if lo < 0.0 {
         format!("{lo:.0} to {hi:.0}{unit}")
