@@ -301,116 +301,152 @@ fn robust_sigma(mut x: Vec<f64>) -> f64 {
 /// (a quantised channel's resolution), or 0.
 fn resolution_floor(v: &[f64]) -> f64 {
     let mut s = f64::INFINITY;
+    let mut steps = 0;
     let mut prev: Option<f64> = None;
     for &x in v.iter().filter(|x| x.is_finite()) {
         if let Some(p) = prev {
             let d = (x - p).abs();
-            if d > 1e-12 * x.abs().max(1e-9) && d < s {
-                s = d;
+            if d > 1e-12 * x.abs().max(1e-9) {
+                steps += 1;
+                s = s.min(d);
             }
         }
         prev = Some(x);
     }
-    if s.is_finite() { 2.0 * s } else { 0.0 }
+    // A record that hardly changes (a locked joint) shows no resolution:
+    // its few steps may be the glitch itself.
+    if s.is_finite() && steps >= MIN_RESOLUTION_STEPS {
+        2.0 * s
+    } else {
+        0.0
+    }
 }
 
-/// The chord test of one channel (see the module documentation): spikes
-/// of at most [`MAX_SPIKE_LINES`] lines, found worst first, or the first
-/// stretch that grows longer.
+/// Steps between readings needed to take the smallest for a resolution.
+const MIN_RESOLUTION_STEPS: usize = 10;
+
+/// The chord test of one channel (see the module documentation).
+///
+/// The glitch lines are found first against the median of the
+/// [`MAX_SPIKE_LINES`] + 1 usable lines on either side (which a glitch of
+/// up to [`MAX_SPIKE_LINES`] lines cannot move, while on a smooth record it
+/// is the chord of the neighbours); each stretch of them must then leave
+/// the chord of its outer neighbours by more than the physics allows (a
+/// spike), and the record after it must continue the record before it
+/// (it returns), or it is a jump.
 fn chord_check(t: &[f64], v: &[f64], physics: &Physics, sigmas: f64) -> Found {
     let n = v.len();
-    let mut usable: Vec<bool> = v.iter().map(|x| x.is_finite()).collect();
-    let excursion = |u: &[bool], i: usize| -> Option<(f64, f64)> {
-        let a = (0..i).rev().find(|&k| u[k])?;
-        let b = (i + 1..n).find(|&k| u[k])?;
-        let c = v[a] + (v[b] - v[a]) * (t[i] - t[a]) / (t[b] - t[a]);
-        Some((v[i] - c, physics.bound(t, a, i, b)))
-    };
+    let finite: Vec<usize> = (0..n).filter(|&i| v[i].is_finite()).collect();
+    let chord = |a: usize, k: usize, b: usize| v[a] + (v[b] - v[a]) * (t[k] - t[a]) / (t[b] - t[a]);
     // Noise: the excursions of lines whose neighbours are the next lines.
-    let e: Vec<f64> = (1..n.saturating_sub(1))
-        .filter(|&i| usable[i - 1] && usable[i] && usable[i + 1])
-        .filter_map(|i| excursion(&usable, i).map(|x| x.0.abs()))
+    let e: Vec<f64> = finite
+        .windows(3)
+        .filter(|w| w[2] - w[0] == 2)
+        .map(|w| (v[w[1]] - chord(w[0], w[1], w[2])).abs())
         .collect();
     let margin = sigmas * robust_sigma(e) + resolution_floor(v);
-    if !margin.is_finite() {
+    if !margin.is_finite() || finite.len() < 2 * MAX_SPIKE_LINES + 3 {
         return Found::Spikes(Vec::new());
     }
-    let mut flagged: Vec<usize> = Vec::new();
-    loop {
-        let mut worst: Option<(usize, f64)> = None;
-        for i in 0..n {
-            if !usable[i] {
-                continue;
-            }
-            if let Some((x, p)) = excursion(&usable, i) {
-                let over = x.abs() / (p + margin).max(1e-300);
-                if over > 1.0 && worst.is_none_or(|w| over > w.1) {
-                    worst = Some((i, over));
-                }
-            }
+    // Candidates: far from the median of their usable neighbours.
+    let h = MAX_SPIKE_LINES + 1;
+    let mut candidate = vec![false; n];
+    let mut window: Vec<f64> = Vec::with_capacity(2 * h);
+    for (p, &i) in finite.iter().enumerate() {
+        if p == 0 || p + 1 == finite.len() {
+            continue;
         }
-        let Some((i, _)) = worst else { break };
-        usable[i] = false;
-        flagged.push(i);
-        // The stretch of flagged (or unreadable) lines around it.
-        let is_out = |k: usize| !usable[k];
-        let mut lo = i;
-        while lo > 0 && is_out(lo - 1) {
-            lo -= 1;
-        }
-        let mut hi = i + 1;
-        while hi < n && is_out(hi) {
-            hi += 1;
-        }
-        let count = flagged.iter().filter(|&&k| k >= lo && k < hi).count();
-        if count > MAX_SPIKE_LINES {
-            return Found::Jump(largest_step(t, v, lo, hi, physics, margin));
-        }
+        window.clear();
+        window.extend(finite[p.saturating_sub(h)..p].iter().map(|&k| v[k]));
+        window.extend(finite[p + 1..(p + 1 + h).min(finite.len())].iter().map(|&k| v[k]));
+        window.sort_unstable_by(f64::total_cmp);
+        let m = window.len();
+        let med = if m % 2 == 1 {
+            window[m / 2]
+        } else {
+            0.5 * (window[m / 2 - 1] + window[m / 2])
+        };
+        let bound = physics.bound(t, finite[p - 1], i, finite[p + 1]) + margin;
+        candidate[i] = (v[i] - med).abs() > bound;
     }
-    // Group the flagged lines into stretches and size each against the
-    // chord of its outer neighbours.
-    flagged.sort_unstable();
-    let mut spikes: Vec<Spike> = Vec::new();
-    for &i in &flagged {
-        match spikes.last_mut() {
-            Some(s) if (s.end..i).all(|k| !v[k].is_finite()) => s.end = i + 1,
-            _ => spikes.push(Spike {
-                start: i,
-                end: i + 1,
-                size: 0.0,
-                bound: 0.0,
-            }),
+    // Stretches of candidates (unreadable lines inside them join them).
+    let mut spikes = Vec::new();
+    let mut p = 0;
+    while p < finite.len() {
+        if !candidate[finite[p]] {
+            p += 1;
+            continue;
         }
-    }
-    for s in &mut spikes {
-        let a = (0..s.start).rev().find(|&k| usable[k]);
-        let b = (s.end..n).find(|&k| usable[k]);
-        if let (Some(a), Some(b)) = (a, b) {
-            for k in s.start..s.end {
-                if !v[k].is_finite() {
-                    continue;
-                }
-                let c = v[a] + (v[b] - v[a]) * (t[k] - t[a]) / (t[b] - t[a]);
-                let d = (v[k] - c).abs();
-                if d > s.size {
-                    s.size = d;
-                    s.bound = physics.bound(t, a, k, b) + margin;
-                }
+        let q0 = p;
+        while p < finite.len() && candidate[finite[p]] {
+            p += 1;
+        }
+        let lines: Vec<usize> = finite[q0..p].to_vec();
+        let (Some(&a), Some(&b)) = (q0.checked_sub(1).map(|k| &finite[k]), finite.get(p)) else {
+            continue; // at an end of the record: nothing to compare with
+        };
+        if lines.len() > MAX_SPIKE_LINES {
+            return Found::Jump(largest_step(t, v, a, b + 1, physics, margin));
+        }
+        // It leaves the chord of its outer neighbours beyond the physics
+        // (else the median only saw a fast, possible motion).
+        let (mut size, mut bound) = (0.0, 0.0);
+        for &k in &lines {
+            let d = (v[k] - chord(a, k, b)).abs();
+            if d > size {
+                size = d;
+                bound = physics.bound(t, a, k, b) + margin;
             }
         }
+        if size <= bound {
+            continue;
+        }
+        // And it returns: the record after continues the record before.
+        let before = q0.checked_sub(2).map(|k| finite[k]);
+        if !returns(t, v, before, a, b, physics, margin) {
+            return Found::Jump(largest_step(t, v, a, b + 1, physics, margin));
+        }
+        spikes.push(Spike {
+            start: lines[0],
+            end: lines[lines.len() - 1] + 1,
+            size,
+            bound,
+        });
     }
     Found::Spikes(spikes)
 }
 
-/// The largest step between consecutive finite samples around `lo..hi`,
-/// with the bound one step of that length allows.
+/// Whether the record at `b` continues the record up to `a` (the sample
+/// before it: `before`) across a glitch between them: within a rate bound
+/// of `v[a]`, or, for an acceleration bound, of the line through `before`
+/// and `a` extrapolated to `b`.
+fn returns(t: &[f64], v: &[f64], before: Option<usize>, a: usize, b: usize, physics: &Physics, margin: f64) -> bool {
+    let span = t[b] - t[a];
+    match physics {
+        Physics::Rate(_) => {
+            (v[b] - v[a]).abs() <= physics.bound(t, a, a, b).max(physics.bound(t, a, b, b)) + 2.0 * margin
+        }
+        Physics::Acceleration(acc, extra) => {
+            let Some(c) = before else { return true };
+            let slope = (v[a] - v[c]) / (t[a] - t[c]);
+            let lo = c.saturating_sub(MAX_SPIKE_LINES);
+            let hi = (b + MAX_SPIKE_LINES).min(t.len() - 1);
+            let joints = extra
+                .get(lo..=hi)
+                .map_or(0.0, |e| e.iter().copied().fold(0.0, f64::max));
+            let bound = 0.5 * acc * (t[b] - t[c]).powi(2) + 2.0 * joints + margin * (2.0 + span / (t[a] - t[c]));
+            (v[b] - v[a] - slope * span).abs() <= bound
+        }
+    }
+}
+
+/// The largest step between consecutive finite samples of `lo..hi`, with
+/// the bound a step of that length allows.
 fn largest_step(t: &[f64], v: &[f64], lo: usize, hi: usize, physics: &Physics, margin: f64) -> Jump {
-    let idx: Vec<usize> = (lo.saturating_sub(1)..(hi + 1).min(v.len()))
-        .filter(|&k| v[k].is_finite())
-        .collect();
+    let idx: Vec<usize> = (lo..hi.min(v.len())).filter(|&k| v[k].is_finite()).collect();
     let mut best = Jump {
         at: lo.min(v.len() - 1),
-        from: lo.saturating_sub(1),
+        from: lo,
         step: 0.0,
         bound: margin,
     };
