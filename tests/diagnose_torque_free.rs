@@ -124,15 +124,39 @@ const SPOT: [&str; 4] = [
     "params/columns/spot-red.toml",
 ];
 
+/// A copy of the run files of `from` (a repository folder) under `to`,
+/// each without its last line: other bytes, so not the same runs (which
+/// `--check-on` refuses, issue 20), with nearly the same content, for the
+/// mechanics of the check.
+fn trimmed_copy(from: &str, to: &std::path::Path, runs: &[&str]) {
+    for r in runs {
+        let dst = to.join(r);
+        std::fs::create_dir_all(dst.parent().unwrap()).unwrap();
+        let text = std::fs::read_to_string(repo(from).join(r)).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        std::fs::write(&dst, lines[..lines.len() - 1].join("\n") + "\n").unwrap();
+    }
+}
+
 #[test]
 fn the_spot_excerpt_is_diagnosed_by_the_audit_and_checked_on_other_runs() {
     let out = tempfile::tempdir().unwrap();
     let o = out.path().join("dg");
+    let other = out.path().join("other");
+    trimmed_copy(
+        "data/spot",
+        &other,
+        &[
+            "ExperimentData_RED_2023_3_25_11_0/ExpLog3",
+            "ExperimentData_RED_2023_3_26_10_16/ExpLog4",
+            "ExperimentData_RED_2023_4_7_11_26/ExpLog1",
+        ],
+    );
     let mut args = vec![
         "diagnose",
         "data/spot",
         "--check-on",
-        "data/spot",
+        other.to_str().unwrap(),
         "--out",
         o.to_str().unwrap(),
         "-q",
@@ -195,14 +219,24 @@ fn check_on_a_folder_that_does_not_exist_is_an_error_naming_it() {
 #[test]
 fn check_on_works_for_a_full_diagnosis_too() {
     // The effects found on the thesis's 1-DOF runs, evaluated unchanged on
-    // the same runs: the JSON, the Markdown and the HTML all carry the check.
+    // (nearly) the same runs: the JSON, the Markdown and the HTML all carry
+    // the check.
     let out = tempfile::tempdir().unwrap();
     let o = out.path().join("dg");
+    let other = out.path().join("other");
+    let runs: Vec<String> = (1..=10).map(|k| format!("run{k:02}.txt")).collect();
+    trimmed_copy(
+        "data/1dof",
+        &other,
+        &runs.iter().map(|s| s.as_str()).collect::<Vec<_>>(),
+    );
     spacearm(&[
         "diagnose",
         "data/1dof",
+        "--experiment",
+        "1dof",
         "--check-on",
-        "data/1dof",
+        other.to_str().unwrap(),
         "--out",
         o.to_str().unwrap(),
         "-q",
@@ -221,7 +255,7 @@ fn check_on_works_for_a_full_diagnosis_too() {
     assert!(
         std::fs::read_to_string(o.join("1dof/report.md"))
             .unwrap()
-            .contains("## Check on data/1dof")
+            .contains(&format!("## Check on {}", other.display()))
     );
     let html = std::fs::read_to_string(o.join("1dof/report.html")).unwrap();
     assert!(

@@ -513,7 +513,12 @@ fn analyze_and_integrate_on_a_spot_folder_say_per_run_why_they_cannot() {
     args.extend(SPOT_FLAGS);
     let a = spacearm(&args).failure();
     let err = String::from_utf8_lossy(&a.get_output().stderr).into_owned();
-    assert!(err.contains("no motor current") && err.contains("--torque"), "{err}");
+    // No torque law can be integrated without the state before the
+    // maneuver, so none is advised (issue 20: `--torque fitted` failed too).
+    assert!(
+        err.contains("no motor current") && err.contains("cannot be integrated") && !err.contains("--torque fitted"),
+        "{err}"
+    );
     let mut args = vec![
         "integrate",
         "data/spot",
