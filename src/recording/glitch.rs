@@ -194,9 +194,7 @@ impl Bounds {
                 } else {
                     (
                         DEFAULT_JOINT_RATE,
-                        format!(
-                            "the default for a joint whose drive gives no no_load_speed ([limits] max_joint_rate in a column map changes it)"
-                        ),
+                        "the default for a joint whose drive gives no no_load_speed ([limits] max_joint_rate in a column map changes it)".to_string(),
                     )
                 }
             })
@@ -482,7 +480,7 @@ fn level_check(v: &[f64], level: f64, sigmas: f64) -> Found {
     let mut spikes = Vec::new();
     let mut i = 0;
     while i < n {
-        if !(v[i].abs() > bound) {
+        if v[i].is_nan() || v[i].abs() <= bound {
             i += 1;
             continue;
         }

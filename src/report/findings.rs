@@ -611,7 +611,8 @@ fn headline(ex: &[Experiment]) -> Vec<Inline> {
         // cards: the channels that improve by 20 % or more, and the others
         // (the CM accelerations, on which the drag acts, fall little: their
         // residual is the accelerometer's noise), never the first alone.
-        let (mut up, mut flat): (Vec<(String, f64)>, Vec<(String, f64)>) = (Vec::new(), Vec::new());
+        let mut up: Vec<(String, f64)> = Vec::new();
+        let mut flat: Vec<(String, f64)> = Vec::new();
         for b in ex.iter().flat_map(|e| e.diagnosis.accelerations.iter()) {
             let g = 100.0 * (b.before - b.after) / b.before.max(1e-300);
             if b.after <= 0.8 * b.before {

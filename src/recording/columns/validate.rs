@@ -246,7 +246,7 @@ pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, Colum
             ),
         ] {
             if let Some(v) = v {
-                if !(v > 0.0) {
+                if v.is_nan() || v <= 0.0 {
                     return Err(err(format!("limits.{k}"), v.to_string(), what.into()));
                 }
                 *slot = Some(v);
