@@ -138,7 +138,7 @@ pub fn glitches_section(glitches: &[crate::recording::glitch::Glitch]) -> String
         return String::new();
     }
     let mut s = format!(
-        "\n## Physically impossible samples\n\n{} stretch(es) of lines show what no motion of the vehicle can produce (spacearm's glitch checks: src/recording/glitch.rs); they were taken out before the analysis, which does not use them:\n\n",
+        "\n## Physically impossible samples\n\n{} stretch(es) of lines show what no motion of the vehicle can produce (spacearm's glitch checks: src/recording/glitch/); they were taken out before the analysis, which does not use them:\n\n",
         glitches.len()
     );
     for g in glitches {

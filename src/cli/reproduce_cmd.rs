@@ -134,6 +134,9 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
             let dir = data.join(e);
             let fa = analyze_folder(&dir, &overrides, &params_path, &opt, false, &|| pb.inc(1))?;
             skipped(&fa.failures, "chapter-4 analysis");
+            for g in &fa.experiment.glitches {
+                warn(format!("physically impossible, taken out: {}", g.describe()));
+            }
             let dest = tmp.join("chapter4").join(e);
             analyze_cmd::write_outputs(&fa, &dest, &formats, true)?;
             let figs = chapter4::figures(&fa);
