@@ -460,6 +460,18 @@ fn every_shipped_parameter_file_and_variant_is_plausible() {
                 .unwrap_or_else(|e| panic!("{f}, {}: {e}", v.name));
         }
     }
+    // A sweep's override is held to the same bounds, with the same error.
+    let e = spacearm::params::Params::from_str_with_overrides(
+        &text,
+        &abv,
+        &[("link[1].mass".into(), toml::Value::Float(1e308))],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("`link[1].mass` = 1e308: expected a mass in kg from 0.001 to 1000"),
+        "{e}"
+    );
 }
 
 /// Case 6: `--check-on` the same runs is refused before any work, for the
