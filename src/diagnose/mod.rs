@@ -277,27 +277,32 @@ pub fn read_folder(
     strict: bool,
 ) -> anyhow::Result<Folder> {
     use rayon::prelude::*;
-    let experiment = crate::recording::resolve(dir, overrides, default_params)?;
+    let mut experiment = crate::recording::resolve(dir, overrides, default_params)?;
     let params = experiment.load_params(dir)?;
-    let paths = crate::recording::list_runs_for(dir, &experiment.columns)?;
+    // A run copied under two names is one run: used once (issue 20).
+    let (paths, copies) =
+        crate::recording::folder::distinct_runs(&crate::recording::list_runs_for(dir, &experiment.columns)?);
     type ReadRun = (std::path::PathBuf, Result<(Recording, Model), String>);
     let read: Vec<ReadRun> = paths
         .par_iter()
         .map(|p| {
             let r = (|| -> Result<(Recording, Model), String> {
-                let rec = crate::recording::read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
-                let (m, _) = crate::analysis::run_model(&params, &experiment, &rec)
-                    .map_err(|e| format!("{}: {e}", p.display()))?;
+                let mut rec = crate::recording::read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
+                // Physically impossible samples are taken out first.
+                let (m, _) = crate::analysis::run_model_repaired(&params, &experiment, &mut rec)?;
                 Ok((rec, m))
             })();
             (p.clone(), r)
         })
         .collect();
     let mut runs = Vec::new();
-    let mut failures = Vec::new();
+    let mut failures = copies;
     for (p, r) in read {
         match r {
-            Ok(x) => runs.push(x),
+            Ok(x) => {
+                experiment.glitches.extend(x.0.glitches.iter().cloned());
+                runs.push(x)
+            }
             Err(e) => failures.push((p, e)),
         }
     }
@@ -311,9 +316,10 @@ pub fn read_folder(
         "{}: a diagnosis needs at least two good runs (cross-validation holds one out); found {}{}",
         dir.display(),
         runs.len(),
-        failures
+        // Runs skipped for one reason (the copies of a run) share a line.
+        crate::recording::folder::group_failures(&failures)
             .iter()
-            .map(|f| format!("\n  skipped {}", f.1))
+            .map(|f| format!("\n  skipped {f}"))
             .collect::<String>()
     );
     Ok(Folder {
@@ -371,6 +377,9 @@ impl Outcome {
         }
     }
 }
+
+/// Why an effect is not named when the nominal model shows no mismatch.
+pub const NO_MISMATCH: &str = "the nominal model shows no mismatch for it to explain: every physics check and every chapter-4 residual is at its sensors' noise";
 
 /// Diagnose a folder: in full when its runs record currents, by the
 /// momentum audit when none does.
@@ -512,6 +521,19 @@ fn diagnose_read(
         .collect();
     let located = locate::locate(&nominal_analyses, &pooled, &floors);
     let unexplained = locate::locate(&augmented_analyses, &pooled, &floors);
+    // Nothing is named for a mismatch within the noise (issue 20): when
+    // the nominal model passes every physics check and leaves no chapter-4
+    // residual above the noise, an effect significant in the pooled rows
+    // has nothing to explain, and is reported, not named.
+    if !id.found.is_empty() && checks.iter().all(|c| c.pass) && located.is_empty() {
+        for f in std::mem::take(&mut id.found) {
+            id.ambiguous.push(identify::Ambiguous {
+                found: f,
+                reasons: vec![NO_MISMATCH.into()],
+                alternatives: Vec::new(),
+            });
+        }
+    }
     let (accelerations, positions) = augment::summarize(&comparisons);
     let mut warnings = Vec::new();
     let thrusting: Vec<String> = runs

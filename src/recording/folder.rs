@@ -25,7 +25,7 @@ pub const DATA_TXT: &str = "Data.txt";
 #[derive(Debug, thiserror::Error)]
 pub enum FolderError {
     /// The folder does not exist.
-    #[error("{dir}: no such folder of runs")]
+    #[error("{dir}: no such folder of runs{}", crate::bundled::twin_hint(.dir))]
     NotFound {
         /// The folder.
         dir: PathBuf,
@@ -298,6 +298,81 @@ pub fn read_paths(dir: &Path, paths: &[PathBuf], map: &ColumnMap) -> FolderRuns 
 /// refuse the folder when strict).
 pub fn read_runs(dir: &Path, map: &ColumnMap) -> Result<FolderRuns, FolderError> {
     Ok(read_paths(dir, &list_runs_for(dir, map)?, map))
+}
+
+/// The runs of `paths` whose content is not a copy of an earlier one, and
+/// the copies with why they are left out ("the same content as …"):
+/// identical bytes under two names (a copy, a hard link, a link) are one
+/// run, which must not count twice in any pooled result. Files are
+/// compared by length and a 64-bit hash, then byte for byte, in parallel;
+/// a file that cannot be read is kept (reading it reports why).
+pub fn distinct_runs(paths: &[PathBuf]) -> (Vec<PathBuf>, Vec<(PathBuf, String)>) {
+    let keys = content_keys(paths);
+    let mut first: std::collections::HashMap<(usize, u64), Vec<usize>> = std::collections::HashMap::new();
+    let mut keep = Vec::with_capacity(paths.len());
+    let mut copies = Vec::new();
+    for (i, (p, k)) in paths.iter().zip(&keys).enumerate() {
+        let Some(k) = k else {
+            keep.push(p.clone());
+            continue;
+        };
+        let same = first.get(k).and_then(|earlier| {
+            let mine = crate::bundled::read(p).ok()?;
+            earlier
+                .iter()
+                .copied()
+                .find(|&e| crate::bundled::read(&paths[e]).is_ok_and(|b| b == mine))
+        });
+        match same {
+            Some(e) => copies.push((
+                p.clone(),
+                format!(
+                    "{}: the same content as {}, byte for byte (a copy of one run, used once)",
+                    p.display(),
+                    paths[e].display()
+                ),
+            )),
+            None => {
+                first.entry(*k).or_default().push(i);
+                keep.push(p.clone());
+            }
+        }
+    }
+    (keep, copies)
+}
+
+/// Each file's length and 64-bit content hash (`None` when it cannot be
+/// read), in parallel.
+fn content_keys(paths: &[PathBuf]) -> Vec<Option<(usize, u64)>> {
+    use std::hash::{Hash, Hasher};
+    paths
+        .par_iter()
+        .map(|p| {
+            let bytes = crate::bundled::read(p).ok()?;
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            bytes.hash(&mut h);
+            Some((bytes.len(), h.finish()))
+        })
+        .collect()
+}
+
+/// The pairs (a run of `a`, a run of `b`) with the same content, byte for
+/// byte: two folders that share runs (`diagnose A --check-on B`).
+pub fn shared_runs(a: &[PathBuf], b: &[PathBuf]) -> Vec<(PathBuf, PathBuf)> {
+    let (ka, kb) = (content_keys(a), content_keys(b));
+    let mut out = Vec::new();
+    for (pb, k) in b.iter().zip(&kb) {
+        let Some(k) = k else { continue };
+        for (pa, _) in a.iter().zip(&ka).filter(|(_, x)| x.as_ref() == Some(k)) {
+            if let (Ok(x), Ok(y)) = (crate::bundled::read(pa), crate::bundled::read(pb))
+                && x == y
+            {
+                out.push((pa.clone(), pb.clone()));
+                break;
+            }
+        }
+    }
+    out
 }
 
 /// Why run `path` failed, starting with its path once: `e`'s message is
