@@ -96,7 +96,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     const PIO2_1: f64 = 1.570_796_326_734_125_614_17e0;
     const PIO2_1T: f64 = 6.077_100_506_506_192_249_32e-11;
     if !(x.abs() < 1.0e5) {
-        return x.sin_cos();
+        return std_sin_cos(x);
     }
     // Round to nearest with the 1.5·2⁵² trick: `f64::round` is a libm call
     // on baseline x86-64, which has no rounding instruction.
@@ -135,6 +135,16 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let sin = f64::from_bits(a.to_bits() ^ ((q & 2) << 62));
     let cos = f64::from_bits(b.to_bits() ^ ((q.wrapping_add(1) & 2) << 62));
     (sin, cos)
+}
+
+/// The standard library's sine and cosine, kept out of line: inlined, LLVM
+/// hoists the (speculatable) libm calls above the range test of
+/// [`sin_cos`] and evaluates them for every argument, which cost the
+/// fast path its speed (issue 23's profile: `sincos` on every sample).
+#[cold]
+#[inline(never)]
+fn std_sin_cos(x: f64) -> (f64, f64) {
+    x.sin_cos()
 }
 
 #[cfg(test)]
