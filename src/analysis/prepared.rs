@@ -121,6 +121,30 @@ pub struct PreparedRun {
     observed_rot: Vec<Vec<f64>>,
 }
 
+/// The recorded columns the parameter-dependent part reads, borrowed from a
+/// [`PreparedRun`] (for the batched sweep, [`crate::sweep`]).
+#[derive(Debug, Clone, Copy)]
+pub struct PreparedColumns<'a> {
+    /// Free-joint angles, one column per joint (rad).
+    pub q: &'a [Vec<f64>],
+    /// Joint rates used in the model (rad/s).
+    pub qd: &'a [Vec<f64>],
+    /// q̈ used for ⁰ρ̈ (rad/s²).
+    pub qdd: &'a [Vec<f64>],
+    /// θ̈ used for ⁰ρ̈ (rad/s²).
+    pub thdd: &'a [f64],
+    /// Gyro rate θ̇ (rad/s).
+    pub gyro: &'a [f64],
+    /// Motor currents of the free joints (A).
+    pub current: &'a [Vec<f64>],
+    /// Thrust (N).
+    pub thrust: &'a [f64],
+    /// Accelerometer specific force, link 0 axes (m/s²).
+    pub accel: [&'a [f64]; 2],
+    /// Observed θ̈, q̈ channels as compared (filtered as the options say).
+    pub observed_rot: &'a [Vec<f64>],
+}
+
 /// Per-thread scratch buffers of [`PreparedRun::fits`], so that a sweep
 /// allocates only inside the filter.
 #[derive(Debug, Default)]
@@ -205,7 +229,23 @@ impl PreparedRun {
         self.t.is_empty()
     }
 
-    fn check(&self, model: &Model) -> Result<(), AnalysisError> {
+    /// The recorded columns the parameter-dependent part reads.
+    pub fn columns(&self) -> PreparedColumns<'_> {
+        PreparedColumns {
+            q: &self.q,
+            qd: &self.qd,
+            qdd: &self.qdd,
+            thdd: &self.thdd,
+            gyro: &self.gyro,
+            current: &self.current,
+            thrust: &self.thrust,
+            accel: [&self.accel[0], &self.accel[1]],
+            observed_rot: &self.observed_rot,
+        }
+    }
+
+    /// Whether `model` fits this run (its free joints, the thrusters the run fires).
+    pub fn check(&self, model: &Model) -> Result<(), AnalysisError> {
         if model.free_joints() != self.free_joints.as_slice() {
             return Err(AnalysisError::JointCount {
                 path: self.source.display().to_string(),

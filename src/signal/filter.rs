@@ -33,14 +33,26 @@ impl Filter {
     /// touches a NaN. For `Thesis`, the series before its first finite value
     /// is treated as MATLAB treats the samples before the start: as zeros.
     pub fn apply(&self, x: &[f64]) -> Vec<f64> {
+        let mut y = Vec::new();
+        self.apply_into(x, &mut y);
+        y
+    }
+
+    /// [`apply`](Self::apply) into `y` (resized to `x`'s length), reusing its
+    /// allocation: the same sums in the same order. Always inlined, so that a
+    /// caller compiled for a wider instruction set (the sweep's batched
+    /// path) vectorises it wider.
+    #[inline(always)]
+    pub fn apply_into(&self, x: &[f64], y: &mut Vec<f64>) {
         let n = x.len();
         let w = self.window.max(1);
+        y.clear();
         match self.kind {
-            FilterKind::None => x.to_vec(),
+            FilterKind::None => y.extend_from_slice(x),
             FilterKind::Thesis => {
-                let mut y = vec![f64::NAN; n];
+                y.resize(n, f64::NAN);
                 let Some(first) = x.iter().position(|v| v.is_finite()) else {
-                    return y;
+                    return;
                 };
                 for i in first..n {
                     let lo = i.saturating_sub(w - 1).max(first);
@@ -50,22 +62,40 @@ impl Filter {
                     }
                     y[i] = s / w as f64; // zeros before `first`, as MATLAB's zero initial state
                 }
-                y
             }
             FilterKind::Centered => {
                 let h = w / 2;
-                let mut y = vec![f64::NAN; n];
+                y.resize(n, f64::NAN);
                 if n < 2 * h + 1 {
-                    return y;
+                    return;
                 }
-                for i in h..n - h {
+                // Each output sums its window from the left, as
+                // `0 + x[i−h] + … + x[i+h]`, eight outputs at a time with
+                // their sums in registers, so that the loop vectorises.
+                let width = (2 * h + 1) as f64;
+                let out = &mut y[h..n - h];
+                let full = out.len() - out.len() % 8;
+                let (blocks, tail) = out.split_at_mut(full);
+                for (b, chunk) in blocks.chunks_exact_mut(8).enumerate() {
+                    let xs = &x[8 * b..8 * b + 8 + 2 * h];
+                    let mut acc = [0.0; 8];
+                    for k in 0..=2 * h {
+                        let win = &xs[k..k + 8];
+                        for l in 0..8 {
+                            acc[l] += win[l];
+                        }
+                    }
+                    for l in 0..8 {
+                        chunk[l] = acc[l] / width;
+                    }
+                }
+                for (j, o) in tail.iter_mut().enumerate() {
                     let mut s = 0.0;
-                    for v in &x[i - h..=i + h] {
+                    for v in &x[full + j..=full + j + 2 * h] {
                         s += v;
                     }
-                    y[i] = s / (2 * h + 1) as f64;
+                    *o = s / width;
                 }
-                y
             }
         }
     }
@@ -125,6 +155,38 @@ mod tests {
         }
         .apply(&x);
         assert_eq!(&y[..4], &[1.0 / 3.0, 2.0 / 3.0, 1.0, 1.0]);
+    }
+
+    /// The centred filter sums each window from its left end, bit for bit
+    /// as the direct loop `0 + x[i−h] + … + x[i+h]` does (the sweep's
+    /// results and the analysis's must not depend on how it is vectorised).
+    #[test]
+    fn centred_sums_are_the_direct_loop_bit_for_bit() {
+        let mut r = crate::rng::Rng::new(3);
+        for (n, w) in [(433, 5), (40, 7), (5, 5), (4, 5), (100, 1), (61, 15)] {
+            let mut x: Vec<f64> = (0..n).map(|_| r.range(-1e3, 1e3) * r.range(0.0, 1.0).powi(5)).collect();
+            if n > 20 {
+                x[n / 3] = f64::NAN;
+            }
+            let y = Filter {
+                kind: FilterKind::Centered,
+                window: w,
+            }
+            .apply(&x);
+            let h = w / 2;
+            for i in 0..n {
+                let direct = if i < h || i + h >= n {
+                    f64::NAN
+                } else {
+                    let mut s = 0.0;
+                    for v in &x[i - h..=i + h] {
+                        s += v;
+                    }
+                    s / w as f64
+                };
+                assert_eq!(y[i].to_bits(), direct.to_bits(), "n {n}, w {w}, i {i}");
+            }
+        }
     }
 
     #[test]
