@@ -62,12 +62,14 @@ macro_rules! with_nb {
 }
 
 mod barycentric;
+pub mod batch;
 mod chain;
 mod forces;
 mod kinematics;
 mod workspace;
 
 pub use barycentric::Barycentric;
+pub use batch::{BatchError, BatchInputs, BatchModel, BatchOutputs, Isa, MAX_BATCH_JOINTS};
 pub use chain::{Assembly, AssemblyError, Chain, ChainBody, LinkPlacement, Lock};
 pub use forces::GenForce;
 pub use kinematics::PointState;
