@@ -465,3 +465,127 @@ fn cli_end_to_end() {
     );
     assert!(!tmp.path().join("bad-out").exists());
 }
+
+/// Forty Monte Carlo draws over masses, inertias, the base CM, a torque
+/// constant and the brace, with a named variant and a grid: every part of
+/// the model the acceleration level reads but the joint zeros (which
+/// params/abv.toml does not set; tests/model_batch.rs checks them).
+const EVERY_PART: &str = r#"
+[[variant]]
+name = "heavier base"
+set = { "link[0].mass" = 14.8 }
+[[grid]]
+name = "inertia"
+param = "link[0].inertia"
+values = [0.22, 0.28]
+[monte_carlo]
+seed = 23
+draws = 40
+[[monte_carlo.param]]
+key = "link[1].mass"
+dist = "relative_normal"
+sd = 0.05
+[[monte_carlo.param]]
+key = "link[2].inertia"
+dist = "relative_normal"
+sd = 0.1
+[[monte_carlo.param]]
+key = "link[0].cm[1]"
+dist = "normal"
+sd = 0.01
+[[monte_carlo.param]]
+key = "joint[1].torque_constant"
+dist = "relative_normal"
+sd = 0.05
+[[monte_carlo.param]]
+key = "brace[0].mass"
+dist = "uniform"
+lo = 0.3
+hi = 0.8
+"#;
+
+/// The sweep through the batched model (issue 23) gives the scalar path's
+/// results: on the 30 bundled runs (1 and 2 joints, thrusters), 44 variants
+/// that change every part of the model, with the default and the thesis's
+/// analysis options, every fit has the same sample count and its RMS,
+/// correlation and slope, every score, run score and channel ratio agree to
+/// 10⁻¹² relative, and the ranking is the same. The validated parameters are
+/// those of `Params::from_table`.
+#[test]
+fn batched_sweep_matches_the_scalar_path() {
+    let close = |a: f64, b: f64| a == b || (a.is_nan() && b.is_nan()) || (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
+    for opt in [AnalysisOptions::default(), AnalysisOptions::thesis(5)] {
+        let dirs = [repo("data/1dof"), repo("data/2dof"), repo("data/thruster")];
+        let data = load(
+            &dirs,
+            &ExperimentOverrides::default(),
+            &repo("params/abv.toml"),
+            &opt,
+            true,
+            &|| {},
+        )
+        .unwrap();
+        let set = VariantsFile::parse(EVERY_PART, Path::new("every-part.toml"))
+            .unwrap()
+            .expand(&data.params[0].table, &data.params[0].path)
+            .unwrap();
+        assert_eq!(set.variants.len(), 44);
+        let params = sw::validate(&set, &data, &|| {}).unwrap();
+        // The validation's parameters are what Params::from_table gives.
+        for v in &set.variants {
+            let src = &data.params[0];
+            let mut table = src.table.clone();
+            for (key, value) in &v.overrides {
+                spacearm::params::apply_override(&mut table, key, value.clone()).unwrap();
+            }
+            let slow = Params::from_table(table, &src.path).unwrap();
+            let fast = params.params[v.index][0].as_ref().unwrap_or(&src.nominal);
+            assert_eq!(fast, &slow, "{}", v.name);
+        }
+        let opts = SweepOptions {
+            accel: true,
+            position: false,
+            ..Default::default()
+        };
+        let batch = sw::run_with(&set, &params, &data, &opts, sw::Engine::Batch, &|| {});
+        let scalar = sw::run_with(&set, &params, &data, &opts, sw::Engine::Scalar, &|| {});
+        let mut worst = 0.0f64;
+        for (vb, vs) in batch.variants.iter().zip(&scalar.variants) {
+            assert_eq!((vb.evaluated, vb.reused), (vs.evaluated, vs.reused));
+            assert!(vb.failures.is_empty() && vs.failures.is_empty(), "{:?}", vb.failures);
+            for (fb, fs) in vb.accel.iter().zip(&vs.accel) {
+                assert_eq!(fb.samples, fs.samples);
+                for (a, b) in [
+                    (fb.rms_difference, fs.rms_difference),
+                    (fb.correlation, fs.correlation),
+                    (fb.slope, fs.slope),
+                ] {
+                    assert!(close(a, b), "{fb:?} against {fs:?}");
+                    if a != b {
+                        worst = worst.max((a - b).abs() / a.abs().max(b.abs()));
+                    }
+                }
+            }
+        }
+        let (sb, ss) = (score::score(&set, &data, &batch), score::score(&set, &data, &scalar));
+        for (a, b) in sb.variants.iter().zip(&ss.variants) {
+            assert!(
+                close(a.score, b.score) && close(a.accel, b.accel),
+                "{a:?} against {b:?}"
+            );
+            let pairs = a
+                .per_run
+                .iter()
+                .zip(&b.per_run)
+                .chain(a.accel_channels.iter().zip(&b.accel_channels));
+            for (x, y) in pairs.chain(a.correlation.iter().zip(&b.correlation)) {
+                assert!(close(*x, *y), "variant {}: {x} against {y}", a.index);
+            }
+        }
+        assert_eq!(sb.ranking, ss.ranking);
+        println!(
+            "{:?} filter stage: worst relative difference of a fit {worst:.1e}",
+            opt.stage
+        );
+    }
+}

@@ -55,6 +55,7 @@
 //! in parallel with rayon but collected in order, and every sum is taken in
 //! a fixed order, so results do not depend on the number of threads.
 
+pub mod accel;
 pub mod data;
 pub mod output;
 pub mod position;
@@ -66,6 +67,7 @@ use crate::integrate::IntegrateOptions;
 use crate::integrate::folder::Choice;
 use crate::model::Model;
 use crate::params::{Params, ParamsError};
+use accel::AccelScratch;
 use data::{SweepData, build_model};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -248,7 +250,7 @@ pub fn validate(set: &VariantSet, data: &SweepData, progress: &(dyn Fn() + Sync)
                             )
                         })?;
                     }
-                    let p = Params::from_table(table, &src.path).map_err(|e| override_error(set, v, &src.path, e))?;
+                    let p = from_table_fast(table, &src.path).map_err(|e| override_error(set, v, &src.path, e))?;
                     Ok(if p.file == src.nominal.file { None } else { Some(p) })
                 })
                 .collect();
@@ -261,6 +263,27 @@ pub fn validate(set: &VariantSet, data: &SweepData, progress: &(dyn Fn() + Sync)
         params.push(r?);
     }
     Ok(VariantParams { params })
+}
+
+/// [`Params::from_table`] without its detour through text: the table is
+/// deserialized as a value and validated; only when that fails is it
+/// handed to `from_table`, whose re-parse gives the error its key path.
+/// The same parameters either way (a table's numbers round-trip exactly
+/// through TOML text), about three times faster, which matters at 10⁵
+/// variants.
+fn from_table_fast(table: toml::Table, path: &std::path::Path) -> Result<Params, ParamsError> {
+    let fast = toml::Value::Table(table.clone())
+        .try_into::<crate::params::ParamsFile>()
+        .ok()
+        .map(|file| Params {
+            source: path.to_path_buf(),
+            file,
+        })
+        .filter(|p| p.revalidate().is_ok());
+    match fast {
+        Some(p) => Ok(p),
+        None => Params::from_table(table, path),
+    }
 }
 
 /// True when two models of the same assembly have the same dynamics for a
@@ -355,8 +378,9 @@ fn evaluate_variant(
     data: &SweepData,
     layout: &Layout,
     nominal: Option<&VariantResult>,
-    scratch: &mut Scratch,
+    scratch: &mut EvalScratch,
     parallel_runs: bool,
+    engine: Engine,
 ) -> VariantResult {
     let (na, np) = layout.sizes();
     let mut res = VariantResult {
@@ -403,11 +427,23 @@ fn evaluate_variant(
                     }
                 },
             };
+            // The batched model of this assembly (the runs of a group share
+            // the experiment's thrusters and the options).
+            let batch = match (engine, group.runs.first()) {
+                (Engine::Batch, Some(&r)) => accel::batch_model(model, &data.runs[r].accel),
+                _ => None,
+            };
             // One run: (acceleration fits, position errors), each possibly failed.
             type RunOut = (Option<Result<Vec<Fit>, String>>, Option<Result<Vec<f64>, String>>);
-            let one = |scratch: &mut Scratch, r: usize| -> RunOut {
+            let one = |scratch: &mut EvalScratch, r: usize| -> RunOut {
                 let run = &data.runs[r];
-                let a = (layout.accel[r].1 > 0).then(|| run.accel.fits(model, scratch).map_err(|e| e.to_string()));
+                let a = (layout.accel[r].1 > 0).then(|| {
+                    match &batch {
+                        Some(b) => accel::fits(&run.accel, model, b, &mut scratch.batch),
+                        None => run.accel.fits(model, &mut scratch.scalar),
+                    }
+                    .map_err(|e| e.to_string())
+                });
                 let p = match (&run.position, layout.position[r].1 > 0) {
                     (Some(pr), true) => Some(pr.errors(model, &run.recording)),
                     _ => None,
@@ -418,7 +454,7 @@ fn evaluate_variant(
                 group
                     .runs
                     .par_iter()
-                    .map_init(Scratch::default, |s, &r| one(s, r))
+                    .map_init(EvalScratch::default, |s, &r| one(s, r))
                     .collect()
             } else {
                 group.runs.iter().map(|&r| one(scratch, r)).collect()
@@ -444,12 +480,30 @@ fn evaluate_variant(
     res
 }
 
+/// How the acceleration level evaluates the model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Engine {
+    /// The batched model ([`crate::model::batch`]) for chains of up to three
+    /// joints, the scalar path for longer ones (the default).
+    Batch,
+    /// The scalar [`crate::model::Workspace`], sample by sample (the reference).
+    Scalar,
+}
+
+/// Per-thread buffers of both engines.
+#[derive(Debug, Default)]
+struct EvalScratch {
+    scalar: Scratch,
+    batch: AccelScratch,
+}
+
 /// Evaluate every variant on every run, in parallel (rayon's current pool):
 /// across variants, and also across the runs of each variant when there
 /// are fewer than 8 variants per thread (and always for the nominal, which
 /// is evaluated first because the others reuse it). Results are collected
 /// in order, so they do not depend on the number of threads. `progress` is
-/// called once per variant.
+/// called once per variant. The acceleration level goes through the
+/// batched model ([`Engine::Batch`]).
 pub fn run(
     set: &VariantSet,
     params: &VariantParams,
@@ -457,16 +511,36 @@ pub fn run(
     opts: &SweepOptions,
     progress: &(dyn Fn() + Sync),
 ) -> SweepResults {
+    run_with(set, params, data, opts, Engine::Batch, progress)
+}
+
+/// [`run`] with the model evaluated by `engine`.
+pub fn run_with(
+    set: &VariantSet,
+    params: &VariantParams,
+    data: &SweepData,
+    opts: &SweepOptions,
+    engine: Engine,
+    progress: &(dyn Fn() + Sync),
+) -> SweepResults {
     let layout = Layout::new(data, opts);
-    let mut scratch = Scratch::default();
+    let mut scratch = EvalScratch::default();
     // Few variants: spread the runs of each variant over the threads too.
     let parallel_runs = set.variants.len() < 8 * rayon::current_num_threads();
-    let nominal = evaluate_variant(&params.params[set.nominal], data, &layout, None, &mut scratch, true);
+    let nominal = evaluate_variant(
+        &params.params[set.nominal],
+        data,
+        &layout,
+        None,
+        &mut scratch,
+        true,
+        engine,
+    );
     progress();
     let variants: Vec<VariantResult> = set
         .variants
         .par_iter()
-        .map_init(Scratch::default, |scratch, v| {
+        .map_init(EvalScratch::default, |scratch, v| {
             if v.index == set.nominal {
                 return nominal.clone();
             }
@@ -477,6 +551,7 @@ pub fn run(
                 Some(&nominal),
                 scratch,
                 parallel_runs,
+                engine,
             );
             progress();
             r
