@@ -80,7 +80,7 @@ impl Filter {
                     let xs = &x[8 * b..8 * b + 8 + 2 * h];
                     let mut acc = [0.0; 8];
                     for k in 0..=2 * h {
-                        let win = &xs[k..k + 8];
+                        let win: &[f64; 8] = xs[k..k + 8].try_into().expect("eight samples");
                         for l in 0..8 {
                             acc[l] += win[l];
                         }

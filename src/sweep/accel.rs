@@ -7,8 +7,9 @@
 //! the thrusters' generalized force, ü = H⁺⁻¹([0; τ] + J⁺ᵀ[f; n] − C⁺), and
 //! the observed CM acceleration a_IMU − ⁰ρ̈_IMU; a channel is blank where the
 //! rates (calculated channels) or also the measured accelerations (observed
-//! CM) are not finite, as there. The filter is the same function; the
-//! statistics are [`crate::analysis::prepared::fit`]'s formulas with the
+//! CM) are not finite, as there. The centred filter is the same sums
+//! scaled by 1/w rather than divided by w (the causal one is the same
+//! function); the statistics are [`crate::analysis::prepared::fit`]'s formulas with the
 //! sums taken in eight interleaved partial sums, so that they vectorise
 //! ([`fit_lanes`]). The numbers differ from the scalar path's in the last
 //! bits only (tests/sweep.rs: every fit and score within 10⁻¹² relative).
@@ -21,6 +22,7 @@
 use crate::analysis::prepared::{Fit, PreparedRun};
 use crate::analysis::{AnalysisError, FilterStage};
 use crate::model::{BatchInputs, BatchModel, BatchOutputs, Isa, MAX_BATCH_JOINTS, Model};
+use crate::signal::filter::FilterKind;
 
 /// Reusable buffers of [`fits`] (one per thread): nothing is allocated once
 /// they are long enough.
@@ -167,7 +169,11 @@ fn post(run: &PreparedRun, s: &mut AccelScratch) -> Vec<Fit> {
     let opt = &run.options;
     if opt.stage != FilterStage::Derivatives {
         for v in s.obs.iter_mut().chain(s.calc.iter_mut()) {
-            opt.filter.apply_into(v, &mut s.filtered);
+            if opt.filter.kind == FilterKind::Centered {
+                centred(v, opt.filter.window, &mut s.filtered);
+            } else {
+                opt.filter.apply_into(v, &mut s.filtered);
+            }
             std::mem::swap(v, &mut s.filtered);
         }
     }
@@ -180,6 +186,42 @@ fn post(run: &PreparedRun, s: &mut AccelScratch) -> Vec<Fit> {
     out
 }
 
+/// The centred moving average of [`crate::signal::filter::Filter::apply`]
+/// (NaN where the window is incomplete or touches a NaN), each window's sum
+/// multiplied by 1/w instead of divided by w: within an ulp of the
+/// filter's value, and a division costs a dozen multiplications (it was
+/// a third of this module's time).
+#[inline(always)]
+fn centred(x: &[f64], window: usize, y: &mut Vec<f64>) {
+    let n = x.len();
+    let h = window.max(1) / 2;
+    y.clear();
+    y.resize(n, f64::NAN);
+    if n < 2 * h + 1 {
+        return;
+    }
+    let inv = 1.0 / (2 * h + 1) as f64;
+    let out = &mut y[h..n - h];
+    let full = out.len() - out.len() % LANES;
+    let (blocks, tail) = out.split_at_mut(full);
+    for (b, chunk) in blocks.chunks_exact_mut(LANES).enumerate() {
+        let xs = &x[LANES * b..LANES * b + LANES + 2 * h];
+        let mut acc = [0.0; LANES];
+        for k in 0..=2 * h {
+            let win = lanes(&xs[k..k + LANES]);
+            for l in 0..LANES {
+                acc[l] += win[l];
+            }
+        }
+        for l in 0..LANES {
+            chunk[l] = acc[l] * inv;
+        }
+    }
+    for (j, o) in tail.iter_mut().enumerate() {
+        *o = x[full + j..=full + j + 2 * h].iter().sum::<f64>() * inv;
+    }
+}
+
 /// Partial sums per lane of [`fit_lanes`].
 const LANES: usize = 8;
 
@@ -188,6 +230,12 @@ const LANES: usize = 8;
 #[inline(always)]
 fn keep(v: f64, mask: u64) -> f64 {
     f64::from_bits(v.to_bits() & mask)
+}
+
+/// A chunk of [`LANES`] samples as an array.
+#[inline(always)]
+fn lanes(chunk: &[f64]) -> &[f64; LANES] {
+    chunk.try_into().expect("chunks_exact gives whole chunks")
 }
 
 /// All ones where both are finite, else zero.
@@ -200,7 +248,10 @@ fn both_finite(o: f64, c: f64) -> u64 {
 /// over the samples where both are finite, with the same formulas and
 /// thresholds), its sums taken in eight interleaved partial sums (lane
 /// l sums the samples l, l + 8, …; then the lanes are added in order), so
-/// that they vectorise. Samples where either value is not finite add +0.
+/// that they vectorise. In whole chunks of eight a sample where either value
+/// is not finite adds +0 (branch-free); the last, partial chunk branches
+/// (with a branch-free tail the compiler keeps the partial sums in memory
+/// and vectorises nothing).
 #[inline(always)]
 pub fn fit_lanes(observed: &[f64], calculated: &[f64]) -> Fit {
     let n = observed.len().min(calculated.len());
@@ -209,6 +260,8 @@ pub fn fit_lanes(observed: &[f64], calculated: &[f64]) -> Fit {
     let sum = |v: [f64; LANES]| v.iter().sum::<f64>();
     let (mut cnt, mut sd, mut so, mut sc) = ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
     for (ob, cb) in o[..full].chunks_exact(LANES).zip(c[..full].chunks_exact(LANES)) {
+        // As arrays, so that the compiler sees eight adjacent lanes.
+        let (ob, cb) = (lanes(ob), lanes(cb));
         for l in 0..LANES {
             let (a, b) = (ob[l], cb[l]);
             let m = both_finite(a, b);
@@ -219,17 +272,19 @@ pub fn fit_lanes(observed: &[f64], calculated: &[f64]) -> Fit {
         }
     }
     for (l, (&a, &b)) in o[full..].iter().zip(&c[full..]).enumerate() {
-        let m = both_finite(a, b);
-        cnt[l] += keep(1.0, m);
-        sd[l] += keep((a - b) * (a - b), m);
-        so[l] += keep(a, m);
-        sc[l] += keep(b, m);
+        if a.is_finite() && b.is_finite() {
+            cnt[l] += 1.0;
+            sd[l] += (a - b) * (a - b);
+            so[l] += a;
+            sc[l] += b;
+        }
     }
     let count = sum(cnt) as usize;
     let nf = count.max(1) as f64;
     let (mo, mc) = (sum(so) / nf, sum(sc) / nf);
     let (mut cov, mut vo, mut vc) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
     for (ob, cb) in o[..full].chunks_exact(LANES).zip(c[..full].chunks_exact(LANES)) {
+        let (ob, cb) = (lanes(ob), lanes(cb));
         for l in 0..LANES {
             let (a, b) = (ob[l] - mo, cb[l] - mc);
             let m = both_finite(ob[l], cb[l]);
@@ -239,11 +294,12 @@ pub fn fit_lanes(observed: &[f64], calculated: &[f64]) -> Fit {
         }
     }
     for (l, (&a0, &b0)) in o[full..].iter().zip(&c[full..]).enumerate() {
-        let (a, b) = (a0 - mo, b0 - mc);
-        let m = both_finite(a0, b0);
-        cov[l] += keep(a * b, m);
-        vo[l] += keep(a * a, m);
-        vc[l] += keep(b * b, m);
+        if a0.is_finite() && b0.is_finite() {
+            let (a, b) = (a0 - mo, b0 - mc);
+            cov[l] += a * b;
+            vo[l] += a * a;
+            vc[l] += b * b;
+        }
     }
     let (cov, vo, vc) = (sum(cov), sum(vo), sum(vc));
     Fit {
