@@ -121,7 +121,7 @@ fn batch(c: &mut Criterion) {
         };
         for isa in isas {
             let name = match isa {
-                None => format!("anchor_job_{label}_best"),
+                None => format!("anchor_job_{label}_best").to_lowercase(),
                 Some(i) => format!("anchor_job_{label}_{i:?}").to_lowercase(),
             };
             g.bench_function(&name, |b| {
