@@ -12,7 +12,10 @@
 //!   The differencing of encoders and gyro and the filtered observed angular
 //!   channels are computed once per run ([`crate::analysis::prepared`]);
 //!   per variant only the model per sample (H⁺, C⁺, the forward dynamics and
-//!   the IMU's ⁰ρ̈ for the observed CM channel) and the filter are redone;
+//!   the IMU's ⁰ρ̈ for the observed CM channel) and the filter are redone,
+//!   all of a run's samples at once through the batched model ([`accel`],
+//!   [`crate::model::batch`]; [`Engine::Scalar`] keeps the sample-by-sample
+//!   path, the reference it is tested against);
 //! * **position level** (§4.6, [`position`]): the equations of motion
 //!   integrated from line 101 with the torque law held fixed (fitted once per
 //!   run under the nominal parameters), scored by the RMS errors of the base

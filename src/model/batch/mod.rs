@@ -12,7 +12,7 @@
 //!
 //! # How it is fast
 //!
-//! * **Fixed N.** The kernel ([`kernel`]) is a const-generic function of the
+//! * **Fixed N.** The kernel (`kernel.rs`) is a const-generic function of the
 //!   joint count (1, 2 or 3), so every loop over bodies has a compile-time
 //!   bound: D, d̂, the suffix sums of H⁺ = SᵀDS, its LDLᵀ factorization and
 //!   the solves are fully unrolled, with no square root (the scalar path's
