@@ -589,3 +589,46 @@ fn batched_sweep_matches_the_scalar_path() {
         );
     }
 }
+
+/// `results.csv` is read back by a CSV reader as written: a run label
+/// (from a folder named with a comma and quotes) and a variant name with a
+/// comma, a quote and a line break each stay one field, every row has the
+/// header's twelve fields, and the numbers are the results'.
+#[test]
+fn results_csv_quotes_labels_and_names() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("two, \"dof\"");
+    std::fs::create_dir(&dir).unwrap();
+    for f in ["experiment.toml", "run01.txt", "run02.txt"] {
+        std::fs::copy(repo("data/2dof").join(f), dir.join(f)).unwrap();
+    }
+    let name = "heavier, \"by 1 kg\"\nbase";
+    let variants = "[[variant]]\nname = \"heavier, \\\"by 1 kg\\\"\\nbase\"\nset = { \"link[0].mass\" = 14.8 }\n";
+    let s = sweep_with(&[dir], &overrides_abv(), variants, Path::new("q.toml"), true, false).unwrap();
+    assert_eq!(s.set.variants[1].name, name);
+    let path = tmp.path().join("results.csv");
+    spacearm::sweep::output::write_results_csv(&path, &s.set, &s.data, &s.res).unwrap();
+    let mut reader = csv::Reader::from_path(&path).unwrap();
+    let header = reader.headers().unwrap().clone();
+    assert_eq!(
+        header.iter().collect::<Vec<_>>(),
+        spacearm::sweep::output::RESULTS_HEADER
+    );
+    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
+    let per_variant = s.res.variants[0].accel.len();
+    assert_eq!(rows.len(), 2 * per_variant);
+    for (i, row) in rows.iter().enumerate() {
+        assert_eq!(row.len(), 12, "row {i}: {row:?}");
+        let v = i / per_variant;
+        assert_eq!(&row[0], v.to_string());
+        assert_eq!(&row[1], s.set.variants[v].name);
+        assert!(row[2].starts_with("two, \"dof\"/run0"), "{:?}", &row[2]);
+        let fit = &s.res.variants[v].accel[i % per_variant];
+        assert_eq!(row[7].parse::<usize>().unwrap(), fit.samples);
+        let rms: f64 = row[8].parse().unwrap();
+        assert!(
+            (rms - fit.rms_difference).abs() <= 1e-6 * fit.rms_difference.abs(),
+            "{rms} {fit:?}"
+        );
+    }
+}

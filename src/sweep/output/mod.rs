@@ -10,10 +10,10 @@
 //! | `tornado.png/svg` | the Monte Carlo sensitivities |
 //! | `best-vs-nominal.png/svg` | the channel the best variant improves most, nominal and best against the experiment |
 //!
-//! One file per kind of output: [`summary`] (the structure every summary
-//! renders), [`verdict`] (its sentences), [`markdown`] (the tables and the
-//! Markdown), [`results_csv`], [`variants_csv`], [`figures`]; [`format`]
-//! holds how numbers and channel names are written.
+//! One file per kind of output: `summary` (the structure every summary
+//! renders), `verdict` (its sentences), `markdown` (the tables and the
+//! Markdown), `results_csv`, `variants_csv`, `figures`; `format` holds how
+//! numbers and channel names are written.
 
 mod figures;
 mod format;
@@ -26,7 +26,7 @@ mod verdict;
 pub use figures::figures;
 pub use format::{channel_label, f3, fmt_sig, plot_label};
 pub use markdown::{grid_channel_table, lead, markdown, mc_table, ranked_table};
-pub use results_csv::write_results_csv;
+pub use results_csv::{RESULTS_HEADER, write_results_csv};
 pub use summary::{FigureRef, GridSummary, McSummary, Row, SCORE_DEFINITION, Summary, summarize};
 pub use variants_csv::variants_csv;
 
