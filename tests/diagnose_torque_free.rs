@@ -1,116 +1,149 @@
 //! The diagnosis of recordings with no torque (issue 11): the momentum
 //! audit as the measure of fit, on simulated runs whose truth is known and
-//! on the real SPOT excerpt.
+//! on the real SPOT excerpt; the simulated folders are SPOT logs with a
+//! known truth (issue 19: each effect named or left alone correctly).
 
-mod support;
+/// A SPOT folder simulated with `effects` (TOML text of `[[effect]]` and
+/// `[[extra]]` tables), diagnosed by the CLI: the diagnosis JSON.
+fn spot_diagnosis(tag: &str, effects: &str, seed: u64, runs: usize) -> serde_json::Value {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path().join(tag);
+    let n = runs.to_string();
+    let s = seed.to_string();
+    let mut args = vec![
+        "simulate",
+        "--experiment",
+        "spot",
+        "--params",
+        "params/spot/red.toml",
+        "--runs",
+        &n,
+        "--seed",
+        &s,
+        "--form",
+        "duration=50",
+        "--out",
+        d.to_str().unwrap(),
+    ];
+    let fx = tmp.path().join("effects.toml");
+    if !effects.is_empty() {
+        std::fs::write(&fx, effects).unwrap();
+        args.extend(["--effects", fx.to_str().unwrap()]);
+    }
+    spacearm(&args).success();
+    let o = tmp.path().join("out");
+    spacearm(&["diagnose", d.to_str().unwrap(), "--out", o.to_str().unwrap(), "-q"]).success();
+    serde_json::from_str(&std::fs::read_to_string(o.join(tag).join("diagnosis.json")).unwrap()).unwrap()
+}
 
-use spacearm::effects::Effect;
-use spacearm::recording::{ExperimentOverrides, resolve};
-use spacearm::sim::scenario::Scenario;
-use spacearm::sim::{SimConfig, simulate};
-use spacearm::torque_free::{self, TorqueFree};
-use support::{abv, repo};
-
-/// Simulated 2-DOF runs with the currents taken away, diagnosed by the audit.
-fn diagnose_sim(effects: &[Effect], seed: u64, runs: usize) -> TorqueFree {
-    let cfg = SimConfig {
-        spread: vec![],
-        experiment: "2dof".into(),
-        params: abv(),
-        scenario: Scenario::load(&repo("params/scenario.toml")).unwrap(),
-        effects: effects.to_vec(),
-        extras: Vec::new(),
-        seed,
-        noise_free: false,
-        tol: Default::default(),
-    };
-    let dir = tempfile::tempdir().unwrap();
-    let e = resolve(
-        dir.path(),
-        &ExperimentOverrides {
-            experiment: spacearm::recording::ExperimentKind::from_name("2dof"),
-            params: Some(repo("params/abv.toml")),
-            ..Default::default()
-        },
-        &repo("params/abv.toml"),
-    )
-    .unwrap();
-    let p = abv();
-    let runs: Vec<_> = simulate(&cfg, runs)
+/// The named effects' (term, first value).
+fn named(j: &serde_json::Value) -> Vec<(String, f64)> {
+    j["effects"]
+        .as_array()
         .unwrap()
-        .into_iter()
-        .map(|r| {
-            let mut rec = r.recording;
-            rec.current_recorded = false;
-            for c in rec.current.iter_mut() {
-                c.iter_mut().for_each(|x| *x = f64::NAN);
-            }
-            let m = spacearm::analysis::run_model(&p, &e, &rec).unwrap().0;
-            (rec, m)
+        .iter()
+        .map(|e| {
+            let id = e["id"].as_str().unwrap().to_string();
+            let v = e
+                .as_object()
+                .unwrap()
+                .iter()
+                .find(|(k, _)| !matches!(k.as_str(), "id" | "link" | "joint"))
+                .and_then(|(_, v)| v.as_f64())
+                .unwrap_or(f64::NAN);
+            (id, v)
         })
-        .collect();
-    assert!(spacearm::torque_free::fit::torque_free(&runs));
-    torque_free::diagnose(dir.path(), e, p, &runs, Vec::new())
+        .collect()
 }
 
 #[test]
 fn a_base_inertia_error_is_found_from_the_base_motion_alone() {
-    // Conservation of angular momentum about the CM: a base 15 % stiffer in
-    // rotation turns less for the same joint path, and nothing else changes
-    // (the CM and the base origin's offset depend on masses only).
-    let truth = abv().file.links[0].inertia * 1.15;
-    let d = diagnose_sim(
-        &[Effect::InertiaError {
-            link: 0,
-            inertia: truth,
-        }],
-        5,
+    // Conservation of angular momentum about the system CM: a base 11 %
+    // stiffer in rotation turns less for the same joint path (a ratio near
+    // 0.92), while the CM's path, which depends on the masses only, does
+    // not change; the shoulder cannot take it (the vehicle file knows it
+    // to 5 mm).
+    let j = spot_diagnosis(
+        "inertia",
+        "[[effect]]\nid = \"inertia_error\"\nlink = 0\ninertia = 0.2244\n",
+        7,
         8,
     );
-    let best = d.selection.best_supported();
-    assert!(!best.is_empty(), "{:#?}", d.selection.steps);
-    let f = best[0];
-    assert_eq!(f.term, "inertia_error[0]", "{:#?}", d.selection.steps);
-    assert!(
-        (f.value[0] - truth).abs() < 3.0 * f.sigma[0].max(0.01 * truth),
-        "{} ± {} against {truth}",
-        f.value[0],
-        f.sigma[0]
-    );
-    // The pooled ratio moves to 1 with it.
-    let after = d.after.pooled.as_ref().expect("pooled after");
-    assert!(
-        (after.ratio - 1.0).abs() < 3.0 * after.sigma.max(0.005),
-        "{}",
-        after.ratio
-    );
-    // The base is only part of the system's rotational inertia about the
-    // CM, so 15 % on it is a few percent of rotation: seen above the noise.
-    let nominal = d.nominal.pooled.as_ref().expect("pooled");
-    assert!(
-        1.0 - nominal.ratio > 3.0 * nominal.sigma,
-        "{} ± {}",
-        nominal.ratio,
-        nominal.sigma
-    );
+    let ratio = j["momentum_audit"]["ratio"].as_f64().unwrap();
+    assert!(ratio < 0.95, "{}", j["momentum_audit"]);
+    let n = named(&j);
+    assert_eq!(n.len(), 1, "{n:?}");
+    assert_eq!(n[0].0, "inertia_error");
+    assert!((n[0].1 / 0.2244 - 1.0).abs() < 0.05, "{n:?}");
+    // Checked run by run on the runs each fit did not see.
+    let held = j["held_out"]["runs"].as_array().unwrap();
+    let improved = held.iter().filter(|r| r["improved"] == true).count();
+    assert!(2 * improved > held.len(), "{improved} of {}", held.len());
 }
 
 #[test]
-fn nothing_is_named_on_runs_that_conserve_momentum() {
-    // Without an external force or a wrong parameter the audit holds and
-    // no candidate may be named, whatever its χ² gain on the noise.
-    let d = diagnose_sim(&[], 9, 8);
-    assert!(
-        d.selection.found.is_empty(),
-        "{:?}",
-        d.selection
-            .found
-            .iter()
-            .map(|f| (&f.term, &f.value, f.z))
-            .collect::<Vec<_>>()
+fn a_light_elbow_link_is_told_from_the_base_inertia() {
+    // A link 27 % lighter moves the system CM and the arm's share of the
+    // angular momentum: the audit sees less rotation, and the fit puts it
+    // on the link's mass, not on the base's inertia.
+    let j = spot_diagnosis(
+        "mass2",
+        "[[effect]]\nid = \"mass_error\"\nlink = 2\nmass = 0.2446\n",
+        21,
+        8,
     );
-    let nominal = d.nominal.pooled.as_ref().expect("pooled");
-    assert!((nominal.ratio - 1.0).abs() < 3.0 * nominal.sigma.max(1e-3));
+    let n = named(&j);
+    assert_eq!(n.len(), 1, "{n:?}");
+    assert_eq!(n[0].0, "mass_error");
+    assert!((n[0].1 / 0.2446 - 1.0).abs() < 0.15, "{n:?}");
+}
+
+#[test]
+fn a_tracked_point_off_the_base_cm_is_found_from_the_translation() {
+    // The camera tracks a point 2.5 cm from the base CM: the point moves by
+    // the offset turned with the base, the rotation is unchanged, so the
+    // rotation audit stays at 1 and the translation names the offset.
+    let j = spot_diagnosis(
+        "tracked",
+        "[[effect]]\nid = \"tracked_point\"\nx = 0.0\ny = 0.025\n",
+        21,
+        8,
+    );
+    let ratio = j["momentum_audit"]["ratio"].as_f64().unwrap();
+    let sigma = j["momentum_audit"]["ratio_sigma"].as_f64().unwrap();
+    assert!((ratio - 1.0).abs() < 3.0 * sigma, "{}", j["momentum_audit"]);
+    let e = j["effects"].as_array().unwrap();
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert_eq!(e[0]["id"], "tracked_point");
+    let y = e[0]["y"].as_f64().unwrap();
+    assert!((y / 0.025 - 1.0).abs() < 0.15, "{y}");
+}
+
+#[test]
+fn nothing_is_named_on_clean_runs_nor_on_an_impulse_at_power_on() {
+    // Without a wrong parameter the audit holds and no candidate may be
+    // named whatever its χ² gain on the noise; an angular impulse at the
+    // power-on changes the momentum between the quiet windows, which the
+    // audit takes as a step of its own and characterises, but no vehicle
+    // parameter may absorb it.
+    for (tag, fx) in [
+        ("clean", ""),
+        (
+            "impulse",
+            "[[extra]]\nid = \"power_on_impulse\"\nimpulse = 0.0008\nspread = 0.0003\nrandom_sign = true\n",
+        ),
+    ] {
+        let j = spot_diagnosis(tag, fx, 21, 8);
+        assert!(named(&j).is_empty(), "{tag}: {:?}", named(&j));
+        if tag == "impulse" {
+            let u = j["unexplained"].as_array().unwrap();
+            assert!(
+                u.iter()
+                    .any(|u| u["label"].as_str().unwrap().contains("angular momentum step")),
+                "{u:?}"
+            );
+        }
+    }
 }
 
 fn spacearm(args: &[&str]) -> assert_cmd::assert::Assert {
@@ -136,7 +169,8 @@ fn trimmed_copy(from: &str, to: &std::path::Path, runs: &[&str]) {
     for r in runs {
         let dst = to.join(r);
         std::fs::create_dir_all(dst.parent().unwrap()).unwrap();
-        let text = std::fs::read_to_string(repo(from).join(r)).unwrap();
+        let text =
+            std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(from).join(r)).unwrap();
         let lines: Vec<&str> = text.lines().collect();
         std::fs::write(&dst, lines[..lines.len() - 1].join("\n") + "\n").unwrap();
     }
