@@ -211,8 +211,29 @@ pub fn findings(d: &TorqueFree) -> Vec<String> {
         ));
     }
     let jk = s.fitted_runs.len() >= MIN_RUNS_TO_NAME;
-    for f in &s.found {
-        v.push(format!("Found: {}.", candidate_sentence(f, jk)));
+    for (i, f) in s.found.iter().enumerate() {
+        // Rivals the data alone would have kept but the bench contradicts:
+        // said, so that a reader knows the prior decided between them.
+        let aside: Vec<String> = s
+            .steps
+            .get(i)
+            .into_iter()
+            .flatten()
+            .filter(|c| c.term != f.term && c.chi2_held_out < c.chi2_nominal)
+            .filter_map(|c| {
+                let t = c.prior.as_ref()?.iter().map(|p| p.tension).fold(0.0, f64::max);
+                (t > crate::stats::rules::MAX_PRIOR_TENSION).then(|| format!("{} ({t:.1}σ from it)", c.term))
+            })
+            .collect();
+        let bench = if aside.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; the vehicle file's stated uncertainty sets aside {}, which the runs alone might not tell from it",
+                aside.join(", ")
+            )
+        };
+        v.push(format!("Found: {}{bench}.", candidate_sentence(f, jk)));
     }
     if let Some(a) = &s.ambiguous {
         let why = if let Some(w) = &s.not_named {
