@@ -1,4 +1,6 @@
-//! Simulating one 2-DOF run to a file, and reading the 30 bundled runs.
+//! Simulating one 2-DOF run to a file, reading the 30 bundled runs, and
+//! simulating a folder of ten 4-minute SPOT logs to disk (issue 17's
+//! target: ≤ 2 s).
 //!
 //! Run: `cargo bench --bench simulate`.
 
@@ -58,9 +60,55 @@ fn bench(c: &mut Criterion) {
     });
 }
 
+fn bench_spot(c: &mut Criterion) {
+    use spacearm::sim::spot::{self, SpotConfig, scenario::SpotForms, scenario::SpotScenario, writer::Layout};
+    let forms = SpotForms::default();
+    let base = SpotScenario::load(&repo("params/spot/scenario.toml")).unwrap();
+    assert_eq!(
+        base.timing.duration, 240.0,
+        "the shipped scenario's runs last 4 minutes"
+    );
+    let cfg = SpotConfig {
+        scenario: forms.apply(&base),
+        forms,
+        params: Params::load(&repo("params/spot/red.toml")).unwrap(),
+        effects: vec![spacearm::effects::Effect::ThrustScale { k: 0.9 }],
+        spread: vec![],
+        extras: Vec::new(),
+        seed: 1,
+        noise_free: false,
+        tol: Tolerances::default(),
+        layout: Layout::Fields81,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let mut i = 0;
+    c.bench_function("simulate_spot_10_runs_of_4_min_to_disk", |b| {
+        b.iter(|| {
+            let runs = spot::simulate(&cfg, 10).unwrap();
+            let out = dir.path().join(format!("spot{i}"));
+            spot::write_folder(
+                &out,
+                &cfg,
+                &runs,
+                &repo("params/spot/red.toml"),
+                &repo("params/spot/scenario.toml"),
+                &repo("params/columns/spot-red.toml"),
+            )
+            .unwrap();
+            i += 1;
+            black_box(runs.len())
+        })
+    });
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().without_plots().sample_size(30);
     targets = bench
 }
-criterion_main!(benches);
+criterion_group! {
+    name = spot_benches;
+    config = Criterion::default().without_plots().sample_size(10);
+    targets = bench_spot
+}
+criterion_main!(benches, spot_benches);

@@ -63,8 +63,12 @@ fn pooled_rotation(paths: &[PathBuf], truth: Option<&Lab>) -> (f64, f64) {
     let lab = Lab::nominal();
     let (mut num, mut den, mut imp) = (0.0, 0.0, 0.0);
     for p in paths {
-        let (ratio, size, implied) = rotation_ratio(p, &lab, truth);
-        eprintln!("  run: ratio {ratio:.4} predicted {size:.4} rad implied {implied:.4}");
+        let r = rotation_ratio(p, &lab, truth);
+        let (ratio, size, implied) = (r.ratio, r.predicted, r.implied);
+        eprintln!(
+            "  run: ratio {ratio:.4} predicted {size:.4} rad implied {implied:.4} lag {:.3} s",
+            r.lag
+        );
         num += ratio * size * size;
         imp += implied * size * size;
         den += size * size;
@@ -106,4 +110,38 @@ fn a_base_inertia_10_percent_high_gives_the_rotation_it_implies() {
         (rot - implied).abs() < 0.02,
         "recorded/predicted {rot}, implied {implied}"
     );
+}
+
+/// The same audit on the lab's real logs (../shared/spot/logs, when
+/// present): the camera's lag behind the servos and the recorded/predicted
+/// rotation it finds there, printed for the record (ignored: needs
+/// ../shared/spot/logs, or the folder in SPOT_LOGS).
+#[test]
+#[ignore]
+fn the_audit_on_the_real_logs() {
+    let root = std::env::var_os("SPOT_LOGS").map_or_else(|| repo("../shared/spot/logs"), PathBuf::from);
+    let lab = Lab::nominal();
+    let mut paths: Vec<PathBuf> = Vec::new();
+    for s in std::fs::read_dir(&root).unwrap_or_else(|e| panic!("{}: {e}", root.display())) {
+        for f in std::fs::read_dir(s.unwrap().path()).unwrap() {
+            let p = f.unwrap().path();
+            if p.file_name().unwrap().to_string_lossy().starts_with("ExpLog") {
+                paths.push(p);
+            }
+        }
+    }
+    paths.sort();
+    for p in &paths {
+        let ok = std::panic::catch_unwind(|| rotation_ratio(p, &lab, None));
+        match ok {
+            Ok(r) if r.predicted.abs() > 0.005 => eprintln!(
+                "{}: ratio {:.3} predicted {:.4} rad lag {:.3} s",
+                p.strip_prefix(&root).unwrap().display(),
+                r.ratio,
+                r.predicted,
+                r.lag
+            ),
+            _ => {}
+        }
+    }
 }

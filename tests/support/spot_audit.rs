@@ -198,19 +198,26 @@ pub fn thrust_ratio(path: &Path, lab: &Lab, window: f64) -> (f64, f64) {
         .find(|&k| log.f[k][1] != 0.0 || log.f[k][2] != 0.0)
         .expect("a controlled phase");
     let mut best = (f64::INFINITY, f64::NAN, f64::NAN);
-    for step in 0..=32 {
+    // The lab fires its valves by PWM at 5 Hz: each 0.2-s period delivers
+    // the command of the period's start. Its phase against the lines (one
+    // of four) and the delay behind the command are found by search.
+    for (phase, step) in (0..4).flat_map(|p| (0..=32).map(move |s| (p, s))) {
         let delay = step as f64 * 0.025;
-        // D(t): the command (zero-order hold on the line times, shifted by
-        // the delay) integrated twice, over M.
+        let phase = phase as f64 * 0.05;
+        // D(t): that command, shifted by the delay, integrated twice, over M.
         let m = lab.total();
+        let t0 = log.t[first];
         let cmd_at = |t: f64, axis: usize| -> f64 {
             let tt = t - delay;
-            match log.t.partition_point(|&x| x <= tt) {
+            if tt < t0 + phase {
+                return 0.0;
+            }
+            let start = t0 + phase + ((tt - t0 - phase) / 0.2).floor() * 0.2;
+            match log.t.partition_point(|&x| x <= start) {
                 0 => 0.0,
                 i => log.f[i - 1][1 + axis],
             }
         };
-        let t0 = log.t[first];
         let t_end = log.t[n - 1];
         let dt = 0.005;
         let steps = ((t_end - t0) / dt) as usize + 1;
@@ -299,7 +306,7 @@ pub fn thrust_ratio(path: &Path, lab: &Lab, window: f64) -> (f64, f64) {
 /// lag), P(t) = −∫ Σ_j (A_qj/A_θ) dq_j and Q(t) = ∫ dt/A_θ from the power-on
 /// (both 0 before it), with the constant momentum L fitted and the lag on a
 /// grid.
-pub fn rotation_ratio(path: &Path, lab: &Lab, along: Option<&Lab>) -> (f64, f64, f64) {
+pub fn rotation_ratio(path: &Path, lab: &Lab, along: Option<&Lab>) -> Rotation {
     let log = Log::read(path);
     let n = log.t.len();
     let first = (0..n).find(|&k| log.q(k) != [0.0; 3]).expect("the arm powers on");
@@ -335,7 +342,7 @@ pub fn rotation_ratio(path: &Path, lab: &Lab, along: Option<&Lab>) -> (f64, f64,
         let (ta, tb) = (log.t[on + i - 1], log.t[on + i]);
         v[i - 1] + (v[i] - v[i - 1]) * (t - ta) / (tb - ta)
     };
-    let mut best = (f64::INFINITY, f64::NAN);
+    let mut best = (f64::INFINITY, f64::NAN, f64::NAN);
     for step in 0..=24 {
         let lag = step as f64 * 0.025;
         let mut rows = Vec::new();
@@ -355,7 +362,7 @@ pub fn rotation_ratio(path: &Path, lab: &Lab, along: Option<&Lab>) -> (f64, f64,
             .map(|(r, y)| (y - r.iter().zip(&beta).map(|(a, b)| a * b).sum::<f64>()).powi(2))
             .sum();
         if sse < best.0 {
-            best = (sse, beta[0]);
+            best = (sse, beta[0], lag);
         }
     }
     let size = p[p.len() - 1];
@@ -363,5 +370,23 @@ pub fn rotation_ratio(path: &Path, lab: &Lab, along: Option<&Lab>) -> (f64, f64,
         let (pt, _) = path_integrals(t);
         pt[pt.len() - 1] / size
     });
-    (best.1, size, implied)
+    Rotation {
+        ratio: best.1,
+        predicted: size,
+        implied,
+        lag: best.2,
+    }
+}
+
+/// The rotation audit of one log.
+#[derive(Debug, Clone, Copy)]
+pub struct Rotation {
+    /// Recorded/predicted rotation.
+    pub ratio: f64,
+    /// The predicted rotation over the stretch (rad).
+    pub predicted: f64,
+    /// The ratio the true vehicle implies (NaN without one).
+    pub implied: f64,
+    /// The camera's lag behind the servos that fits best (s).
+    pub lag: f64,
 }

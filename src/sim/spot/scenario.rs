@@ -393,9 +393,10 @@ pub enum ArmForm {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct SpotForms {
-    /// The camera's lag (s), the same in every run.
+    /// The camera's lag (s): one value for every run, or `[low, high]`
+    /// drawn uniformly per run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub camera_lag: Option<f64>,
+    pub camera_lag: Option<LagForm>,
     /// Shortest valve opening (s).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_pulse: Option<f64>,
@@ -411,6 +412,25 @@ pub struct SpotForms {
     /// Lines between computing a command and logging it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub command_lag_lines: Option<usize>,
+}
+
+/// The camera lag of `--form camera_lag=S` or `camera_lag=[LOW,HIGH]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum LagForm {
+    /// The same lag in every run (s).
+    Fixed(f64),
+    /// Uniform per run in [low, high] (s).
+    Range([f64; 2]),
+}
+
+impl LagForm {
+    fn range(self) -> [f64; 2] {
+        match self {
+            LagForm::Fixed(l) => [l, l],
+            LagForm::Range(r) => r,
+        }
+    }
 }
 
 /// The forms' keys, for messages.
@@ -452,7 +472,14 @@ impl SpotForms {
             Some(x) if !(x.is_finite() && x >= 0.0) => Err(format!("--form {k}={x}: expected a finite number ≥ 0")),
             _ => Ok(()),
         };
-        nonneg("camera_lag", f.camera_lag)?;
+        if let Some(l) = f.camera_lag {
+            let [lo, hi] = l.range();
+            if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
+                return Err(format!(
+                    "--form camera_lag={l:?}: expected a lag in s ≥ 0, or [low, high] with 0 ≤ low ≤ high"
+                ));
+            }
+        }
         nonneg("min_pulse", f.min_pulse)?;
         if let Some(d) = f.duration
             && !(d.is_finite() && d > 0.0)
@@ -466,7 +493,7 @@ impl SpotForms {
     pub fn apply(&self, s: &SpotScenario) -> SpotScenario {
         let mut s = s.clone();
         if let Some(l) = self.camera_lag {
-            s.camera.lag = [l, l];
+            s.camera.lag = l.range();
         }
         if let Some(m) = self.min_pulse {
             s.thrusters.min_pulse = m;
@@ -505,6 +532,9 @@ mod tests {
         assert_eq!(f.arm, Some(ArmForm::Unpowered));
         let t = f.apply(&s);
         assert_eq!(t.camera.lag, [0.3, 0.3]);
+        let r = SpotForms::parse(&["camera_lag=[0.25, 0.4]".into()]).unwrap().apply(&s);
+        assert_eq!(r.camera.lag, [0.25, 0.4]);
+        assert!(SpotForms::parse(&["camera_lag=[0.4, 0.25]".into()]).is_err());
         assert_eq!(t.thrusters.min_pulse_rule, MinPulse::Stretch);
         let e = SpotForms::parse(&["coulomb_smoothing=0.1".into()]).unwrap_err();
         assert!(
