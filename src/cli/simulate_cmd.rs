@@ -17,6 +17,8 @@ const AFTER_HELP: &str = "Examples:
   spacearm simulate --experiment 2dof --runs 6 --seed 5 --form controller=back_emf --form initial_attitude=half_swing \\
       --form coulomb_smoothing=0.005 --form current_noise_before=0.012 --form current_noise_after=0.004 --out runs/samples2-like
   spacearm simulate --experiment 2dof --runs 6 --seed 5 --effects params/effects/extras-example.toml --out runs/tethered
+  spacearm simulate --experiment spot --params params/spot/red.toml --runs 6 --seed 1 --out runs/spot
+  spacearm simulate --experiment spot --runs 4 --seed 2 --form arm=unpowered --form camera_lag=[0.25,0.4] --out runs/spot-thrusters
 
 Each run flies the scenario's maneuver (params/scenario.toml), with the joint
 motion commanded at line 101, and is written in the Data.txt format of
@@ -68,13 +70,31 @@ absent = today's simulator):
   controller=motor_curve|back_emf
                             today's DC-motor curve (stall current, no-load speed), or an
                             H-bridge: |R i + K_b qd| <= V with K_b = the true k_tau
-  supply_voltage=V, armature_resistance=OHM   of back_emf (default 18 V, 2.5 ohm)";
+  supply_voltage=V, armature_resistance=OHM   of back_emf (default 18 V, 2.5 ohm)
+
+--experiment spot: Carleton's SPOT RED and its arm (params/spot/red.toml,
+params/spot/scenario.toml), logged as the lab's logger does in
+DIR/ExperimentData_RED_<date>/ExpLog, ExpLog1, ... (81 comma-separated fields
+of ApplyDataDictionaryCE.m, or --layout 80), with truth.json and an
+experiment.toml naming the vehicle and params/columns/spot-red.toml. Effects
+on SPOT: mass_error, inertia_error, joint_position, tracked_point,
+thrust_scale, thruster_scale, thrust_axis_scale, thrust_valve_decay,
+table_tilt, table_slope, base_friction, joint_offset, encoder_delay,
+gyro_bias, imu_offset; current_clip, torque_constant, joint friction and puck
+drag without air pads are refused. Extra: power_on_impulse {impulse (N m s),
+spread, duration (s, default 0.5), random_sign}. Its forms:
+  camera_lag=S or [LOW,HIGH]  the camera's lag behind the servos (default 0.02-0.12 s per run)
+  min_pulse=S                 a shortest valve opening (default none)
+  min_pulse_rule=drop|stretch a shorter pulse stays shut, or opens min_pulse
+  arm=powered|unpowered|off   unpowered: angles exactly 0, mode 1 from power-on; off: mode 0
+  duration=S                  experiment time of a run (default 240 s, at least 45 s)
+  command_lag_lines=N         lines between computing a command and logging it (default 1)";
 
 /// Arguments of `spacearm simulate`.
 #[derive(Debug, Args)]
 #[command(after_help = AFTER_HELP)]
 pub struct SimulateArgs {
-    /// Experiment: a maneuver of the scenario file (1dof, 2dof, thruster, or your own).
+    /// Experiment: a maneuver of the scenario file (1dof, 2dof, thruster, or your own), or spot (Carleton's SPOT logs).
     #[arg(long, value_name = "NAME")]
     pub experiment: String,
     /// Number of runs.
