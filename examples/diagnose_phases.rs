@@ -6,6 +6,7 @@
 //!   cargo run --release --example diagnose_phases -- data/2dof data/thruster
 //!   cargo run --release --example diagnose_phases -- --spot /path/to/logs
 use spacearm::diagnose::*;
+use spacearm::torque_free;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -47,7 +48,7 @@ fn main() {
                 f.runs.len(),
                 t_read,
                 t_diag,
-                d.nominal.audited,
+                d.nominal.runs.iter().filter(|r| r.audited()).count(),
                 d.selection.steps.first().map_or(0, |s| s.len())
             );
             continue;

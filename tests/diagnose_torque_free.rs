@@ -4,11 +4,11 @@
 
 mod support;
 
-use spacearm::diagnose::torque_free::{self, TorqueFree};
 use spacearm::effects::Effect;
 use spacearm::recording::{ExperimentOverrides, resolve};
 use spacearm::sim::scenario::Scenario;
 use spacearm::sim::{SimConfig, simulate};
+use spacearm::torque_free::{self, TorqueFree};
 use support::{abv, repo};
 
 /// Simulated 2-DOF runs with the currents taken away, diagnosed by the audit.
@@ -49,7 +49,7 @@ fn diagnose_sim(effects: &[Effect], seed: u64, runs: usize) -> TorqueFree {
             (rec, m)
         })
         .collect();
-    assert!(spacearm::diagnose::audit_fit::torque_free(&runs));
+    assert!(spacearm::torque_free::fit::torque_free(&runs));
     torque_free::diagnose(dir.path(), e, p, &runs, Vec::new())
 }
 
@@ -78,18 +78,20 @@ fn a_base_inertia_error_is_found_from_the_base_motion_alone() {
         f.sigma[0]
     );
     // The pooled ratio moves to 1 with it.
+    let after = d.after.pooled.as_ref().expect("pooled after");
     assert!(
-        (d.after.ratio - 1.0).abs() < 3.0 * d.after.ratio_sigma.max(0.005),
+        (after.ratio - 1.0).abs() < 3.0 * after.sigma.max(0.005),
         "{}",
-        d.after.ratio
+        after.ratio
     );
     // The base is only part of the system's rotational inertia about the
     // CM, so 15 % on it is a few percent of rotation: seen above the noise.
+    let nominal = d.nominal.pooled.as_ref().expect("pooled");
     assert!(
-        1.0 - d.nominal.ratio > 3.0 * d.nominal.ratio_sigma,
+        1.0 - nominal.ratio > 3.0 * nominal.sigma,
         "{} ± {}",
-        d.nominal.ratio,
-        d.nominal.ratio_sigma
+        nominal.ratio,
+        nominal.sigma
     );
 }
 
@@ -107,7 +109,8 @@ fn nothing_is_named_on_runs_that_conserve_momentum() {
             .map(|f| (&f.term, &f.value, f.z))
             .collect::<Vec<_>>()
     );
-    assert!((d.nominal.ratio - 1.0).abs() < 3.0 * d.nominal.ratio_sigma.max(1e-3));
+    let nominal = d.nominal.pooled.as_ref().expect("pooled");
+    assert!((nominal.ratio - 1.0).abs() < 3.0 * nominal.sigma.max(1e-3));
 }
 
 fn spacearm(args: &[&str]) -> assert_cmd::assert::Assert {

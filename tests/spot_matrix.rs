@@ -35,7 +35,6 @@
 mod support;
 
 use rayon::prelude::*;
-use spacearm::analysis::thrust::{FolderThrust, ThrustOptions, analyze_run_thrust};
 use spacearm::diagnose::{self, Outcome};
 use spacearm::effects::{Effect, Spread, ThrustAxis};
 use spacearm::params::Params;
@@ -44,6 +43,7 @@ use spacearm::sim::integrator::Tolerances;
 use spacearm::sim::spot::scenario::{SpotForms, SpotScenario};
 use spacearm::sim::spot::writer::Layout;
 use spacearm::sim::spot::{self, SpotConfig};
+use spacearm::thrusters::measure::{FolderThrust, ThrustOptions, analyze_run_thrust};
 use std::fmt::Write as _;
 use support::{effect_sizes, effect_values, repo, same_effect_kind};
 
@@ -291,7 +291,7 @@ fn run_folder(c: &Class, seed: u64, runs: usize, duration: f64) -> Outcomes {
         &|| {},
     ) {
         Ok(Outcome::TorqueFree(d)) => {
-            o.audit = Some((d.nominal.ratio, d.nominal.ratio_sigma));
+            o.audit = d.nominal.pooled.as_ref().map(|p| (p.ratio, p.sigma));
             o.named.extend(d.effects());
             if let Some(a) = &d.selection.ambiguous {
                 o.ambiguous = Some((a.best.effect(), a.alternatives.clone(), a.paired_t.clone()));

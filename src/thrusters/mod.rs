@@ -3,6 +3,11 @@
 //! and, in [`allocation`], how a lab turns a commanded body wrench into
 //! valve duty cycles. Shared by the simulators and by any analysis that
 //! models the wrench a base receives, so that both use one definition.
+//!
+//! The thruster-controlled phase of a run, delivered against commanded
+//! wrench, is measured in [`measure`].
+
+pub mod measure;
 
 pub mod allocation;
 pub mod pwm;
