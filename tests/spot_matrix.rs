@@ -50,8 +50,13 @@ use support::{effect_sizes, effect_values, repo, same_effect_kind};
 /// A parameter is right within this fraction of the effect's size.
 const TOLERANCE: f64 = 0.15;
 /// Seeds to tune on, and seeds only to score.
-const TUNING: [u64; 1] = [101];
-const UNTOUCHED: [u64; 1] = [202];
+const TUNING: [u64; 2] = [101, 102];
+const UNTOUCHED: [u64; 3] = [202, 203, 204];
+/// Runs per folder and each run's experiment time (s) in the whole matrix:
+/// the power-on motion the torque-free audit reads, and a controlled phase
+/// of 45 s, longer than the thrust check's shortest (22 s).
+const RUNS: usize = 5;
+const DURATION: f64 = 60.0;
 
 #[derive(Clone)]
 struct Class {
@@ -265,7 +270,15 @@ fn run_folder(c: &Class, seed: u64, runs: usize, duration: f64) -> Outcomes {
     let folder = match diagnose::read_folder(&out, &Default::default(), &repo("params/spot/red.toml"), false) {
         Ok(f) => f,
         Err(e) => {
-            o.note = format!("not read: {}", first_line(&e.to_string()));
+            let e = e.to_string().replace(&format!("{}: ", out.display()), "");
+            // The first run skipped, by its reason (after its path).
+            let why = e
+                .lines()
+                .nth(1)
+                .and_then(|l| l.split_once(": "))
+                .map(|(_, r)| format!(" (first skipped: {})", r.trim()))
+                .unwrap_or_default();
+            o.note = format!("not read: {}{}", first_line(&e), first_line(&why));
             return o;
         }
     };
@@ -387,7 +400,12 @@ fn only() -> Option<String> {
 
 /// Run the classes on both seed sets; the table and (right, false
 /// positives, folders) per set.
-fn run_matrix(classes: &[Class], runs: usize, duration: f64) -> (String, [(usize, usize, usize); 2]) {
+fn run_matrix(
+    classes: &[Class],
+    sets: [&[u64]; 2],
+    runs: usize,
+    duration: f64,
+) -> (String, [(usize, usize, usize); 2]) {
     let only = only();
     let kept: Vec<&Class> = classes
         .iter()
@@ -397,10 +415,10 @@ fn run_matrix(classes: &[Class], runs: usize, duration: f64) -> (String, [(usize
         .iter()
         .enumerate()
         .flat_map(|(ci, _)| {
-            TUNING
+            sets[0]
                 .iter()
                 .map(move |&s| (ci, 0usize, s))
-                .chain(UNTOUCHED.iter().map(move |&s| (ci, 1usize, s)))
+                .chain(sets[1].iter().map(move |&s| (ci, 1usize, s)))
         })
         .collect();
     let t0 = std::time::Instant::now();
@@ -415,8 +433,9 @@ fn run_matrix(classes: &[Class], runs: usize, duration: f64) -> (String, [(usize
     let elapsed = t0.elapsed().as_secs_f64();
     let mut t = String::new();
     let mut totals = [(0, 0, 0); 2];
+    let mut ambiguous = [0; 2];
     for (set, set_name) in [(0usize, "TUNING"), (1, "UNTOUCHED")] {
-        let seeds = if set == 0 { &TUNING[..] } else { &UNTOUCHED[..] };
+        let seeds = sets[set];
         let _ = writeln!(
             t,
             "\n**{set_name} seeds {seeds:?}**\n\n| class | folders | right | false positives | honest ambiguity | missed | audit ratio (nominal) | thrust ratio | what the tools said |\n|---|---:|---:|---:|---:|---:|---:|---:|---|"
@@ -442,6 +461,7 @@ fn run_matrix(classes: &[Class], runs: usize, duration: f64) -> (String, [(usize
             totals[set].0 += r;
             totals[set].1 += fp;
             totals[set].2 += idx.len();
+            ambiguous[set] += count(Verdict::Ambiguous);
             let _ = writeln!(
                 t,
                 "| {} | {} | {r} | {fp} | {} | {} | {} | {} | {} |",
@@ -463,7 +483,12 @@ fn run_matrix(classes: &[Class], runs: usize, duration: f64) -> (String, [(usize
             );
         }
         let (r, fp, n) = totals[set];
-        let _ = writeln!(t, "\n{set_name}: {r} of {n} folders right, {fp} with a false positive.");
+        let a = ambiguous[set];
+        let _ = writeln!(
+            t,
+            "\n{set_name}: {r} of {n} folders right, {fp} with a false positive, {a} honestly ambiguous, {} missed.",
+            n - r - fp - a
+        );
     }
     let _ = writeln!(
         t,
@@ -480,7 +505,7 @@ fn spot_matrix_smoke() {
     let keep = ["clean", "thrust_scale 0.8", "inertia_error[0] +10 %"];
     let cs: Vec<Class> = classes().into_iter().filter(|c| keep.contains(&c.name)).collect();
     assert_eq!(cs.len(), keep.len());
-    let (t, totals) = run_matrix(&cs, 3, 90.0);
+    let (t, totals) = run_matrix(&cs, [&TUNING[..1], &UNTOUCHED[..1]], 3, 50.0);
     assert!(t.contains("| clean |") && t.contains("UNTOUCHED"), "{t}");
     let folders = totals[0].2 + totals[1].2;
     assert!(only().is_some() || folders == 2 * keep.len());
@@ -497,8 +522,8 @@ fn spot_matrix_smoke() {
 #[ignore]
 fn spot_matrix() {
     let cs = classes();
-    assert!(2 * cs.len() >= 40, "at least 40 folders");
-    let (t, _) = run_matrix(&cs, 5, 180.0);
+    assert!((TUNING.len() + UNTOUCHED.len()) * cs.len() >= 40, "at least 40 folders");
+    let (t, _) = run_matrix(&cs, [&TUNING, &UNTOUCHED], RUNS, DURATION);
     let out = std::env::var("SPOT_MATRIX_OUT")
         .map(std::path::PathBuf::from)
         .unwrap_or_else(|_| repo("target/spot-matrix.md"));

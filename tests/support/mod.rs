@@ -128,7 +128,7 @@ pub fn effect_values(e: &Effect) -> Vec<f64> {
 /// judged: for effects that perturb a nominal value (torque constant,
 /// inertia, IMU position) the perturbation, |true − nominal| (the offset's
 /// length for the IMU); for the others the value itself (the tilt's length
-/// for the tilt).
+/// for the tilt, the offset's length for the tracked point).
 pub fn effect_sizes(e: &Effect, p: &Params) -> Vec<f64> {
     use Effect::*;
     match *e {
@@ -144,6 +144,21 @@ pub fn effect_sizes(e: &Effect, p: &Params) -> Vec<f64> {
         JointPosition { joint, x, y } => {
             let n = p.file.links[joint - 1].next;
             vec![(x - n[0]).hypot(y - n[1]); 2]
+        }
+        // The tracked point's offset from the base's origin (nominal 0, 0),
+        // and the slope's: its length, and its gradient's size.
+        TrackedPoint { x, y } => vec![x.hypot(y); 2],
+        TableSlope {
+            gx,
+            gy,
+            gxx,
+            gxy,
+            gyx,
+            gyy,
+        } => {
+            let g = gx.hypot(gy);
+            let h = (gxx * gxx + gxy * gxy + gyx * gyx + gyy * gyy).sqrt();
+            vec![g, g, h, h, h, h]
         }
         _ => effect_values(e).iter().map(|v| v.abs()).collect(),
     }
