@@ -93,16 +93,47 @@ impl RunsArgs {
             ),
             None => None,
         };
+        // A bad --params or --columns is the same for every folder: said
+        // once, as the whole command's error, before any folder is read.
+        if let Some(p) = &self.params {
+            spacearm::params::Params::load(p).map_err(|e| {
+                anyhow::anyhow!("--params: {e}\n  (--params applies to every folder given, so no folder can be read)")
+            })?;
+        }
+        if let Some(c) = &self.columns {
+            spacearm::recording::ColumnMap::load(c).map_err(|e| {
+                anyhow::anyhow!("--columns: {e}\n  (--columns applies to every folder given, so no folder can be read)")
+            })?;
+        }
         let locks = if self.lock.is_empty() {
             None
         } else if self.lock.iter().any(|l| l == "none") {
+            let others: Vec<&String> = self.lock.iter().filter(|l| *l != "none").collect();
+            anyhow::ensure!(
+                others.is_empty(),
+                "--lock none says that no joint is locked, and --lock {} locks one; give one or the other",
+                others.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(" --lock ")
+            );
             Some(Vec::new())
         } else {
             Some(
                 self.lock
                     .iter()
                     .map(|l| parse_lock(l))
-                    .collect::<anyhow::Result<Vec<_>>>()?,
+                    .collect::<anyhow::Result<Vec<LockSpec>>>()
+                    .and_then(|v| {
+                        for i in 0..v.len() {
+                            if let Some(j) = (0..i).find(|&j| v[j].joint == v[i].joint) {
+                                anyhow::bail!(
+                                    "--lock {} and --lock {} both lock joint {}; give one --lock per joint",
+                                    self.lock[j],
+                                    self.lock[i],
+                                    v[i].joint
+                                );
+                            }
+                        }
+                        Ok(v)
+                    })?,
             )
         };
         Ok(ExperimentOverrides {
@@ -196,18 +227,29 @@ pub fn report_experiment(
     for w in &e.warnings {
         pb.suspend(|| eprintln!("warning: {}: {w}", dir.display()));
     }
+    for g in &e.glitches {
+        pb.suspend(|| eprintln!("warning: physically impossible, taken out: {}", g.describe()));
+    }
 }
 
-/// Say on stderr which runs were skipped and why (also with `--quiet`).
+/// Say on stderr which runs were skipped and why (also with `--quiet`);
+/// runs skipped for the same reason (the copies of one run) share a line.
 pub fn report_skipped(failures: &[(PathBuf, String)], pb: &indicatif::ProgressBar) {
-    for (p, e) in failures {
-        // Most reasons already start with the file (and line): not twice.
-        let path = p.display().to_string();
-        if e.starts_with(&path) {
-            pb.suspend(|| eprintln!("warning: skipped {e}"));
-        } else {
-            pb.suspend(|| eprintln!("warning: skipped {path}: {e}"));
-        }
+    // Most reasons already start with the file (and line): not twice.
+    let with_path: Vec<(PathBuf, String)> = failures
+        .iter()
+        .map(|(p, e)| {
+            let path = p.display().to_string();
+            let e = if e.starts_with(&path) {
+                e.clone()
+            } else {
+                format!("{path}: {e}")
+            };
+            (p.clone(), e)
+        })
+        .collect();
+    for line in spacearm::recording::folder::group_failures(&with_path) {
+        pb.suspend(|| eprintln!("warning: skipped {line}"));
     }
 }
 

@@ -4,7 +4,6 @@ use super::fit::{FitResult, current_noise_envelopes, fit_pd_auto, fit_torque_sca
 use super::{
     IntegrateOptions, PdLaw, PdVariant, Prepared, TorqueLaw, Trajectory, fill_gaps, integrate_run, prepare, thesis_pd,
 };
-use crate::analysis::run_model;
 use crate::recording::{Experiment, ExperimentOverrides, list_runs_for, read_run_in, resolve};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -154,11 +153,20 @@ pub fn integrate_recording(
     s: &Settings,
 ) -> anyhow::Result<RunIntegration> {
     // Measured torques are k_τ × the recorded current: a log without
-    // currents has none to integrate with.
+    // currents has none to integrate with. Whether another torque law can
+    // be integrated depends on the state before the maneuver: a run aligned
+    // on the arm's power-on (SPOT) has no joint angle before it, so none
+    // can, and advising one would only move the failure.
+    let no_initial_state = rec.align > 0 && rec.q.iter().any(|q| q[..rec.align].iter().all(|v| v.is_nan()));
     anyhow::ensure!(
         rec.current_recorded || !s.choices.contains(&Choice::Measured),
-        "{}: the log records no motor current (the column map maps no current column), so there are no measured torques (k_τ × current) to integrate with; leave `measured` out of --torque (e.g. --torque fitted)",
-        rec.source.display()
+        "{}: the log records no motor current (the column map maps no current column), so there are no measured torques (k_τ × current) to integrate with; {}",
+        rec.source.display(),
+        if no_initial_state {
+            "and no joint angle before the alignment line (the run is aligned on the arm's power-on, before which the servos report none), so there is no state before the maneuver to integrate any torque law from: this run cannot be integrated (`spacearm diagnose` audits such runs by their momentum instead)"
+        } else {
+            "leave `measured` out of --torque (e.g. --torque fitted)"
+        }
     );
     // A span longer than the recording before the command would silently
     // be cut to it.
@@ -247,27 +255,32 @@ pub fn integrate_folder(
     strict: bool,
     progress: &(dyn Fn() + Sync),
 ) -> anyhow::Result<FolderIntegration> {
-    let experiment = resolve(dir, overrides, default_params)?;
+    let mut experiment = resolve(dir, overrides, default_params)?;
     let params = experiment.load_params(dir)?;
-    let paths = list_runs_for(dir, &experiment.columns)?;
-    let results: Vec<(PathBuf, Result<RunIntegration, String>)> = paths
+    let (paths, copies) = crate::recording::folder::distinct_runs(&list_runs_for(dir, &experiment.columns)?);
+    type Read = (RunIntegration, Vec<crate::recording::glitch::Glitch>);
+    let results: Vec<(PathBuf, Result<Read, String>)> = paths
         .par_iter()
         .map(|p| {
-            let r = (|| -> Result<RunIntegration, String> {
-                let rec = read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
-                let (model, _) =
-                    run_model(&params, &experiment, &rec).map_err(|e| crate::recording::run_error(p, e))?;
-                integrate_recording(&model, &experiment.thrusters, &rec, s).map_err(|e| format!("{e:#}"))
+            let r = (|| -> Result<Read, String> {
+                let mut rec = read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
+                let (model, _) = crate::analysis::run_model_repaired(&params, &experiment, &mut rec)?;
+                integrate_recording(&model, &experiment.thrusters, &rec, s)
+                    .map(|i| (i, rec.glitches))
+                    .map_err(|e| format!("{e:#}"))
             })();
             progress();
             (p.clone(), r)
         })
         .collect();
     let mut runs = Vec::new();
-    let mut failures = Vec::new();
+    let mut failures = copies;
     for (p, r) in results {
         match r {
-            Ok(a) => runs.push(a),
+            Ok((a, g)) => {
+                runs.push(a);
+                experiment.glitches.extend(g);
+            }
             Err(e) => failures.push((p, e)),
         }
     }
