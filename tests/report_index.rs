@@ -505,3 +505,65 @@ fn every_card_and_sentence_of_the_page_takes_its_numbers_from_the_json() {
         }
     }
 }
+
+/// The SPOT half of the page-consistency test: the SPOT line of the
+/// findings and the SPOT section say what the torque-free diagnosis JSON
+/// says (one source: the JSON's `findings`), with the JSON's counts.
+#[test]
+fn spot_card_matches_json() {
+    let json = diagnosis_json("spot");
+    let findings: Vec<String> = json["findings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap().to_string())
+        .collect();
+    assert!(findings.len() >= 2, "{findings:?}");
+    // Page text and JSON strings compared with the same whitespace.
+    let squash = |s: &str| s.split_whitespace().collect::<Vec<_>>().join(" ");
+    let spot = squash(&text(section("spot")));
+    for f in &findings {
+        assert!(
+            spot.contains(&squash(f)),
+            "the SPOT section lacks the JSON's finding `{f}`"
+        );
+    }
+    let top = squash(&text(section("findings")));
+    assert!(
+        top.contains(&squash(&findings[1])),
+        "the findings' SPOT line is not the JSON's headline"
+    );
+    // The counts it states are the JSON's.
+    let audit = &json["momentum_audit"];
+    let audited = audit["audited"].as_u64().unwrap();
+    let runs = audit["runs"].as_array().unwrap().len();
+    assert!(
+        findings[0].contains(&format!("{audited} of {runs} runs have arm motion to audit")),
+        "{} against audited {audited} of {runs}",
+        findings[0]
+    );
+    if let (Some(r), Some(s)) = (audit["ratio"].as_f64(), audit["ratio_sigma"].as_f64()) {
+        let pooled = audit["pooled"]["runs"].as_array().unwrap().len();
+        assert!(
+            findings[1].contains(&format!("over {pooled} runs")),
+            "{} against {pooled} pooled runs",
+            findings[1]
+        );
+        // The ratio as printed, to the σ's first significant digits.
+        let shown: Vec<f64> = findings[1]
+            .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .filter_map(|w| w.parse().ok())
+            .collect();
+        assert!(
+            shown
+                .windows(2)
+                .any(|w| (w[0] - r).abs() <= 0.5 * w[1].max(1e-4) && (w[1] / s - 1.0).abs() < 0.2),
+            "{} against {r} ± {s}",
+            findings[1]
+        );
+    }
+    // Three real runs are too few to name anything: the JSON names nothing
+    // and no sentence says "Found:" for a vehicle parameter.
+    assert!(json["effects"].as_array().unwrap().is_empty(), "{}", json["effects"]);
+    assert!(!spot.contains("Found: mass_error") && !spot.contains("Found: inertia_error"));
+}
