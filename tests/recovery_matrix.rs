@@ -70,6 +70,8 @@ fn forms() -> Vec<(&'static str, Vec<&'static str>)> {
 #[derive(Clone)]
 struct Case {
     group: String,
+    /// The class of the matrix it belongs to (its own summary line).
+    class: &'static str,
     form: usize,
     experiment: &'static str,
     effects: Vec<Effect>,
@@ -83,6 +85,9 @@ struct Case {
 struct Outcome {
     right: bool,
     false_positive: bool,
+    /// A named parameter off by more than the tolerance and by more than
+    /// twice its own honest σ: named wrongly as if certain.
+    overconfident: bool,
     missed: bool,
     /// Reported as unexplained (clean: a false alarm; outside: expected).
     unexplained: bool,
@@ -180,6 +185,7 @@ fn judge(c: &Case, id: &Identification) -> Outcome {
     let mut worst: f64 = 0.0;
     let mut errors = Vec::new();
     let mut note = String::new();
+    let mut overconfident = false;
     for t in &c.effects {
         let Some(f) = found.iter().find(|f| same_effect_kind(&f.effect, t)) else {
             missed = true;
@@ -190,16 +196,23 @@ fn judge(c: &Case, id: &Identification) -> Outcome {
             }
             continue;
         };
-        for ((a, b), size) in effect_values(&f.effect)
+        let names = spacearm::diagnose::parameter_names(&f.effect);
+        for (((a, b), size), name) in effect_values(&f.effect)
             .into_iter()
             .zip(effect_values(t))
             .zip(effect_sizes(t, &params))
+            .zip(&names)
         {
             let err = (a - b).abs() / size.max(1e-300);
             worst = worst.max(err);
             errors.push(err);
             if err > TOLERANCE {
                 within = false;
+                let sigma = f.uncertainty.get(name).copied().unwrap_or(0.0);
+                if (a - b).abs() > 2.0 * sigma {
+                    overconfident = true;
+                    let _ = write!(note, "{}.{name} = {a:.4} ± {sigma:.4} named, truth {b:.4}; ", t.id());
+                }
             }
         }
     }
@@ -208,8 +221,9 @@ fn judge(c: &Case, id: &Identification) -> Outcome {
             let _ = write!(note, "{} named, not there; ", f.effect.id());
         }
     }
+    let effects_right = !false_positive && !missed && within;
     let right = if c.extras.is_empty() {
-        !false_positive && !missed && within && (!c.effects.is_empty() || !unexplained)
+        effects_right && (!c.effects.is_empty() || !unexplained)
     } else {
         let ok = c.extras.iter().all(|x| {
             let (need, may) = acts_on(x);
@@ -225,20 +239,69 @@ fn judge(c: &Case, id: &Identification) -> Outcome {
                 id.outside.iter().map(|u| u.acts_on.clone()).collect::<Vec<_>>()
             );
         }
-        ok && !false_positive
+        ok && effects_right
     };
     if c.effects.is_empty() && c.extras.is_empty() && unexplained {
         let _ = write!(note, "clean runs reported as unexplained; ");
     }
+    if std::env::var("RECOVERY_MATRIX_VERBOSE").is_ok() {
+        println!("{}", describe(c, id));
+    }
     Outcome {
         right,
         false_positive,
+        overconfident,
         missed,
         unexplained,
         worst_error: worst,
         errors,
         note,
     }
+}
+
+/// Everything a case's identification says, for `RECOVERY_MATRIX_VERBOSE`.
+fn describe(c: &Case, id: &Identification) -> String {
+    let mut s = format!(
+        "=== {} [{}] seed {}: truth {:?} {:?}\n",
+        c.group,
+        forms()[c.form].0,
+        c.seed,
+        c.effects,
+        c.extras
+    );
+    for f in &id.found {
+        let _ = writeln!(s, "  named {:?} ± {:?} ({:.1}σ)", f.effect, f.uncertainty, f.z);
+    }
+    for a in &id.ambiguous {
+        let e = &a.found.evidence;
+        let _ = writeln!(
+            s,
+            "  ambiguous {:?}: {} [fit {:?}, jackknife {:?}, floor {:?} ({})]",
+            a.found.effect,
+            a.reasons.join("; "),
+            e.sigma_formal,
+            e.sigma_jackknife,
+            e.floor,
+            e.floor_cause
+        );
+    }
+    for f in &id.unconfirmed {
+        let _ = writeln!(s, "  unconfirmed {:?}", f.effect);
+    }
+    for u in &id.outside {
+        let _ = writeln!(s, "  outside {:?}: {}", u.acts_on, u.sentence);
+    }
+    for ch in id.failing() {
+        let _ = writeln!(s, "  failing {} {:.2} (limit {:.2})", ch.what, ch.ratio, ch.limit);
+    }
+    for st in &id.hypothesis.log {
+        let _ = writeln!(
+            s,
+            "  step {}: Δχ² {:.1}, {:.1}σ, cv {:.1} → {:.1} {}",
+            id.candidates[st.candidate].label, st.delta_chi2, st.z, st.cv.0, st.cv.1, st.reason
+        );
+    }
+    s
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -370,41 +433,70 @@ fn extras() -> Vec<(&'static str, Vec<Extra>)> {
     ]
 }
 
-fn cases(all_forms: bool, seeds: u64) -> Vec<Case> {
+/// The seed sets. The *tuning* seeds are the ones the diagnosis was
+/// developed on (the matrix's seeds up to issue 21); the *untouched* ones
+/// were never looked at while tuning, and only their score counts.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum SeedSet {
+    Tuning,
+    Untouched,
+}
+
+impl SeedSet {
+    fn name(self) -> &'static str {
+        match self {
+            SeedSet::Tuning => "tuning",
+            SeedSet::Untouched => "untouched",
+        }
+    }
+    /// The seed of the k-th repetition (k ≥ 1) of a case under form `form`.
+    fn seed(self, k: u64, form: usize) -> u64 {
+        match self {
+            SeedSet::Tuning => 10 * k + form as u64,
+            SeedSet::Untouched => 7000 + 10 * k + form as u64,
+        }
+    }
+}
+
+fn cases(all_forms: bool, seeds: u64, set: SeedSet) -> Vec<Case> {
     let nforms = if all_forms { forms().len() } else { 2 };
     let mut v = Vec::new();
     for form in 0..nforms {
-        for seed in 1..=seeds {
+        for k in 1..=seeds {
+            let seed = set.seed(k, form);
             for (exp, name, e) in strong_effects() {
                 v.push(Case {
                     group: name.into(),
+                    class: "vocabulary",
                     form,
                     experiment: exp,
                     effects: e,
                     extras: vec![],
-                    seed: 10 * seed + form as u64,
+                    seed,
                     layout_unknown: false,
                 });
             }
             for (name, x) in extras() {
                 v.push(Case {
                     group: name.into(),
+                    class: "outside the vocabulary",
                     form,
                     experiment: "2dof",
                     effects: vec![],
                     extras: x,
-                    seed: 10 * seed + form as u64,
+                    seed,
                     layout_unknown: false,
                 });
             }
             for exp in ["1dof", "2dof", "thruster"] {
                 v.push(Case {
                     group: format!("clean {exp}"),
+                    class: "clean",
                     form,
                     experiment: exp,
                     effects: vec![],
                     extras: vec![],
-                    seed: 10 * seed + form as u64,
+                    seed,
                     layout_unknown: false,
                 });
             }
@@ -413,29 +505,125 @@ fn cases(all_forms: bool, seeds: u64) -> Vec<Case> {
     v
 }
 
-/// `RECOVERY_MATRIX_ONLY=text` keeps the cases whose group contains `text`.
-fn only_group() -> Option<String> {
-    std::env::var("RECOVERY_MATRIX_ONLY").ok()
+/// Issue 21: each vocabulary effect (alone, at the matrix's stronger
+/// magnitudes) beside each force outside the vocabulary (tether, base
+/// force, joint spring), under the default form and the back-EMF form.
+fn mixed_cases(set: SeedSet) -> Vec<Case> {
+    let mut v = Vec::new();
+    for form in 0..2 {
+        let seed = set.seed(1, form) + 300;
+        for (exp, name, e) in strong_effects() {
+            if e.len() != 1 {
+                continue;
+            }
+            for (xname, x) in extras()
+                .into_iter()
+                .filter(|(_, x)| !matches!(x[0], Extra::AccelScale { .. }))
+            {
+                v.push(Case {
+                    group: format!("{name} beside {}", xname.trim_end_matches(" (outside)")),
+                    class: "beside a force outside the vocabulary",
+                    form,
+                    experiment: exp,
+                    effects: e.clone(),
+                    extras: x,
+                    seed,
+                    layout_unknown: false,
+                });
+            }
+        }
+    }
+    v
 }
 
-/// Run the cases and write the table; returns (right, false positives, cases).
-///
-/// [`only_group`] may keep a few rows (the table then covers only those).
-fn run_matrix(cases: &[Case]) -> (usize, usize, usize, String) {
-    let only = only_group();
-    let kept: Vec<Case> = cases
-        .iter()
-        .filter(|c| only.as_ref().is_none_or(|o| c.group.contains(o.as_str())))
-        .cloned()
-        .collect();
-    let cases = &kept[..];
+/// Issue 21: viscous and Coulomb friction on one joint, 1-DOF and 2-DOF
+/// (each joint), at two magnitudes, under every form.
+fn split_cases(set: SeedSet) -> Vec<Case> {
+    let mut v = Vec::new();
+    let pairs: [(&str, &str, usize, f64, f64); 6] = [
+        ("1dof", "viscous + Coulomb 1 (1dof)", 1, 0.08, 0.15),
+        ("1dof", "viscous + Coulomb 1 strong (1dof)", 1, 0.15, 0.3),
+        ("2dof", "viscous + Coulomb 1", 1, 0.08, 0.15),
+        ("2dof", "viscous + Coulomb 1 strong", 1, 0.15, 0.3),
+        ("2dof", "viscous + Coulomb 2", 2, 0.04, 0.1),
+        ("2dof", "viscous + Coulomb 2 strong", 2, 0.08, 0.2),
+    ];
+    for form in 0..forms().len() {
+        let seed = set.seed(1, form) + 600;
+        for (exp, name, joint, b, f) in pairs {
+            v.push(Case {
+                group: name.into(),
+                class: "viscous and Coulomb on one joint",
+                form,
+                experiment: exp,
+                effects: vec![Effect::JointViscous { joint, b }, Effect::JointCoulomb { joint, f }],
+                extras: vec![],
+                seed,
+                layout_unknown: false,
+            });
+        }
+    }
+    v
+}
+
+/// `RECOVERY_MATRIX_ONLY=a|b` keeps the cases whose group contains `a` or
+/// `b`; `RECOVERY_MATRIX_EXCEPT=c|d` drops those whose group contains `c`
+/// or `d`.
+fn keep(group: &str) -> bool {
+    let any = |var: &str| std::env::var(var).ok().map(|v| v.split('|').any(|p| group.contains(p)));
+    any("RECOVERY_MATRIX_ONLY").unwrap_or(true) && !any("RECOVERY_MATRIX_EXCEPT").unwrap_or(false)
+}
+
+/// The outcomes of a set of cases.
+struct Scored {
+    cases: Vec<Case>,
+    outcomes: Vec<Outcome>,
+    elapsed: f64,
+}
+
+impl Scored {
+    fn right(&self) -> usize {
+        self.outcomes.iter().filter(|o| o.right).count()
+    }
+    fn false_positives(&self) -> usize {
+        self.outcomes.iter().filter(|o| o.false_positive).count()
+    }
+    fn overconfident(&self) -> usize {
+        self.outcomes.iter().filter(|o| o.overconfident).count()
+    }
+    /// (right, false positives, overconfident, folders) of one class.
+    fn class(&self, class: &str) -> (usize, usize, usize, usize) {
+        let idx: Vec<usize> = (0..self.cases.len())
+            .filter(|&i| self.cases[i].class == class)
+            .collect();
+        (
+            idx.iter().filter(|&&i| self.outcomes[i].right).count(),
+            idx.iter().filter(|&&i| self.outcomes[i].false_positive).count(),
+            idx.iter().filter(|&&i| self.outcomes[i].overconfident).count(),
+            idx.len(),
+        )
+    }
+}
+
+/// Run the cases ([`keep`] may keep a few).
+fn run_cases(cases: &[Case]) -> Scored {
+    let kept: Vec<Case> = cases.iter().filter(|c| keep(&c.group)).cloned().collect();
     let scenario = Scenario::load(&repo("params/scenario.toml")).expect("scenario");
     let t0 = std::time::Instant::now();
-    let outcomes: Vec<Outcome> = cases
+    let outcomes: Vec<Outcome> = kept
         .par_iter()
         .map(|c| judge(c, &identify_case(c, &scenario)))
         .collect();
-    let elapsed = t0.elapsed().as_secs_f64();
+    Scored {
+        cases: kept,
+        outcomes,
+        elapsed: t0.elapsed().as_secs_f64(),
+    }
+}
+
+/// The table of one seed set: per form, then the cases not right.
+fn form_table(r: &Scored, set: SeedSet) -> String {
+    let (cases, outcomes) = (&r.cases, &r.outcomes);
     let mut t = String::new();
     let forms = forms();
     let _ = writeln!(
@@ -449,7 +637,11 @@ fn run_matrix(cases: &[Case]) -> (usize, usize, usize, String) {
         }
         let right = idx.iter().filter(|&&i| outcomes[i].right).count();
         let fp = idx.iter().filter(|&&i| outcomes[i].false_positive).count();
-        let voc: Vec<usize> = idx.iter().copied().filter(|&i| !cases[i].effects.is_empty()).collect();
+        let voc: Vec<usize> = idx
+            .iter()
+            .copied()
+            .filter(|&i| !cases[i].effects.is_empty() && cases[i].extras.is_empty())
+            .collect();
         let voc_right = voc.iter().filter(|&&i| outcomes[i].right).count();
         let out: Vec<usize> = idx.iter().copied().filter(|&i| !cases[i].extras.is_empty()).collect();
         let out_right = out.iter().filter(|&&i| outcomes[i].right).count();
@@ -471,13 +663,15 @@ fn run_matrix(cases: &[Case]) -> (usize, usize, usize, String) {
         );
     }
     let n = cases.len();
-    let right = outcomes.iter().filter(|o| o.right).count();
-    let fp = outcomes.iter().filter(|o| o.false_positive).count();
     let _ = writeln!(
         t,
-        "\n{right} of {n} folders right ({:.1} %), {fp} with a false positive; {RUNS} runs per folder; {:.0} s on this machine.",
-        100.0 * right as f64 / n as f64,
-        elapsed
+        "\n{} seeds: {} of {n} folders right ({:.1} %), {} with a false positive, {} with a parameter named wrongly as if certain; {RUNS} runs per folder; {:.0} s on this machine.",
+        set.name(),
+        r.right(),
+        100.0 * r.right() as f64 / n.max(1) as f64,
+        r.false_positives(),
+        r.overconfident(),
+        r.elapsed
     );
     let _ = writeln!(t, "\n| case | form | seed | outcome |\n|---|---|---:|---|");
     for (i, c) in cases.iter().enumerate() {
@@ -498,8 +692,31 @@ fn run_matrix(cases: &[Case]) -> (usize, usize, usize, String) {
             );
         }
     }
-    println!("{t}");
-    (right, fp, n, t)
+    t
+}
+
+/// The classes side by side: the tuning seeds and the untouched ones.
+fn class_summary(tuning: &Scored, untouched: &Scored) -> String {
+    let mut classes: Vec<&'static str> = Vec::new();
+    for c in tuning.cases.iter().chain(&untouched.cases) {
+        if !classes.contains(&c.class) {
+            classes.push(c.class);
+        }
+    }
+    let mut t = String::from(
+        "| class | tuning: right | false positives | named wrongly as if certain | untouched: right | false positives | named wrongly as if certain |\n|---|---:|---:|---:|---:|---:|---:|\n",
+    );
+    let cell = |(r, fp, oc, n): (usize, usize, usize, usize)| {
+        if n == 0 {
+            "— | — | —".to_string()
+        } else {
+            format!("{r} of {n} ({:.0} %) | {fp} | {oc}", 100.0 * r as f64 / n as f64)
+        }
+    };
+    for c in classes {
+        let _ = writeln!(t, "| {c} | {} | {} |", cell(tuning.class(c)), cell(untouched.class(c)));
+    }
+    t
 }
 
 /// Write a table to `RECOVERY_MATRIX_OUT`, or to `target/{out_name}`.
@@ -514,11 +731,15 @@ fn write_table(out_name: &str, t: &str) {
 /// independent-simulator-like forms, one seed.
 #[test]
 fn recovery_matrix_smoke() {
-    let cases = cases(false, 1);
-    let (right, fp, n, table) = run_matrix(&cases);
+    let r = run_cases(&cases(false, 1, SeedSet::Tuning));
+    let table = form_table(&r, SeedSet::Tuning);
+    println!("{table}");
     write_table("recovery-matrix-smoke.md", &table);
-    assert_eq!(fp, 0, "false positives:\n{table}");
-    assert!(right as f64 >= 0.85 * n as f64, "fewer than 85 % right:\n{table}");
+    assert_eq!(r.false_positives(), 0, "false positives:\n{table}");
+    assert!(
+        r.right() as f64 >= 0.85 * r.cases.len() as f64,
+        "fewer than 85 % right:\n{table}"
+    );
 }
 
 /// The drag cases with the pucks at the link CMs while the analysis is
@@ -527,7 +748,7 @@ fn recovery_matrix_smoke() {
 /// regressor is wrong), so what is asked is that it names nothing wrong:
 /// no effect that is not there, and no drag coefficient off by more than
 /// 15 %. Returns the table and the number of folders with a wrong name.
-fn layout_mismatch_table(seeds: u64) -> (String, usize) {
+fn layout_mismatch_table(seeds: u64, set: SeedSet) -> (String, usize) {
     let scenario = Scenario::load(&repo("params/scenario.toml")).expect("scenario");
     let form = forms()
         .iter()
@@ -540,15 +761,16 @@ fn layout_mismatch_table(seeds: u64) -> (String, usize) {
                 .filter(|(_, _, e)| e.iter().any(|x| matches!(x, Effect::PuckDrag { .. })))
                 .map(move |(exp, name, e)| Case {
                     group: name.into(),
+                    class: "layout left out",
                     form,
                     experiment: exp,
                     effects: e,
                     extras: vec![],
-                    seed: 100 + 10 * seed + form as u64,
+                    seed: 100 + set.seed(seed, form),
                     layout_unknown: true,
                 })
         })
-        .filter(|c: &Case| only_group().is_none_or(|o| c.group.contains(o.as_str())))
+        .filter(|c: &Case| keep(&c.group))
         .collect();
     let outcomes: Vec<(Outcome, Identification)> = cases
         .par_iter()
@@ -558,8 +780,9 @@ fn layout_mismatch_table(seeds: u64) -> (String, usize) {
         })
         .collect();
     let mut t = String::from(
-        "\n### The puck layout left out of the parameters\n\n| case | seed | outcome | unexplained on |\n|---|---:|---|---|\n",
-    );
+        "\n### The puck layout left out of the parameters ({} seeds)\n\n| case | seed | outcome | unexplained on |\n|---|---:|---|---|\n",
+    )
+    .replace("{}", set.name());
     let mut wrong = 0;
     for (c, (o, id)) in cases.iter().zip(&outcomes) {
         let bad = o.false_positive || (!o.missed && o.worst_error > TOLERANCE);
@@ -583,18 +806,88 @@ fn layout_mismatch_table(seeds: u64) -> (String, usize) {
     (t, wrong)
 }
 
-/// The whole matrix: every form, two seeds (`scripts/recovery-matrix.sh`),
-/// and the drag cases with the puck layout left out of the parameters.
+/// Which seed sets to run: `RECOVERY_MATRIX_SET=tuning` (or `untouched`)
+/// keeps one; both by default.
+fn seed_sets() -> Vec<SeedSet> {
+    match std::env::var("RECOVERY_MATRIX_SET").as_deref() {
+        Ok("tuning") => vec![SeedSet::Tuning],
+        Ok("untouched") => vec![SeedSet::Untouched],
+        _ => vec![SeedSet::Tuning, SeedSet::Untouched],
+    }
+}
+
+/// Every case of a seed set: the matrix up to issue 12 (every form, two
+/// seeds) and issue 21's classes.
+fn all_cases(set: SeedSet) -> Vec<Case> {
+    let mut v = cases(true, 2, set);
+    v.extend(mixed_cases(set));
+    v.extend(split_cases(set));
+    v
+}
+
+/// The whole matrix on both seed sets, side by side
+/// (`scripts/recovery-matrix.sh`), and the drag cases with the puck layout
+/// left out of the parameters. Only the untouched seeds' score is asked to
+/// reach the targets: 90 % right in every class, no false positive, no
+/// parameter named wrongly as if certain.
 #[test]
-#[ignore = "about five minutes: scripts/recovery-matrix.sh runs it"]
+#[ignore = "about fifteen minutes: scripts/recovery-matrix.sh runs it"]
 fn recovery_matrix() {
-    let cases = cases(true, 2);
-    let (right, fp, n, mut table) = run_matrix(&cases);
-    let (mismatch, wrong) = layout_mismatch_table(2);
-    println!("{mismatch}");
-    table.push_str(&mismatch);
+    let sets = seed_sets();
+    let scored: Vec<(SeedSet, Scored)> = sets.iter().map(|&s| (s, run_cases(&all_cases(s)))).collect();
+    let empty = Scored {
+        cases: vec![],
+        outcomes: vec![],
+        elapsed: 0.0,
+    };
+    let pick = |set: SeedSet| scored.iter().find(|(s, _)| *s == set).map(|x| &x.1).unwrap_or(&empty);
+    let mut table = class_summary(pick(SeedSet::Tuning), pick(SeedSet::Untouched));
+    let mut wrong = 0;
+    for (set, r) in &scored {
+        let _ = write!(table, "\n### {} seeds\n\n{}", set.name(), form_table(r, *set));
+        let (mismatch, w) = layout_mismatch_table(2, *set);
+        table.push_str(&mismatch);
+        wrong += w;
+    }
+    println!("{table}");
     write_table("recovery-matrix.md", &table);
     assert_eq!(wrong, 0, "a wrong name with the puck layout left out:\n{table}");
-    assert_eq!(fp, 0, "false positives:\n{table}");
-    assert!(right as f64 >= 0.90 * n as f64, "fewer than 90 % right:\n{table}");
+    let u = pick(SeedSet::Untouched);
+    assert_eq!(u.false_positives(), 0, "false positives:\n{table}");
+    assert_eq!(u.overconfident(), 0, "named wrongly as if certain:\n{table}");
+    let mut classes: Vec<&str> = u.cases.iter().map(|c| c.class).collect();
+    classes.dedup();
+    for c in classes {
+        let (right, _, _, n) = u.class(c);
+        assert!(right as f64 >= 0.90 * n as f64, "{c}: fewer than 90 % right:\n{table}");
+    }
 }
+
+/// Issue 21's classes alone (mixed worlds, friction split), one seed set
+/// or both: `RECOVERY_MATRIX_SET=tuning cargo test --release --test
+/// recovery_matrix -- --ignored issue21_classes`.
+#[test]
+#[ignore = "several minutes: a development subset of the matrix"]
+fn issue21_classes() {
+    for set in seed_sets() {
+        let mut c = mixed_cases(set);
+        c.extend(split_cases(set));
+        let r = run_cases(&c);
+        let t = format!(
+            "{}\n{}",
+            class_summary(
+                if set == SeedSet::Tuning { &r } else { &EMPTY },
+                if set == SeedSet::Untouched { &r } else { &EMPTY }
+            ),
+            form_table(&r, set)
+        );
+        println!("{t}");
+        write_table(&format!("recovery-matrix-issue21-{}.md", set.name()), &t);
+    }
+}
+
+static EMPTY: Scored = Scored {
+    cases: Vec::new(),
+    outcomes: Vec::new(),
+    elapsed: 0.0,
+};
