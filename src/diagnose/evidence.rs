@@ -199,13 +199,20 @@ pub fn evidence_for(ctx: &Context, forms: &[(String, RowForm)]) -> BTreeMap<usiz
     } else {
         DMatrix::zeros(k, k)
     };
-    // Alternative forms.
-    let mut alt: Vec<(String, Vec<f64>)> = Vec::new();
+    // Alternative forms, each with its rows' own noise levels (a longer
+    // window integrates more noise into each row, and the bounded friction
+    // inside its band is weighed against the rows' own noise) and its own
+    // statistical uncertainty (Birge-scaled), so that a form whose rows
+    // hold less of an effect's information is not read as a change of form.
+    let mut alt: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
     for (name, form) in forms {
         let rows = (ctx.build)(ctx.signals, form);
-        let nm = select::normals(&rows, &h.sigma, ncol, &h.beta_full);
+        let sigma = select::noise_levels(&rows, &h.beta_full);
+        let nm = select::normals(&rows, &sigma, ncol, &h.beta_full);
         if let Some(f) = select::fit(&nm, &cols, &all) {
-            alt.push((name.clone(), f.beta));
+            let b = (f.chi2 / (f.n as f64 - cols.len() as f64).max(1.0)).max(1.0);
+            let sd = (0..cols.len()).map(|i| (f.cov[(i, i)] * b).max(0.0).sqrt()).collect();
+            alt.push((name.clone(), f.beta, sd));
         }
     }
     for &ci in &h.chosen {
@@ -222,11 +229,15 @@ pub fn evidence_for(ctx: &Context, forms: &[(String, RowForm)]) -> BTreeMap<usiz
         let stat: Vec<f64> = (0..pos.len())
             .map(|i| sigma_formal[i].max(sigma_jackknife[i]))
             .collect();
-        for (name, b) in &alt {
+        for (name, b, sd) in &alt {
             let d: Vec<f64> = pos
                 .iter()
                 .enumerate()
-                .map(|(i, &p)| ((b[p] - fit.beta[p]).powi(2) - stat[i].powi(2)).max(0.0).sqrt())
+                .map(|(i, &p)| {
+                    ((b[p] - fit.beta[p]).powi(2) - stat[i].max(sd[p]).powi(2))
+                        .max(0.0)
+                        .sqrt()
+                })
                 .collect();
             let size = d.iter().map(|x| x * x).sum::<f64>().sqrt();
             for (f, x) in floor.iter_mut().zip(&d) {
@@ -235,6 +246,14 @@ pub fn evidence_for(ctx: &Context, forms: &[(String, RowForm)]) -> BTreeMap<usiz
             if size > worst {
                 worst = size;
                 cause = name.clone();
+            }
+        }
+        // The friction law: a friction estimate without its companion
+        // moves when the companion is fitted beside it.
+        if let Some((d, name)) = super::friction::law_floor(cands, &h.chosen, &normals, ci, fit.beta[pos[0]], stat[0]) {
+            floor[0] = floor[0].max(d);
+            if d > worst {
+                cause = name;
             }
         }
         let sigma_honest: Vec<f64> = (0..pos.len())

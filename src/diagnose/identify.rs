@@ -176,6 +176,9 @@ pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds, p
     {
         best = c;
     }
+    // The friction law of each joint completed where only one part was
+    // chosen, judged by the likelihood with each fit's own noise levels.
+    let mut best = super::friction::complete(cands, &rows, th, best);
     best.rows = rows;
     best
 }

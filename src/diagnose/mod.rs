@@ -29,6 +29,7 @@ pub mod characterise;
 pub mod checks;
 pub mod evidence;
 pub mod external;
+pub mod friction;
 pub mod identify;
 pub mod library;
 pub mod linfit;

@@ -403,7 +403,6 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
     // integral is taken with Simpson's rule on the (irregular) time stamps
     // over even numbers of intervals: the ramps and the flat part each span
     // an even count, so the kinks of φ fall on nodes.
-    let mut a = 0;
     // The joints' speed for the friction's sign: a local straight line
     // through each encoder, and where it is too slow to tell.
     let slow: Vec<Vec<f64>> =
@@ -411,6 +410,11 @@ pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidat
             .map(|q| local_slope(&s.t, q, form.sign_half_window))
             .collect();
     let (window, ramp) = (form.window.max(4) & !1, form.ramp.max(2) & !1);
+    // The windows' grid puts a window edge on the command line: a window
+    // across it is left out, and the first windows of the motion (where
+    // the joints accelerate through the friction's low-speed band, the
+    // rows that tell viscous from Coulomb friction) are kept in every form.
+    let mut a = cmd % window;
     // A logger stall far beyond the cycle (samples2 has 15–60 ms ones) makes
     // the quadrature and the five-point rates across it unreliable during
     // fast motion: such windows are left out.

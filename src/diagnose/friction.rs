@@ -1,0 +1,182 @@
+//! Viscous and Coulomb friction on one joint, split honestly.
+//!
+//! A joint's friction law has two parts, −b q̇ and −f sgn(q̇), and on a
+//! maneuver that slews at a nearly constant speed they share most of their
+//! signature: only the acceleration, the braking and the settling tell
+//! them apart. Two consequences for the selection and the evidence:
+//!
+//! * **The companion is judged by the likelihood** ([`complete`]). When
+//!   the selection has chosen one part of a joint's friction and not the
+//!   other, the other is not judged by its χ² drop at the noise levels the
+//!   first part left: those levels hold the very misfit the companion
+//!   would explain, which hides it. It is judged by the whole fit with its
+//!   own noise levels (−2 ln L with the levels estimated, as the encoder
+//!   delay and the clip are), with the same margin, significance and
+//!   held-out gain an effect needs to enter.
+//! * **The friction law is a model form** ([`law_floor`]). An estimate of
+//!   b made without f (or of f without b) moves when the companion is
+//!   fitted beside it; that change beyond the statistical uncertainty is a
+//!   model-form floor of the estimate, so that an estimate biased by the
+//!   companion left out is never named as if certain.
+
+use super::candidates::{Candidate, Kind};
+use super::identify::Hypothesis;
+use super::rows::RunRows;
+use super::select::{self, Normal, Thresholds};
+
+/// The candidate index of free joint `k`'s other friction part, for a
+/// friction candidate `ci`; `None` for any other candidate.
+pub fn companion(cands: &[Candidate], ci: usize) -> Option<usize> {
+    let want = match cands[ci].kind {
+        Kind::JointViscous(k) => Kind::JointCoulomb(k),
+        Kind::JointCoulomb(k) => Kind::JointViscous(k),
+        _ => return None,
+    };
+    cands.iter().position(|c| c.kind == want)
+}
+
+/// Refit a set of candidates with the noise levels re-estimated from their
+/// own residuals until they settle (a few rounds).
+pub fn settle(cands: &[Candidate], rows: &[RunRows], set: &[usize], from: &Hypothesis) -> Option<Hypothesis> {
+    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
+    let all: Vec<usize> = (0..rows.len()).collect();
+    let cols = select::columns(cands, set);
+    let (mut sigma, mut hint) = (from.sigma.clone(), from.beta_full.clone());
+    let mut fit = None;
+    for _ in 0..6 {
+        let normals = select::normals(rows, &sigma, ncol, &hint);
+        let f = select::fit(&normals, &cols, &all)?;
+        let mut beta = vec![0.0; ncol];
+        for (i, &c) in cols.iter().enumerate() {
+            beta[c] = f.beta[i];
+        }
+        let new_sigma = select::noise_levels(rows, &beta);
+        let change = new_sigma
+            .iter()
+            .map(|(k, s)| (s / sigma.get(k).copied().unwrap_or(*s) - 1.0).abs())
+            .fold(0.0, f64::max);
+        sigma = new_sigma;
+        hint = beta;
+        fit = Some(f);
+        if change < 1e-3 {
+            break;
+        }
+    }
+    let normals = select::normals(rows, &sigma, ncol, &hint);
+    let fit = select::fit(&normals, &cols, &all).or(fit)?;
+    let mut beta_full = vec![0.0; ncol];
+    for (i, &c) in cols.iter().enumerate() {
+        beta_full[c] = fit.beta[i];
+    }
+    Some(Hypothesis {
+        delay: from.delay,
+        clip: from.clip,
+        rows: Vec::new(),
+        chosen: set.to_vec(),
+        log_var_per_row: select::log_variance_per_row(rows, &beta_full),
+        fit,
+        sigma,
+        log: from.log.clone(),
+        beta_full,
+    })
+}
+
+/// Complete the friction law of every joint where the selection chose
+/// one part only: the companion enters if the fit with it, each with its
+/// own noise levels, is likelier by the margin an effect needs to enter
+/// (the threshold plus the information criterion's penalty), it is
+/// significant at those levels, physically possible (positive), and it
+/// predicts held-out runs better. Each trial is logged as a selection step.
+pub fn complete(cands: &[Candidate], rows: &[RunRows], th: &Thresholds, mut best: Hypothesis) -> Hypothesis {
+    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
+    let n_rows: usize = rows.iter().map(|r| r.rows.len()).sum();
+    let mut tried = Vec::new();
+    while let Some(add) = best
+        .chosen
+        .iter()
+        .filter_map(|&ci| companion(cands, ci))
+        .find(|o| !best.chosen.contains(o) && !tried.contains(o))
+    {
+        tried.push(add);
+        let mut set = best.chosen.clone();
+        set.push(add);
+        let Some(h) = settle(cands, rows, &set, &best) else {
+            continue;
+        };
+        let pos = h.fit.beta.len() - 1;
+        let value = h.fit.beta[pos];
+        let gain = (best.log_var_per_row - h.log_var_per_row) * n_rows as f64;
+        let penalty = cands[add].columns() as f64 * (n_rows as f64).ln();
+        let z = select::z_of(&h.fit, &[pos]);
+        let normals: Vec<Normal> = select::normals(rows, &h.sigma, ncol, &h.beta_full);
+        let cv0 = select::cv_chi2(&normals, &select::columns(cands, &best.chosen));
+        let cv1 = select::cv_chi2(&normals, &select::columns(cands, &set));
+        let reason = if !cands[add].admissible(&[value]) {
+            format!("fitted beside its companion it is {value:.4}, not positive")
+        } else if gain < th.min_delta_chi2 + penalty {
+            format!(
+                "beside its companion, −2 ln L (each fit with its own noise levels) falls by {gain:.1}, below {:.1}",
+                th.min_delta_chi2 + penalty
+            )
+        } else if z < th.min_z {
+            format!("beside its companion, significance {z:.1}σ below {:.1}σ", th.min_z)
+        } else if cv1 > cv0 * (1.0 - th.min_cv_gain) {
+            format!("held-out χ² {cv0:.1} → {cv1:.1}: no gain on unseen runs")
+        } else {
+            String::new()
+        };
+        let accepted = reason.is_empty();
+        let step = select::Step {
+            candidate: add,
+            delta_chi2: gain,
+            z,
+            cv: (cv0, cv1),
+            accepted,
+            reason,
+        };
+        if accepted {
+            let mut log = best.log.clone();
+            log.push(step);
+            best = Hypothesis { log, ..h };
+        } else {
+            best.log.push(step);
+        }
+    }
+    best
+}
+
+/// The friction law as a model form of a friction estimate: when the
+/// companion of chosen friction candidate `ci` is not chosen, the change of
+/// `ci`'s estimate (its value `beta` in the fit of `chosen`) when the
+/// companion is fitted beside it, beyond the statistical uncertainty
+/// `stat`, with the sentence naming the form. `None` for any other
+/// candidate, or when the companion is chosen too.
+pub fn law_floor(
+    cands: &[Candidate],
+    chosen: &[usize],
+    normals: &[Normal],
+    ci: usize,
+    beta: f64,
+    stat: f64,
+) -> Option<(f64, String)> {
+    let o = companion(cands, ci)?;
+    if chosen.contains(&o) {
+        return None;
+    }
+    let all: Vec<usize> = (0..normals.len()).collect();
+    let mut with = select::columns(cands, chosen);
+    let mine = select::columns(cands, &[ci])[0];
+    let p = with.iter().position(|&c| c == mine)?;
+    with.extend(select::columns(cands, &[o]));
+    let f = select::fit(normals, &with, &all)?;
+    let q = with.len() - 1;
+    let d = ((f.beta[p] - beta).powi(2) - stat.powi(2)).max(0.0).sqrt();
+    let r = f.cov[(p, q)] / (f.cov[(p, p)] * f.cov[(q, q)]).sqrt();
+    Some((
+        d,
+        format!(
+            "the friction law ({} fitted beside it: {:.4}, correlation {r:+.2})",
+            cands[o].label, f.beta[q]
+        ),
+    ))
+}
