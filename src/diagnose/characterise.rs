@@ -96,9 +96,25 @@ fn jackknife(normals: &[select::Normal], cols: &[usize]) -> Vec<f64> {
         .collect()
 }
 
+/// How the library is searched.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Search<'a> {
+    /// Terms in from the start: a force already characterised, which more
+    /// terms may complete.
+    pub preset: &'a [Term],
+    /// A term describes a force beside which the vocabulary is judged
+    /// again ([`super::mixed`]), not a finding of its own: it enters by its
+    /// χ² drop, formal significance and held-out runs, without the
+    /// jackknife over runs (a tether's stiffness is read from where six
+    /// runs happen to sit; a richer alternative only makes the vocabulary's
+    /// effects harder to name). Its σ still includes the jackknife.
+    pub describe: bool,
+}
+
 /// Characterise the mismatch that the hypothesis `h` leaves (its chosen
-/// effects refitted with the library terms). Returns nothing when no term
-/// earns its place; the caller then reports the failing checks alone.
+/// effects refitted with the library terms), searched as `search` says.
+/// Returns nothing when no term earns its place; the caller then reports
+/// the failing checks alone.
 #[allow(clippy::too_many_arguments)]
 pub fn characterise(
     h: &Hypothesis,
@@ -109,7 +125,9 @@ pub fn characterise(
     th: &Thresholds,
     any_thrust: bool,
     ramp: usize,
+    search: Search,
 ) -> Vec<Unexplained> {
+    let preset = search.preset;
     let free: Vec<usize> = models[0].free_joints().to_vec();
     let terms = library::library(free.len());
     let ncand: usize = cands.iter().map(|c| c.columns()).sum();
@@ -118,7 +136,7 @@ pub fn characterise(
     let ncol = ncand + nlib;
     let mut hint = h.beta_full.clone();
     hint.resize(ncol, 0.0);
-    let normals = select::normals(&rows, &h.sigma, ncol, &hint);
+    let mut normals = select::normals(&rows, &h.sigma, ncol, &hint);
     let all: Vec<usize> = (0..rows.len()).collect();
     let n_rows: usize = rows.iter().map(|r| r.rows.len()).sum();
     let term_cols = |k: usize| -> Vec<usize> {
@@ -126,7 +144,10 @@ pub fn characterise(
         (off..off + terms[k].columns()).collect()
     };
     let base_cols = select::columns(cands, &h.chosen);
-    let mut chosen: Vec<usize> = Vec::new();
+    let mut chosen: Vec<usize> = preset
+        .iter()
+        .filter_map(|p| terms.iter().position(|t| t == p))
+        .collect();
     let cols_of = |chosen: &[usize]| -> Vec<usize> {
         let mut c = base_cols.clone();
         for &k in chosen {
@@ -134,9 +155,25 @@ pub fn characterise(
         }
         c
     };
-    for _ in 0..4 {
+    let full_of = |cols: &[usize], beta: &[f64]| -> Vec<f64> {
+        let mut b = vec![0.0; ncol];
+        for (i, &c) in cols.iter().enumerate() {
+            b[c] = beta[i];
+        }
+        b
+    };
+    // A term that describes (`search.describe`) is judged by the likelihood
+    // with each fit's own noise levels, as the friction's companion is: the
+    // levels the force's misfit inflates would hide the very term that
+    // explains it.
+    let most = chosen.len() + 4;
+    while chosen.len() < most {
         let base = select::fit(&normals, &cols_of(&chosen), &all).expect("fit");
-        let cv0 = select::cv_chi2(&normals, &cols_of(&chosen));
+        let lv0 = if search.describe {
+            select::log_variance_per_row(&rows, &full_of(&base.cols, &base.beta))
+        } else {
+            0.0
+        };
         let mut best: Option<(usize, f64)> = None;
         for k in 0..terms.len() {
             if chosen.contains(&k) {
@@ -147,7 +184,11 @@ pub fn characterise(
             let Some(f) = select::fit(&normals, &cols_of(&set), &all) else {
                 continue;
             };
-            let d = base.chi2 - f.chi2;
+            let d = if search.describe {
+                (lv0 - select::log_variance_per_row(&rows, &full_of(&f.cols, &f.beta))) * n_rows as f64
+            } else {
+                base.chi2 - f.chi2
+            };
             if best.is_none_or(|b| d > b.1) {
                 best = Some((k, d));
             }
@@ -157,10 +198,20 @@ pub fn characterise(
         let mut set = chosen.clone();
         set.push(k);
         let cols = cols_of(&set);
-        let f = select::fit(&normals, &cols, &all).expect("fit");
+        // (describing: the normals at the levels of the fit with the term)
+        let trial = if search.describe {
+            let f = select::fit(&normals, &cols, &all).expect("fit");
+            let b = full_of(&cols, &f.beta);
+            Some(select::normals(&rows, &select::noise_levels(&rows, &b), ncol, &b))
+        } else {
+            None
+        };
+        let nm = trial.as_ref().unwrap_or(&normals);
+        let cv0 = select::cv_chi2(nm, &cols_of(&chosen));
+        let f = select::fit(nm, &cols, &all).expect("fit");
         let pos: Vec<usize> = (cols.len() - terms[k].columns()..cols.len()).collect();
         let z_formal = select::z_of(&f, &pos);
-        let jack = jackknife(&normals, &cols);
+        let jack = jackknife(nm, &cols);
         let z_jack = {
             let v: f64 = pos
                 .iter()
@@ -171,15 +222,18 @@ pub fn characterise(
                 .sum();
             v.sqrt()
         };
-        let cv1 = select::cv_chi2(&normals, &cols);
+        let cv1 = select::cv_chi2(nm, &cols);
         if d < th.min_delta_chi2 + penalty
             || z_formal < th.min_z
-            || z_jack < super::evidence::MIN_Z_HONEST
+            || (z_jack < super::evidence::MIN_Z_HONEST && !search.describe)
             || cv1 >= cv0
         {
             break;
         }
         chosen.push(k);
+        if let Some(n2) = trial {
+            normals = n2;
+        }
     }
     if chosen.is_empty() {
         return Vec::new();
@@ -187,10 +241,7 @@ pub fn characterise(
     let cols = cols_of(&chosen);
     let f = select::fit(&normals, &cols, &all).expect("fit");
     let jack = jackknife(&normals, &cols);
-    let mut beta_full = vec![0.0; ncol];
-    for (i, &c) in cols.iter().enumerate() {
-        beta_full[c] = f.beta[i];
-    }
+    let beta_full = full_of(&cols, &f.beta);
     let checks_after = group_checks(&rows, &beta_full, noise, &free, any_thrust, true);
     let mut fitted = Vec::new();
     for &k in &chosen {
@@ -221,14 +272,19 @@ pub fn characterise(
 /// Gather the fitted terms into findings: the base's forces and torques
 /// together (one object pushes or pulls the base), each joint's torque,
 /// and the sensor terms.
-fn group(fitted: &[FittedTerm], free: &[usize], checks_after: Vec<Check>) -> Vec<Unexplained> {
+pub(crate) fn group(fitted: &[FittedTerm], free: &[usize], checks_after: Vec<Check>) -> Vec<Unexplained> {
     let mut out = Vec::new();
     let base: Vec<&FittedTerm> = fitted
         .iter()
         .filter(|t| {
             matches!(
                 t.term,
-                Term::TableForce | Term::BodyForce | Term::Spring | Term::BaseTorque | Term::TurningTorque
+                Term::TableForce
+                    | Term::BodyForce
+                    | Term::Spring
+                    | Term::BaseTorque
+                    | Term::TurningTorque
+                    | Term::SpringLever
             )
         })
         .collect();
@@ -317,8 +373,11 @@ fn base_sentence(base: &[&FittedTerm]) -> String {
         let c = get(Term::TableForce)
             .map(|x| (x.value[0], x.value[1]))
             .unwrap_or((0.0, 0.0));
+        // The attachment point from the body-fixed force (−k p), else from
+        // the spring's lever (k p).
         let b = get(Term::BodyForce)
             .map(|x| (x.value[0], x.value[1]))
+            .or_else(|| get(Term::SpringLever).map(|x| (-x.value[0], -x.value[1])))
             .unwrap_or((0.0, 0.0));
         // F = −k r₀ + R(θ) b + c = −k (r₀ + R(θ) p − a): a = c/k, p = −b/k.
         let (ax, ay) = (c.0 / k, c.1 / k);
@@ -352,6 +411,9 @@ fn base_sentence(base: &[&FittedTerm]) -> String {
     }
     if get(Term::TurningTorque).is_some() {
         parts.push("a torque that turns with the base's attitude".into());
+    }
+    if get(Term::SpringLever).is_some() {
+        parts.push("a torque that grows with the base's position".into());
     }
     format!("A force on the base outside the vocabulary: {}.", parts.join(", and "))
 }

@@ -168,8 +168,10 @@ fn mahalanobis(beta: &[f64], cov: &DMatrix<f64>) -> f64 {
 pub fn evidence_for(ctx: &Context, forms: &[(String, RowForm)]) -> BTreeMap<usize, Evidence> {
     let h = ctx.hypothesis;
     let cands = ctx.cands;
-    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
-    let cols = select::columns(cands, &h.chosen);
+    // (a joint hypothesis's rows carry the library's columns after the
+    // candidates', fitted in every fit: `forced`)
+    let ncol = h.beta_full.len();
+    let cols = h.cols(cands);
     let n = h.rows.len();
     let mut out = BTreeMap::new();
     if cols.is_empty() {
@@ -250,7 +252,7 @@ pub fn evidence_for(ctx: &Context, forms: &[(String, RowForm)]) -> BTreeMap<usiz
         }
         // The friction law: a friction estimate without its companion
         // moves when the companion is fitted beside it.
-        if let Some((d, name)) = super::friction::law_floor(cands, &h.chosen, &normals, ci, fit.beta[pos[0]], stat[0]) {
+        if let Some((d, name)) = super::friction::law_floor(cands, &cols, &normals, ci, fit.beta[pos[0]], stat[0]) {
             floor[0] = floor[0].max(d);
             if d > worst {
                 cause = name;

@@ -15,6 +15,7 @@
 //! effects, and the veto against an effect that only absorbs another's
 //! model error (a tilt beside strong drag).
 
+use super::forcing::{self, Forcing};
 use super::linfit::difference_noise;
 use super::momentum::{BasePath, ExternalModel, R, Span, held_joints, origin_offsets, propagate};
 use crate::math::Vec2;
@@ -34,8 +35,8 @@ pub enum ExtParam {
 }
 
 /// Per run and drag value: the run's normal equations in the global
-/// parameters (thrust scale, gx, gy) after its own initial state is
-/// projected out.
+/// parameters (thrust scale, gx, gy, then one per forcing column) after
+/// its own initial state is projected out.
 #[derive(Debug, Clone)]
 struct RunNormals {
     a: DMatrix<f64>,
@@ -54,6 +55,9 @@ pub struct ExternalFit {
     pub tilt: [f64; 2],
     /// Thrust scale.
     pub thrust_scale: f64,
+    /// The coefficients of the forcing columns (1 for each column's unit
+    /// forcing), always fitted.
+    pub forcing: Vec<f64>,
     /// Σ over runs of the χ² of the camera's attitude and position.
     pub chi2: f64,
     /// Per run: χ² of the run predicted from the others' effects (its own
@@ -68,12 +72,17 @@ pub struct ExternalProblem {
     /// [run][grid] normals.
     normals: Vec<Vec<RunNormals>>,
     thrust_present: bool,
+    /// Forcing columns (globals after the three of the vocabulary).
+    n_forcing: usize,
 }
+
+/// The vocabulary's globals: thrust scale, gx, gy.
+const VOCAB: usize = 3;
 
 const NUISANCE: usize = 6;
 
-/// Build a run's normals for drag `c`.
-fn run_normals(model: &Model, thrusters: &[u32], p: &BasePath, c: f64) -> Option<RunNormals> {
+/// Build a run's normals for drag `c`, with the forcing columns `forcing`.
+fn run_normals(model: &Model, thrusters: &[u32], p: &BasePath, c: f64, forcing: &[Forcing]) -> Option<RunNormals> {
     let len = p.t.len();
     let span = Span {
         start: 0,
@@ -127,19 +136,26 @@ fn run_normals(model: &Model, thrusters: &[u32], p: &BasePath, c: f64) -> Option
     let rl = run(&base, (0.0, 1.0, Vec2::zeros(), Vec2::zeros()), false);
     let rx = run(&base, (0.0, 0.0, Vec2::zeros(), Vec2::new(1.0, 0.0)), false);
     let ry = run(&base, (0.0, 0.0, Vec2::zeros(), Vec2::new(0.0, 1.0)), false);
+    let forced: Vec<(Vec<f64>, Vec<Vec2>, Vec<Vec2>)> = forcing
+        .iter()
+        .map(|f| forcing::response(model, c, t, &q, &theta_ref, f))
+        .collect();
+    let ng = VOCAB + forced.len();
     let offs = origin_offsets(model, &q);
     let nt = difference_noise(&p.pose[2]).max(1e-7);
     let np = (0.5 * (difference_noise(&p.pose[0]) + difference_noise(&p.pose[1]))).max(1e-7);
     // Rows: nuisance (θ0, L0, r0x, r0y, v0x, v0y), globals (k, gx, gy), y.
     let mut nu: Vec<[f64; NUISANCE]> = Vec::new();
-    let mut gl: Vec<[f64; 3]> = Vec::new();
+    let mut gl: Vec<Vec<f64>> = Vec::new();
     let mut y: Vec<f64> = Vec::new();
     for i in 0..len {
         if !p.pose[2][i].is_finite() {
             continue;
         }
         nu.push([1.0 / nt, rl.theta[i] / nt, 0.0, 0.0, rx.theta[i] / nt, ry.theta[i] / nt]);
-        gl.push([thr.theta[i] / nt, gx.theta[i] / nt, gy.theta[i] / nt]);
+        let mut g = vec![thr.theta[i] / nt, gx.theta[i] / nt, gy.theta[i] / nt];
+        g.extend(forced.iter().map(|f| f.0[i] / nt));
+        gl.push(g);
         y.push((p.pose[2][i] - path.theta[i]) / nt);
         for cc in 0..2 {
             if !p.pose[cc][i].is_finite() {
@@ -152,7 +168,9 @@ fn run_normals(model: &Model, thrusters: &[u32], p: &BasePath, c: f64) -> Option
             n[4] = comp(rx.cm[i]) / np;
             n[5] = comp(ry.cm[i]) / np;
             nu.push(n);
-            gl.push([comp(thr.cm[i]) / np, comp(gx.cm[i]) / np, comp(gy.cm[i]) / np]);
+            let mut g = vec![comp(thr.cm[i]) / np, comp(gx.cm[i]) / np, comp(gy.cm[i]) / np];
+            g.extend(forced.iter().map(|f| comp(f.1[i]) / np));
+            gl.push(g);
             y.push((p.pose[cc][i] - comp(path.cm[i]) - comp(R(p.pose[2][i], offs[i]))) / np);
         }
     }
@@ -161,7 +179,7 @@ fn run_normals(model: &Model, thrusters: &[u32], p: &BasePath, c: f64) -> Option
         return None;
     }
     let nmat = DMatrix::from_fn(m, NUISANCE, |i, j| nu[i][j]);
-    let gmat = DMatrix::from_fn(m, 3, |i, j| gl[i][j]);
+    let gmat = DMatrix::from_fn(m, ng, |i, j| gl[i][j]);
     let yv = DVector::from_column_slice(&y);
     // Project out the nuisance: P = I − N (NᵀN)⁻¹ Nᵀ, applied without forming P.
     let scale: Vec<f64> = (0..NUISANCE).map(|j| nmat.column(j).norm().max(1e-300)).collect();
@@ -174,7 +192,7 @@ fn run_normals(model: &Model, thrusters: &[u32], p: &BasePath, c: f64) -> Option
     let yp = proj(&DMatrix::from_column_slice(m, 1, yv.as_slice()));
     Some(RunNormals {
         a: gp.transpose() * &gp,
-        b: DVector::from_iterator(3, (0..3).map(|j| (gp.column(j).transpose() * yp.column(0))[(0, 0)])),
+        b: DVector::from_iterator(ng, (0..ng).map(|j| (gp.column(j).transpose() * yp.column(0))[(0, 0)])),
         yy: (yp.transpose() * &yp)[(0, 0)],
     })
 }
@@ -182,15 +200,35 @@ fn run_normals(model: &Model, thrusters: &[u32], p: &BasePath, c: f64) -> Option
 impl ExternalProblem {
     /// Propagate every run on a grid of drag values up to `c_max`.
     pub fn new(models: &[Model], paths: &[BasePath], thrusters: &[u32], c_max: f64) -> Option<ExternalProblem> {
+        ExternalProblem::with_forcing(models, paths, thrusters, c_max, &[])
+    }
+
+    /// [`ExternalProblem::new`] with forcing columns beside the vocabulary's
+    /// globals: `forcing[run]` holds each column's unit forcing of that run
+    /// (every run the same number; empty: none).
+    pub fn with_forcing(
+        models: &[Model],
+        paths: &[BasePath],
+        thrusters: &[u32],
+        c_max: f64,
+        forcing: &[Vec<Forcing>],
+    ) -> Option<ExternalProblem> {
         use rayon::prelude::*;
+        let n_forcing = forcing.first().map_or(0, |f| f.len());
+        if forcing.iter().any(|f| f.len() != n_forcing) || (!forcing.is_empty() && forcing.len() != paths.len()) {
+            return None;
+        }
         let c_max = c_max.max(0.2);
         let grid: Vec<f64> = (0..=8).map(|k| c_max * k as f64 / 8.0).collect();
+        let none: Vec<Forcing> = Vec::new();
         let normals: Option<Vec<Vec<RunNormals>>> = models
             .par_iter()
             .zip(paths)
-            .map(|(m, p)| {
+            .enumerate()
+            .map(|(r, (m, p))| {
+                let f = forcing.get(r).unwrap_or(&none);
                 grid.iter()
-                    .map(|&c| run_normals(m, thrusters, p, c))
+                    .map(|&c| run_normals(m, thrusters, p, c, f))
                     .collect::<Option<Vec<_>>>()
             })
             .collect();
@@ -200,6 +238,7 @@ impl ExternalProblem {
             grid,
             normals,
             thrust_present,
+            n_forcing,
         })
     }
 
@@ -216,6 +255,7 @@ impl ExternalProblem {
         if set.contains(&ExtParam::Tilt) {
             g.extend([1, 2]);
         }
+        g.extend(VOCAB..VOCAB + self.n_forcing);
         g
     }
 
@@ -223,7 +263,7 @@ impl ExternalProblem {
     /// (the thrust scale's column is fixed at 1 when not fitted).
     fn chi2_at(&self, r: usize, k: usize, cols: &[usize], beta: &[f64]) -> f64 {
         let n = &self.normals[r][k];
-        let mut full = [0.0; 3];
+        let mut full = vec![0.0; VOCAB + self.n_forcing];
         if self.thrust_present && !cols.contains(&0) {
             full[0] = 1.0;
         }
@@ -319,7 +359,8 @@ impl ExternalProblem {
         let all: Vec<usize> = (0..self.runs()).collect();
         let (x, beta, chi2) = self.fit_on(set, &all);
         let cols = self.globals(set);
-        let mut full = [1.0, 0.0, 0.0];
+        let mut full = vec![0.0; VOCAB + self.n_forcing];
+        full[0] = 1.0;
         for (i, &c) in cols.iter().enumerate() {
             full[c] = beta[i];
         }
@@ -332,6 +373,7 @@ impl ExternalProblem {
             },
             tilt: [full[1], full[2]],
             thrust_scale: full[0],
+            forcing: full[VOCAB..].to_vec(),
             chi2,
             held_out: (0..self.runs()).map(|r| self.held_out(set, r)).collect(),
         }

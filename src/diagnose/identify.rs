@@ -56,9 +56,20 @@ pub struct Hypothesis {
     pub log_var_per_row: f64,
     /// Every column's estimate (zero where not chosen).
     pub beta_full: Vec<f64>,
+    /// Columns beyond the candidates' fitted in every fit (the library's
+    /// terms of a force outside the vocabulary, [`super::mixed`]); empty
+    /// for the vocabulary alone.
+    pub forced: Vec<usize>,
 }
 
 impl Hypothesis {
+    /// The fit's columns: the chosen candidates', then the forced ones.
+    pub fn cols(&self, cands: &[Candidate]) -> Vec<usize> {
+        let mut c = select::columns(cands, &self.chosen);
+        c.extend(self.forced.iter().copied());
+        c
+    }
+
     /// The normals of the rows with this hypothesis's noise levels.
     pub fn normals(&self, ncol: usize) -> Vec<select::Normal> {
         select::normals(&self.rows, &self.sigma, ncol, &self.beta_full)
@@ -106,7 +117,7 @@ pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds, p
     }
     let n_rows: usize = rows.iter().map(|r| r.rows.len()).sum();
     let score = |h: &Hypothesis| h.log_var_per_row * n_rows as f64 + h.fit.beta.len() as f64 * (n_rows as f64).ln();
-    let a = select_from(cands, &rows, th, full_sigma, hint);
+    let a = select_from(cands, &rows, th, full_sigma, hint, &[]);
     // A third start for the friction that hides in its own band: each
     // Coulomb candidate's f fitted alone from the nominal model and refitted
     // until it settles, the rows inside the band weighed as unknown within
@@ -142,9 +153,17 @@ pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds, p
     // a whole selection)
     let probe_gain =
         (select::log_variance_per_row(&rows, &zero) - select::log_variance_per_row(&rows, &probe)) * n_rows as f64;
-    let c = (probe_friction && probe.iter().any(|b| *b > 0.0) && probe_gain > th.min_delta_chi2)
-        .then(|| select_from(cands, &rows, th, select::noise_levels(&rows, &probe), probe.clone()));
-    let b = select_from(cands, &rows, th, nominal_sigma, zero);
+    let c = (probe_friction && probe.iter().any(|b| *b > 0.0) && probe_gain > th.min_delta_chi2).then(|| {
+        select_from(
+            cands,
+            &rows,
+            th,
+            select::noise_levels(&rows, &probe),
+            probe.clone(),
+            &[],
+        )
+    });
+    let b = select_from(cands, &rows, th, nominal_sigma, zero, &[]);
     // A start whose final fit puts a mass, an inertia or a torque constant
     // at or below zero, or a friction or drag below zero, is the trivial
     // model every row fits (all of the vehicle's inertia and drive scaled
@@ -183,21 +202,31 @@ pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds, p
     best
 }
 
-fn select_from(
+/// The selection from one start (noise levels `sigma`, the unknown parts
+/// weighed at `hint`), with the columns `forced` (beyond the candidates')
+/// in every fit, repeated with the noise levels re-estimated until the
+/// chosen set settles.
+pub(crate) fn select_from(
     cands: &[Candidate],
     rows: &[RunRows],
     th: &Thresholds,
     mut sigma: BTreeMap<NoiseKey, f64>,
     mut hint: Vec<f64>,
+    forced: &[usize],
 ) -> Hypothesis {
-    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
+    let ncol = hint.len();
+    let cols_of = |c: &[usize]| -> Vec<usize> {
+        let mut v = select::columns(cands, c);
+        v.extend(forced.iter().copied());
+        v
+    };
     let all: Vec<usize> = (0..rows.len()).collect();
     let mut chosen: Vec<usize> = Vec::new();
     let mut log = Vec::new();
     for _ in 0..8 {
         let normals = select::normals(rows, &sigma, ncol, &hint);
-        let (c, l) = select::forward(cands, &normals, th);
-        let cols = select::columns(cands, &c);
+        let (c, l) = select::forward_with(cands, &normals, th, forced);
+        let cols = cols_of(&c);
         let f = select::fit(&normals, &cols, &all).expect("fit");
         let beta_full = full_beta(ncol, &cols, &f.beta);
         let new_sigma = select::noise_levels(rows, &beta_full);
@@ -211,7 +240,7 @@ fn select_from(
         }
     }
     let normals = select::normals(rows, &sigma, ncol, &hint);
-    let cols = select::columns(cands, &chosen);
+    let cols = cols_of(&chosen);
     let fit = select::fit(&normals, &cols, &all).expect("fit");
     let beta_full = full_beta(ncol, &cols, &fit.beta);
     let log_var_per_row = select::log_variance_per_row(rows, &beta_full);
@@ -225,6 +254,7 @@ fn select_from(
         log,
         log_var_per_row,
         beta_full,
+        forced: forced.to_vec(),
     }
 }
 
@@ -234,9 +264,8 @@ fn select_from(
 /// hypothesis with its own noise levels, so that hypotheses whose rows
 /// differ, as an encoder delay's or a clip's do, can be compared).
 pub(crate) fn held_out_score(h: &Hypothesis, cands: &[Candidate]) -> f64 {
-    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
-    let normals = h.normals(ncol);
-    let cols = select::columns(cands, &h.chosen);
+    let normals = h.normals(h.beta_full.len());
+    let cols = h.cols(cands);
     let runs = h.rows.len();
     let (mut total, mut n) = (0.0, 0usize);
     for r in 0..runs {
@@ -342,6 +371,10 @@ pub struct Identification {
     /// state functions (empty when every check holds, or when no term of
     /// the library earns its place).
     pub outside: Vec<super::characterise::Unexplained>,
+    /// The vocabulary fitted beside that force and judged again
+    /// ([`super::mixed`]): when it names effects, they are `found` and the
+    /// force's terms in `outside` are refitted beside them.
+    pub mixed: Option<super::mixed::Mixed>,
 }
 
 impl Identification {
@@ -354,6 +387,40 @@ impl Identification {
     /// The physics checks that still fail with the effects fitted.
     pub fn failing(&self) -> Vec<&Check> {
         self.adequacy.iter().filter(|c| !c.pass).collect()
+    }
+
+    /// The joint explanation when it names effects beside a force outside
+    /// the vocabulary.
+    pub fn beside(&self) -> Option<&super::mixed::Mixed> {
+        self.mixed.as_ref().filter(|m| !m.found.is_empty())
+    }
+
+    /// The effects of the model the diagnosis holds with their parameters
+    /// fitted without run `r` (for its held-out comparison): the chosen
+    /// linear effects (the ambiguous ones kept beside the named, as the
+    /// adequacy checks have them; beside a force outside the vocabulary,
+    /// the joint fit's, the force itself not being an effect), then the
+    /// encoder delay and the clip.
+    pub fn held_out_effects(&self, r: usize, imu_nominal: [f64; 2]) -> Option<Vec<Effect>> {
+        let h = self.beside().map_or(&self.hypothesis, |m| &m.hypothesis);
+        let normals = h.normals(h.beta_full.len());
+        let cols = h.cols(&self.candidates);
+        let others: Vec<usize> = (0..normals.len()).filter(|&x| x != r).collect();
+        let fit = select::fit(&normals, &cols, &others)?;
+        let mut effects = Vec::new();
+        let mut pos = 0;
+        for &ci in &h.chosen {
+            let c = &self.candidates[ci];
+            let k = c.columns();
+            effects.push(c.effect(&fit.beta[pos..pos + k], imu_nominal));
+            pos += k;
+        }
+        effects.extend(
+            self.fitted()
+                .filter(|f| matches!(f.effect, Effect::EncoderDelay { .. } | Effect::CurrentClip { .. }))
+                .map(|f| f.effect),
+        );
+        Some(effects)
     }
 }
 
@@ -634,28 +701,10 @@ pub fn identify(inp: &Inputs) -> Identification {
     // The momentum audit: the base's rotation and translation along the
     // recorded joint path against conservation, nominal and with the effects.
     let audit = super::momentum::audit_with_effects(runs, params, inp.experiment, &[]);
-    let named_effects: Vec<Effect> = found.iter().map(|f| f.effect).collect();
-    let audit_after = super::momentum::audit_with_effects(runs, params, inp.experiment, &named_effects);
     if let Some(c) = super::checks::audit_check(&audit, false) {
         nominal_checks.insert(0, c);
     }
-    // The audit's ratio with the effects is only as sure as their
-    // parameters: each stepped by its honest σ, the ratio's change adds in
-    // quadrature to the ratio's own uncertainty.
-    let mut audit_after = audit_after;
-    let mut spread = 0.0;
-    for (k, f) in found.iter().enumerate() {
-        let stepped = step_effect(&f.effect, &f.uncertainty);
-        if let Some(e) = stepped {
-            let mut effs = named_effects.clone();
-            effs[k] = e;
-            let a = super::momentum::audit_with_effects(runs, params, inp.experiment, &effs);
-            if a.ratio.is_finite() {
-                spread += (a.ratio - audit_after.ratio).powi(2);
-            }
-        }
-    }
-    audit_after.ratio_sigma = (audit_after.ratio_sigma.powi(2) + spread).sqrt();
+    let audit_after = audit_with(runs, params, inp.experiment, &found);
     if let Some(c) = super::checks::audit_check(&audit_after, true) {
         adequacy.insert(0, c);
     }
@@ -669,20 +718,60 @@ pub fn identify(inp: &Inputs) -> Identification {
         Vec::new()
     } else {
         let models: Vec<&Model> = runs.iter().map(|(_, m)| m).collect();
-        let mut v =
-            super::characterise::characterise(&best, &cands, &sigs, &models, &row_noise, th, any_thrust, form.ramp);
+        let mut v = super::characterise::characterise(
+            &best,
+            &cands,
+            &sigs,
+            &models,
+            &row_noise,
+            th,
+            any_thrust,
+            form.ramp,
+            Default::default(),
+        );
         // A force on the base acts on the attitude too when the angular
         // momentum check fails with the vocabulary alone.
         let theta_fails = adequacy
             .iter()
             .any(|c| !c.pass && c.what == rows::Group::Momentum(0).name(&free));
-        for u in v.iter_mut() {
-            if u.acts_on.iter().any(|a| a == "x_cm") && theta_fails && !u.acts_on.iter().any(|a| a == "theta") {
-                u.acts_on.push("theta".into());
-            }
-        }
+        add_theta(&mut v, theta_fails);
         v
     };
+    // ---------------------------------------------------------------- the vocabulary beside it
+    // When a force outside the vocabulary is characterised, the
+    // vocabulary's effects are fitted beside it and judged again; those
+    // that hold up are named, the force stays unexplained.
+    let mixed = if outside.is_empty() || std::env::var("SPACEARM_NO_MIXED").is_ok() {
+        None
+    } else {
+        let setup = super::mixed::Setup {
+            runs,
+            params,
+            experiment: inp.experiment,
+            cands: &cands,
+            paths: &paths,
+            thrusters,
+            thresholds: th,
+            build: &build_ref,
+            sig_with: &sig_ref,
+            row_noise: &row_noise,
+            any_thrust,
+            v_cm: &v_cm,
+        };
+        super::mixed::explain(&setup, &best, &sigs, &outside)
+    };
+    let (mut found, mut unconfirmed, mut outside, mut audit_after) = (found, unconfirmed, outside, audit_after);
+    if let Some(m) = mixed.as_ref().filter(|m| !m.found.is_empty()) {
+        found = m.found.clone();
+        unconfirmed = Vec::new();
+        ambiguous = m.ambiguous.clone();
+        outside = m.outside.clone();
+        let theta_fails = adequacy
+            .iter()
+            .any(|c| !c.pass && c.what == rows::Group::Momentum(0).name(&free));
+        add_theta(&mut outside, theta_fails);
+        audit_after = audit_with(runs, params, inp.experiment, &found);
+    }
     // Correlations of every kept effect's parameters (the ambiguous ones
     // are fitted beside the named ones), named by term.
     let mut names = Vec::new();
@@ -713,9 +802,15 @@ pub fn identify(inp: &Inputs) -> Identification {
             log: vec![],
             log_var_per_row: 0.0,
             beta_full: vec![0.0; ncol],
+            forced: vec![],
         }
     };
+    let (correlation, names) = match mixed.as_ref().filter(|m| !m.found.is_empty()) {
+        Some(m) => mixed_correlation(&cands, m, params, &free),
+        None => (correlation, names),
+    };
     Identification {
+        mixed,
         found,
         ambiguous,
         unconfirmed,
@@ -735,6 +830,76 @@ pub fn identify(inp: &Inputs) -> Identification {
         audit,
         audit_after,
     }
+}
+
+/// The momentum audit with the effects `found`: its ratio is only as sure
+/// as their parameters, so each is stepped by its honest σ and the
+/// ratio's change adds in quadrature to the ratio's own uncertainty.
+fn audit_with(
+    runs: &[(Recording, Model)],
+    params: &crate::params::Params,
+    experiment: &crate::recording::Experiment,
+    found: &[Found],
+) -> super::momentum::FolderAudit {
+    let named: Vec<Effect> = found.iter().map(|f| f.effect).collect();
+    let mut a = super::momentum::audit_with_effects(runs, params, experiment, &named);
+    let mut spread = 0.0;
+    for (k, f) in found.iter().enumerate() {
+        if let Some(e) = step_effect(&f.effect, &f.uncertainty) {
+            let mut effs = named.clone();
+            effs[k] = e;
+            let b = super::momentum::audit_with_effects(runs, params, experiment, &effs);
+            if b.ratio.is_finite() {
+                spread += (b.ratio - a.ratio).powi(2);
+            }
+        }
+    }
+    a.ratio_sigma = (a.ratio_sigma.powi(2) + spread).sqrt();
+    a
+}
+
+/// A force on the base acts on the attitude too when the angular momentum
+/// check fails with the vocabulary alone.
+fn add_theta(v: &mut [super::characterise::Unexplained], theta_fails: bool) {
+    for u in v.iter_mut() {
+        if u.acts_on.iter().any(|a| a == "x_cm") && theta_fails && !u.acts_on.iter().any(|a| a == "theta") {
+            u.acts_on.push("theta".into());
+        }
+    }
+}
+
+/// The correlations of the joint fit's parameters: the effects', then the
+/// force's (named `outside: <term>.<k>`).
+fn mixed_correlation(
+    cands: &[Candidate],
+    m: &super::mixed::Mixed,
+    params: &crate::params::Params,
+    free: &[usize],
+) -> (Vec<Vec<f64>>, Vec<String>) {
+    let h = &m.hypothesis;
+    let mut names = Vec::new();
+    for &ci in &h.chosen {
+        let c = &cands[ci];
+        let e = c.effect(&vec![0.0; c.columns()], params.file.imu.at);
+        for name in parameter_names(&e) {
+            names.push(format!("{}.{name}", term_name(&e)));
+        }
+    }
+    for t in &m.terms {
+        for k in 0..t.columns() {
+            names.push(format!("outside: {}.{k}", t.name(free)));
+        }
+    }
+    let k = h.fit.beta.len().min(names.len());
+    let cov = &h.fit.cov;
+    let corr = (0..k)
+        .map(|i| {
+            (0..k)
+                .map(|j| cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt())
+                .collect()
+        })
+        .collect();
+    (corr, names)
 }
 
 /// An effect that moves the momentum audit, with its parameters stepped by

@@ -32,6 +32,12 @@ pub enum Term {
     /// A torque on the base turning with its attitude (cos θ, sin θ): the
     /// lever of a Table-frame force at an unknown base point.
     TurningTorque,
+    /// The torque of the spring's force −k r₀ applied at a base point p
+    /// off the origin: R(θ)p × (−k r₀) = Σ_j (k p_j) R(θ)e_j × (−r₀), two
+    /// columns (with [`Term::Spring`], [`Term::TableForce`],
+    /// [`Term::BodyForce`] and [`Term::TurningTorque`]: a tether to a
+    /// fixed anchor from any base point, exactly).
+    SpringLever,
     /// A torque on free joint k, constant.
     JointTorque(usize),
     /// A torque on free joint k, −κ q_k (with the constant: a spring about
@@ -45,7 +51,7 @@ impl Term {
     /// Columns (parameters).
     pub fn columns(&self) -> usize {
         match self {
-            Term::TableForce | Term::BodyForce | Term::TurningTorque => 2,
+            Term::TableForce | Term::BodyForce | Term::TurningTorque | Term::SpringLever => 2,
             _ => 1,
         }
     }
@@ -54,7 +60,7 @@ impl Term {
     pub fn acts_on(&self, free: &[usize]) -> Vec<String> {
         match self {
             Term::TableForce | Term::BodyForce | Term::Spring => vec!["x_cm".into(), "y_cm".into()],
-            Term::BaseTorque | Term::TurningTorque => vec!["theta".into()],
+            Term::BaseTorque | Term::TurningTorque | Term::SpringLever => vec!["theta".into()],
             Term::JointTorque(k) | Term::JointSpring(k) => vec![format!("q{}", free[*k])],
             Term::AccelScale => vec![],
         }
@@ -68,6 +74,7 @@ impl Term {
             Term::Spring => vec!["the base's position".into()],
             Term::BaseTorque => vec!["constant".into()],
             Term::TurningTorque => vec!["the base's attitude".into()],
+            Term::SpringLever => vec!["the base's position and attitude".into()],
             Term::JointTorque(_) => vec!["constant".into()],
             Term::JointSpring(k) => vec![format!("the angle of joint {}", free[*k])],
             Term::AccelScale => vec!["the accelerometer's reading (a sensor error)".into()],
@@ -82,6 +89,7 @@ impl Term {
             Term::Spring => "force growing with the base's position".into(),
             Term::BaseTorque => "constant torque on the base".into(),
             Term::TurningTorque => "torque on the base turning with its attitude".into(),
+            Term::SpringLever => "torque of a force growing with the base's position, off its origin".into(),
             Term::JointTorque(k) => format!("constant torque on joint {}", free[*k]),
             Term::JointSpring(k) => format!("torque on joint {} growing with its angle", free[*k]),
             Term::AccelScale => "accelerometer scale error".into(),
@@ -97,6 +105,7 @@ pub fn library(n: usize) -> Vec<Term> {
         Term::Spring,
         Term::BaseTorque,
         Term::TurningTorque,
+        Term::SpringLever,
         Term::AccelScale,
     ];
     for k in 0..n {
@@ -108,37 +117,45 @@ pub fn library(n: usize) -> Vec<Term> {
 
 /// Per-line forces, torques and joint torques of one library column.
 #[derive(Debug, Clone)]
-struct LineTerm {
-    force: Vec<Vec2>,
-    torque: Vec<f64>,
-    joint: Vec<[f64; MAX_JOINTS]>,
+pub(crate) struct LineTerm {
+    /// Force on the base, Table frame (N per unit parameter).
+    pub(crate) force: Vec<Vec2>,
+    /// Its torque about the system CM, or a torque on the base.
+    pub(crate) torque: Vec<f64>,
+    /// Torques on the free joints.
+    pub(crate) joint: Vec<[f64; MAX_JOINTS]>,
 }
 
-/// The library's columns for the rows of one run: `out[row][column]`.
-pub fn columns(model: &Model, s: &RunSignals, rows: &RunRows, terms: &[Term], ramp: usize) -> Vec<Vec<f64>> {
-    let len = s.t.len();
-    let n = s.q.len();
-    let m_total = model.total_mass();
-    let (theta, _) = crate::integrate::fill_gaps(&s.base[2]);
-    let (bx, _) = crate::integrate::fill_gaps(&s.base[0]);
-    let (by, _) = crate::integrate::fill_gaps(&s.base[1]);
+/// Each column's forces and torques per line, for free-joint angles `q`,
+/// the attitude `theta` and the base origin's Table position (`bx`, `by`),
+/// all filled across dropouts: a force on the base acts at its origin (its
+/// torque about the system CM through the origin's lever), a spring's
+/// force is −r₀ per unit stiffness.
+pub(crate) fn line_terms(
+    model: &Model,
+    q: &[Vec<f64>],
+    theta: &[f64],
+    bx: &[f64],
+    by: &[f64],
+    terms: &[Term],
+) -> Vec<LineTerm> {
+    let len = theta.len();
+    let n = q.len();
     let origin = model.base_origin();
     let mut ws = Workspace::new();
     let mut qq = [0.0; MAX_JOINTS];
     let mut rho_o = vec![Vec2::zeros(); len];
     for i in 0..len {
-        if (0..n).all(|k| s.q[k][i].is_finite()) {
+        if (0..n).all(|k| q[k][i].is_finite()) {
             for k in 0..n {
-                qq[k] = s.q[k][i];
+                qq[k] = q[k][i];
             }
             ws.set_configuration(model, &qq[..n]);
             rho_o[i] = ws.position(model, &origin);
         }
     }
     let ncol: usize = terms.iter().map(|t| t.columns()).sum();
-    // The line terms, one per column.
     let mut lt: Vec<LineTerm> = Vec::with_capacity(ncol);
-    let unit = |v: Vec2| v;
     for t in terms {
         for c in 0..t.columns() {
             let e = if c == 0 {
@@ -159,7 +176,7 @@ pub fn columns(model: &Model, s: &RunSignals, rows: &RunRows, terms: &[Term], ra
                 let lever = rotate(th, rho_o[i]);
                 match t {
                     Term::TableForce => {
-                        l.force[i] = unit(e);
+                        l.force[i] = e;
                         l.torque[i] = cross(lever, e);
                     }
                     Term::BodyForce => {
@@ -175,14 +192,32 @@ pub fn columns(model: &Model, s: &RunSignals, rows: &RunRows, terms: &[Term], ra
                     }
                     Term::BaseTorque => l.torque[i] = 1.0,
                     Term::TurningTorque => l.torque[i] = if c == 0 { th.cos() } else { th.sin() },
+                    Term::SpringLever => {
+                        let r = -Vec2::new(bx[i], by[i]);
+                        if r.x.is_finite() && r.y.is_finite() {
+                            l.torque[i] = cross(rotate(th, e), r);
+                        }
+                    }
                     Term::JointTorque(k) => l.joint[i][*k] = 1.0,
-                    Term::JointSpring(k) => l.joint[i][*k] = -s.q[*k][i],
+                    Term::JointSpring(k) => l.joint[i][*k] = -q[*k][i],
                     Term::AccelScale => {}
                 }
             }
             lt.push(l);
         }
     }
+    lt
+}
+
+/// The library's columns for the rows of one run: `out[row][column]`.
+pub fn columns(model: &Model, s: &RunSignals, rows: &RunRows, terms: &[Term], ramp: usize) -> Vec<Vec<f64>> {
+    let len = s.t.len();
+    let m_total = model.total_mass();
+    let (theta, _) = crate::integrate::fill_gaps(&s.base[2]);
+    let (bx, _) = crate::integrate::fill_gaps(&s.base[0]);
+    let (by, _) = crate::integrate::fill_gaps(&s.base[1]);
+    let ncol: usize = terms.iter().map(|t| t.columns()).sum();
+    let lt = line_terms(model, &s.q, &theta, &bx, &by, terms);
     // Offsets of the accelerometer-scale column.
     let mut accel_col = None;
     let mut o = 0;

@@ -29,11 +29,13 @@ pub mod characterise;
 pub mod checks;
 pub mod evidence;
 pub mod external;
+pub mod forcing;
 pub mod friction;
 pub mod identify;
 pub mod library;
 pub mod linfit;
 pub mod locate;
+pub mod mixed;
 pub mod momentum;
 pub mod noise;
 pub mod numeric;
@@ -484,29 +486,10 @@ fn diagnose_read(
     let _ = any_thrust;
 
     // Held out: for each run, the chosen effects' parameters refitted without it.
-    let h = &id.hypothesis;
-    let ncol: usize = id.candidates.iter().map(|c| c.columns()).sum();
-    let normals = h.normals(ncol);
-    let cols = select::columns(&id.candidates, &h.chosen);
-    let all: Vec<usize> = (0..runs.len()).collect();
     let comparisons: Vec<anyhow::Result<augment::RunComparison>> = (0..runs.len())
         .into_par_iter()
         .map(|r| {
-            let others: Vec<usize> = all.iter().copied().filter(|&x| x != r).collect();
-            let fit = select::fit(&normals, &cols, &others).context("held-out fit")?;
-            let mut effects = Vec::new();
-            let mut pos = 0;
-            for &ci in &h.chosen {
-                let c = &id.candidates[ci];
-                let k = c.columns();
-                effects.push(c.effect(&fit.beta[pos..pos + k], params.file.imu.at));
-                pos += k;
-            }
-            effects.extend(
-                id.fitted()
-                    .filter(|f| matches!(f.effect, Effect::EncoderDelay { .. } | Effect::CurrentClip { .. }))
-                    .map(|f| f.effect),
-            );
+            let mut effects = id.held_out_effects(r, params.file.imu.at).context("held-out fit")?;
             if let Some(rf) = &refinement {
                 effects = rf.held_out_effects(r, &effects);
             }

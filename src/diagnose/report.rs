@@ -212,6 +212,7 @@ pub fn findings(d: &Diagnosis) -> Vec<String> {
             }
         ));
     }
+    let free = free_joints(d);
     for u in &id.outside {
         v.push(format!(
             "Outside the vocabulary (acts on {}): {}",
@@ -221,6 +222,21 @@ pub fn findings(d: &Diagnosis) -> Vec<String> {
                 u.acts_on.join(", ")
             },
             u.sentence
+        ));
+        if let Some(m) = id.beside() {
+            for t in super::mixed::told_apart_from(m, u, &free) {
+                v.push(format!("Told apart: {}", t.sentence));
+            }
+        }
+    }
+    if let Some(m) = id
+        .mixed
+        .as_ref()
+        .filter(|m| m.found.is_empty() && !m.verdict.is_empty())
+    {
+        v.push(format!(
+            "Fitted beside the force outside the vocabulary: {}.",
+            m.verdict
         ));
     }
     for c in failing {
@@ -326,6 +342,14 @@ pub fn acts_on_of_channel(ch: &str) -> Vec<String> {
     }
 }
 
+/// The free joints of a diagnosis's runs.
+fn free_joints(d: &Diagnosis) -> Vec<usize> {
+    d.comparisons
+        .first()
+        .map(|c| c.nominal.free_joints.clone())
+        .unwrap_or_default()
+}
+
 /// The JSON report: `{"effects": [...], "unexplained": [...], "fit": {...}}`.
 pub fn json(d: &Diagnosis) -> Value {
     let free = d
@@ -396,6 +420,11 @@ pub fn json(d: &Diagnosis) -> Value {
         .outside
         .iter()
         .map(|u| {
+            let told: Vec<&super::mixed::ToldApart> = d
+                .identification
+                .beside()
+                .map(|m| super::mixed::told_apart_from(m, u, &free))
+                .unwrap_or_default();
             json!({
                 "kind": "outside_vocabulary",
                 "acts_on": u.acts_on,
@@ -403,6 +432,7 @@ pub fn json(d: &Diagnosis) -> Value {
                 "sentence": u.sentence,
                 "terms": u.terms,
                 "checks_after": u.checks_after,
+                "told_apart": told,
             })
         })
         .collect();
@@ -726,6 +756,7 @@ pub fn markdown(d: &Diagnosis) -> String {
     }
     if !id.outside.is_empty() {
         let _ = writeln!(s, "## Outside the vocabulary\n");
+        let free = free_joints(d);
         for u in &id.outside {
             let _ = writeln!(
                 s,
@@ -738,6 +769,20 @@ pub fn markdown(d: &Diagnosis) -> String {
                 },
                 u.depends_on.join(", ")
             );
+            if let Some(m) = id.beside() {
+                for t in super::mixed::told_apart_from(m, u, &free) {
+                    let _ = writeln!(s, "  - Told apart: {}", t.sentence);
+                }
+            }
+        }
+        if let Some(m) = id.beside() {
+            let _ = writeln!(
+                s,
+                "\nThe effects above were fitted together with this force (its terms refitted beside them) and judged again by the same rules: significance with the honest σ, the runs held out of the joint fit, and for drag, tilt and thrust the exact refit with the force in the propagation."
+            );
+            let _ = m;
+        } else if let Some(m) = id.mixed.as_ref().filter(|m| !m.verdict.is_empty()) {
+            let _ = writeln!(s, "\nFitted beside this force: {}.", m.verdict);
         }
         let _ = writeln!(s);
     }

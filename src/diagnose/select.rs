@@ -323,12 +323,24 @@ pub struct Step {
 
 /// Forward selection; returns the chosen candidates and the log of steps.
 pub fn forward(cands: &[Candidate], normals: &[Normal], th: &Thresholds) -> (Vec<usize>, Vec<Step>) {
+    forward_with(cands, normals, th, &[])
+}
+
+/// Forward selection with the columns `forced` (beyond the candidates')
+/// in every fit: the candidates are chosen beside them.
+pub fn forward_with(
+    cands: &[Candidate],
+    normals: &[Normal],
+    th: &Thresholds,
+    forced: &[usize],
+) -> (Vec<usize>, Vec<Step>) {
     let all: Vec<usize> = (0..normals.len()).collect();
+    let with = |c: Vec<usize>| -> Vec<usize> { c.into_iter().chain(forced.iter().copied()).collect() };
     let n_rows: usize = normals.iter().map(|n| n.n).sum();
     let mut chosen: Vec<usize> = Vec::new();
     let mut log = Vec::new();
     loop {
-        let base = fit(normals, &columns(cands, &chosen), &all).expect("empty fit");
+        let base = fit(normals, &with(columns(cands, &chosen)), &all).expect("empty fit");
         let mut best: Option<(usize, f64, f64)> = None;
         for i in 0..cands.len() {
             if chosen.contains(&i) {
@@ -337,8 +349,11 @@ pub fn forward(cands: &[Candidate], normals: &[Normal], th: &Thresholds) -> (Vec
             let mut set = chosen.clone();
             set.push(i);
             let cols = columns(cands, &set);
-            let Some(f) = fit(normals, &cols, &all) else { continue };
-            let pos: Vec<usize> = (cols.len() - cands[i].columns()..cols.len()).collect();
+            let end = cols.len();
+            let Some(f) = fit(normals, &with(cols), &all) else {
+                continue;
+            };
+            let pos: Vec<usize> = (end - cands[i].columns()..end).collect();
             let beta: Vec<f64> = pos.iter().map(|&p| f.beta[p]).collect();
             if !cands[i].admissible(&beta) {
                 continue;
@@ -353,8 +368,8 @@ pub fn forward(cands: &[Candidate], normals: &[Normal], th: &Thresholds) -> (Vec
         let penalty = cands[i].columns() as f64 * (n_rows as f64).ln();
         let mut set = chosen.clone();
         set.push(i);
-        let cv0 = cv_chi2(normals, &columns(cands, &chosen));
-        let cv1 = cv_chi2(normals, &columns(cands, &set));
+        let cv0 = cv_chi2(normals, &with(columns(cands, &chosen)));
+        let cv1 = cv_chi2(normals, &with(columns(cands, &set)));
         let mut reason = String::new();
         if delta < th.min_delta_chi2 + penalty {
             reason = format!("χ² drop {delta:.1} below {:.1}", th.min_delta_chi2 + penalty);
