@@ -294,6 +294,30 @@ fn describe(c: &Case, id: &Identification) -> String {
     for ch in id.failing() {
         let _ = writeln!(s, "  failing {} {:.2} (limit {:.2})", ch.what, ch.ratio, ch.limit);
     }
+    if let Some(m) = &id.mixed {
+        let lab = |v: &[usize]| v.iter().map(|&i| id.candidates[i].label.clone()).collect::<Vec<_>>();
+        let _ = writeln!(
+            s,
+            "  mixed: terms {:?}, chosen {:?}, named {:?}; {}",
+            m.terms,
+            lab(&m.hypothesis.chosen),
+            lab(&m.named),
+            m.verdict
+        );
+        for a in &m.ambiguous {
+            let _ = writeln!(s, "    mixed ambiguous {:?}: {}", a.found.effect, a.reasons.join("; "));
+        }
+        for ch in m.checks.iter().filter(|c| !c.pass) {
+            let _ = writeln!(
+                s,
+                "    mixed failing {} {:.2} (limit {:.2})",
+                ch.what, ch.ratio, ch.limit
+            );
+        }
+        for t in &m.told_apart {
+            let _ = writeln!(s, "    told apart: {}", t.sentence);
+        }
+    }
     for st in &id.hypothesis.log {
         let _ = writeln!(
             s,
