@@ -28,10 +28,24 @@ fn sim_folder_with(
     runs: usize,
     noise_free: bool,
 ) -> PathBuf {
+    sim_folder_spread(name, experiment, effects, &[], seed, runs, noise_free).0
+}
+
+/// [`sim_folder_with`] with a run-to-run `spread` of the effects; returns
+/// the folder and each run's true effects.
+fn sim_folder_spread(
+    name: &str,
+    experiment: &str,
+    effects: &[Effect],
+    spread: &[spacearm::effects::Spread],
+    seed: u64,
+    runs: usize,
+    noise_free: bool,
+) -> (PathBuf, Vec<Vec<Effect>>) {
     let dir = std::env::temp_dir().join(format!("spacearm-diagnose-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let cfg = SimConfig {
-        spread: vec![],
+        spread: spread.to_vec(),
         experiment: experiment.into(),
         params: abv(),
         scenario: Scenario::load(&repo("params/scenario.toml")).expect("scenario"),
@@ -50,7 +64,7 @@ fn sim_folder_with(
         &repo("params/scenario.toml"),
     )
     .expect("write folder");
-    dir
+    (dir, sims.into_iter().map(|s| s.effects).collect())
 }
 
 fn diagnose(dir: &Path) -> Diagnosis {
@@ -499,6 +513,7 @@ fn output_error_refinement_returns_to_the_truth_on_noise_free_runs() {
             cv: (f64::NAN, f64::NAN),
             label: String::new(),
             evidence: Default::default(),
+            between_runs: None,
         })
         .collect();
     let r = refine::refine(&runs, &params, &experiment, &found).expect("refinement");
@@ -554,5 +569,70 @@ fn the_output_error_refinement_is_reported() {
     assert!(report::markdown(&d).contains("## Output-error refinement"));
     let json = report::json(&d);
     assert_eq!(json["fit"]["output_error"]["parameters"][0]["name"], "b");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A drag that differs between runs by ±40 % (1σ, issue 21): named once,
+/// with the runs' mean within 15 %, said to vary with a spread within 35 %
+/// of the runs' own standard deviation, `spread` and `per_run` in the JSON
+/// and the spread in the sentence; the same drag in every run claims none.
+#[test]
+fn a_drag_that_differs_between_runs_is_named_with_its_spread() {
+    let truth = [Effect::PuckDrag { c: 3.0 }];
+    let spread = vec![spacearm::effects::Spread::from([("c".to_string(), 1.2)])];
+    let (dir, per_run) = sim_folder_spread("drag-spread", "2dof", &truth, &spread, 905, 6, false);
+    let d = diagnose(&dir);
+    let c: Vec<f64> = per_run
+        .iter()
+        .map(|r| match r[0] {
+            Effect::PuckDrag { c } => c,
+            ref e => panic!("{e:?}"),
+        })
+        .collect();
+    let mean = c.iter().sum::<f64>() / c.len() as f64;
+    let sd = (c.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (c.len() - 1) as f64).sqrt();
+    assert!(sd > 0.5, "the draw must differ between runs: {c:?}");
+    let f = d
+        .identification
+        .found
+        .iter()
+        .find(|f| matches!(f.effect, Effect::PuckDrag { .. }))
+        .unwrap_or_else(|| panic!("drag not named: {:?}", d.identification.found));
+    let Effect::PuckDrag { c: named } = f.effect else {
+        unreachable!()
+    };
+    assert!(
+        (named - mean).abs() <= 0.15 * mean,
+        "c {named} against the runs' mean {mean}"
+    );
+    let v = f.between_runs.as_ref().expect("tested between runs");
+    assert!(v.varies, "{v:?}");
+    assert!(
+        (v.spread[0] - sd).abs() <= 0.35 * sd,
+        "spread {} against the runs' {sd}",
+        v.spread[0]
+    );
+    assert!(
+        f.uncertainty["c"] >= 0.8 * sd / 6f64.sqrt(),
+        "the σ of the mean includes the spread: {:?}",
+        f.uncertainty
+    );
+    let json = report::json(&d);
+    let e = json["effects"]
+        .as_array()
+        .expect("effects")
+        .iter()
+        .find(|e| e["id"] == "puck_drag")
+        .expect("drag in the JSON");
+    assert!(e["spread"]["c"].as_f64().is_some_and(|s| s > 0.0), "{e}");
+    assert_eq!(e["per_run"].as_object().map(|o| o.len()), Some(6), "{e}");
+    assert!(report::markdown(&d).contains("varying by ±"));
+    let _ = std::fs::remove_dir_all(&dir);
+    // The same drag in every run: one value fits all runs.
+    let dir = sim_folder("drag-constant", "2dof", &[Effect::PuckDrag { c: mean }], 905, 6);
+    let d = diagnose(&dir);
+    assert_found(&d, &[Effect::PuckDrag { c: mean }], 0.15);
+    let v = d.identification.found[0].between_runs.as_ref().expect("tested");
+    assert!(!v.varies, "a spread claimed where none is: {v:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }

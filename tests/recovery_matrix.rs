@@ -80,6 +80,36 @@ struct Case {
     /// The pucks are moved by the form but the analysis is given the
     /// nominal layout.
     layout_unknown: bool,
+    /// The run-to-run spread (1σ) of every parameter of every effect, as a
+    /// fraction of the effect's size; 0: the same in every run.
+    spread: f64,
+}
+
+/// The simulator's `spread` of a case: each real parameter of each effect
+/// varies by `c.spread` × the effect's size (1σ) between runs.
+fn spread_of(c: &Case) -> Vec<spacearm::effects::Spread> {
+    if c.spread == 0.0 {
+        return vec![];
+    }
+    let p = abv();
+    c.effects
+        .iter()
+        .map(|e| {
+            spacearm::diagnose::parameter_names(e)
+                .into_iter()
+                .zip(effect_sizes(e, &p))
+                .map(|(n, s)| (n, c.spread * s))
+                .collect()
+        })
+        .collect()
+}
+
+/// Each run's true effects (the spread drawn as the simulator draws it).
+fn truth_per_run(c: &Case) -> Vec<Vec<Effect>> {
+    let sp = spread_of(c);
+    (0..RUNS)
+        .map(|i| spacearm::effects::resolve_for_run(&c.effects, &sp, i, c.seed).expect("draw"))
+        .collect()
 }
 
 struct Outcome {
@@ -131,7 +161,7 @@ fn identify_case(c: &Case, scenario: &Scenario) -> Identification {
     let overrides: Vec<String> = form.iter().map(|x| x.to_string()).collect();
     s.forms = s.forms.with_overrides(&overrides).expect("form");
     let cfg = SimConfig {
-        spread: vec![],
+        spread: spread_of(c),
         experiment: c.experiment.into(),
         params: params.clone(),
         scenario: s,
@@ -187,7 +217,39 @@ fn judge(c: &Case, id: &Identification) -> Outcome {
     let mut errors = Vec::new();
     let mut note = String::new();
     let mut overconfident = false;
-    for t in &c.effects {
+    let per_run = truth_per_run(c);
+    let mut spread_wrong = false;
+    // A spread claimed where every run has the same value is a false
+    // positive; where the truth varies, the spread must be said, close to
+    // the runs' own standard deviation.
+    let false_spread = c.spread == 0.0 && found.iter().any(|f| f.between_runs.as_ref().is_some_and(|v| v.varies));
+    if false_spread {
+        let _ = write!(note, "a spread between runs claimed, none there; ");
+    }
+    for (k, t0) in c.effects.iter().enumerate() {
+        let t = &mean_effect(t0, per_run.iter().map(|r| r[k]).collect());
+        if c.spread > 0.0
+            && let Some(f) = found.iter().find(|f| same_effect_kind(&f.effect, t))
+        {
+            let sizes = effect_sizes(t0, &params);
+            match f.between_runs.as_ref().filter(|v| v.varies) {
+                None => {
+                    spread_wrong = true;
+                    let _ = write!(note, "{}: its spread between runs not said; ", t.id());
+                }
+                Some(v) => {
+                    for (j, size) in sizes.iter().enumerate() {
+                        let vals: Vec<f64> = per_run.iter().map(|r| effect_values(&r[k])[j]).collect();
+                        let sd = sample_sd(&vals);
+                        let tau = v.spread.get(j).copied().unwrap_or(0.0);
+                        if (tau - sd).abs() > (0.35 * sd).max(TOLERANCE * size * c.spread) {
+                            spread_wrong = true;
+                            let _ = write!(note, "{}: spread {tau:.4} said, the runs' {sd:.4}; ", t.id());
+                        }
+                    }
+                }
+            }
+        }
         let Some(f) = found.iter().find(|f| same_effect_kind(&f.effect, t)) else {
             missed = true;
             if let Some(a) = id.ambiguous.iter().find(|a| same_effect_kind(&a.found.effect, t)) {
@@ -222,7 +284,8 @@ fn judge(c: &Case, id: &Identification) -> Outcome {
             let _ = write!(note, "{} named, not there; ", f.effect.id());
         }
     }
-    let effects_right = !false_positive && !missed && within;
+    let false_positive = false_positive || false_spread;
+    let effects_right = !false_positive && !missed && within && !spread_wrong;
     let right = if c.extras.is_empty() {
         effects_right && (!c.effects.is_empty() || !unexplained)
     } else {
@@ -327,6 +390,22 @@ fn describe(c: &Case, id: &Identification) -> String {
         );
     }
     s
+}
+
+/// The effect with each parameter the mean of the runs' values.
+fn mean_effect(e: &Effect, runs: Vec<Effect>) -> Effect {
+    let mut out = *e;
+    for (j, n) in spacearm::diagnose::parameter_names(e).iter().enumerate() {
+        let m = runs.iter().map(|r| effect_values(r)[j]).sum::<f64>() / runs.len() as f64;
+        out = out.with_parameter(n, m).unwrap_or(out);
+    }
+    out
+}
+
+/// The standard deviation of values (n − 1).
+fn sample_sd(v: &[f64]) -> f64 {
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() as f64 - 1.0).max(1.0)).sqrt()
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -499,6 +578,7 @@ fn cases(all_forms: bool, seeds: u64, set: SeedSet) -> Vec<Case> {
                     extras: vec![],
                     seed,
                     layout_unknown: false,
+                    spread: 0.0,
                 });
             }
             for (name, x) in extras() {
@@ -511,6 +591,7 @@ fn cases(all_forms: bool, seeds: u64, set: SeedSet) -> Vec<Case> {
                     extras: x,
                     seed,
                     layout_unknown: false,
+                    spread: 0.0,
                 });
             }
             for exp in ["1dof", "2dof", "thruster"] {
@@ -523,6 +604,7 @@ fn cases(all_forms: bool, seeds: u64, set: SeedSet) -> Vec<Case> {
                     extras: vec![],
                     seed,
                     layout_unknown: false,
+                    spread: 0.0,
                 });
             }
         }
@@ -554,6 +636,7 @@ fn mixed_cases(set: SeedSet) -> Vec<Case> {
                     extras: x,
                     seed,
                     layout_unknown: false,
+                    spread: 0.0,
                 });
             }
         }
@@ -585,7 +668,40 @@ fn split_cases(set: SeedSet) -> Vec<Case> {
                 extras: vec![],
                 seed,
                 layout_unknown: false,
+                spread: 0.0,
             });
+        }
+    }
+    v
+}
+
+/// Issue 21: each vocabulary effect with a parameter (alone, at the
+/// matrix's stronger magnitudes) whose value differs between runs by 20 %
+/// and 40 % of its size (1σ), under the default form and the back-EMF
+/// form. The encoder delay (a whole number of lines) and the clip (a whole
+/// alternative, not a column of the rows) are left out: the test over runs
+/// splits an effect's columns by run.
+fn spread_cases(set: SeedSet) -> Vec<Case> {
+    let mut v = Vec::new();
+    for form in 0..2 {
+        let seed = set.seed(1, form) + 900;
+        for (exp, name, e) in strong_effects() {
+            if e.len() != 1 || matches!(e[0], Effect::EncoderDelay { .. } | Effect::CurrentClip { .. }) {
+                continue;
+            }
+            for spread in [0.2, 0.4] {
+                v.push(Case {
+                    group: format!("{name}, ±{:.0} % between runs", 100.0 * spread),
+                    class: "a parameter that differs between runs",
+                    form,
+                    experiment: exp,
+                    effects: e.clone(),
+                    extras: vec![],
+                    seed,
+                    layout_unknown: false,
+                    spread,
+                });
+            }
         }
     }
     v
@@ -793,6 +909,7 @@ fn layout_mismatch_table(seeds: u64, set: SeedSet) -> (String, usize) {
                     extras: vec![],
                     seed: 100 + set.seed(seed, form),
                     layout_unknown: true,
+                    spread: 0.0,
                 })
         })
         .filter(|c: &Case| keep(&c.group))
@@ -847,6 +964,7 @@ fn all_cases(set: SeedSet) -> Vec<Case> {
     let mut v = cases(true, 2, set);
     v.extend(mixed_cases(set));
     v.extend(split_cases(set));
+    v.extend(spread_cases(set));
     v
 }
 
@@ -897,6 +1015,7 @@ fn issue21_classes() {
     for set in seed_sets() {
         let mut c = mixed_cases(set);
         c.extend(split_cases(set));
+        c.extend(spread_cases(set));
         let r = run_cases(&c);
         let t = format!(
             "{}\n{}",

@@ -242,7 +242,7 @@ pub fn characterise(
     let f = select::fit(&normals, &cols, &all).expect("fit");
     let jack = jackknife(&normals, &cols);
     let beta_full = full_of(&cols, &f.beta);
-    let checks_after = group_checks(&rows, &beta_full, noise, &free, any_thrust, true);
+    let checks_after = group_checks(&rows, &[&beta_full], noise, &free, any_thrust, true);
     let mut fitted = Vec::new();
     for &k in &chosen {
         let tc = term_cols(k);

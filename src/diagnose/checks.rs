@@ -124,11 +124,12 @@ pub fn predicted_noise(
 }
 
 /// Conservation and consistency checks of the rows under parameters
-/// `beta` (zero: the nominal model), against the predicted noise.
-/// `after`: the checks with the effects fitted.
+/// `betas` (zero: the nominal model), one for every run or one per run
+/// (where an effect's value differs between runs), against the predicted
+/// noise. `after`: the checks with the effects fitted.
 pub fn group_checks(
     runs: &[RunRows],
-    beta: &[f64],
+    betas: &[&[f64]],
     noise: &BTreeMap<NoiseKey, f64>,
     free: &[usize],
     any_thrust: bool,
@@ -143,7 +144,8 @@ pub fn group_checks(
     // Each row's residual, its unknown part (friction in its band) profiled
     // out, with the extra variance a censored current gives it.
     let mut groups: BTreeMap<Group, Acc> = BTreeMap::new();
-    for r in runs {
+    for (ri, r) in runs.iter().enumerate() {
+        let beta = if betas.len() == runs.len() { betas[ri] } else { betas[0] };
         for row in &r.rows {
             let e = row_residual(row, beta);
             // (the unknown part is profiled out: only the censored current's

@@ -570,6 +570,7 @@ pub fn gate(ctx: &Context) -> Gate {
                         .unwrap_or((f64::NAN, f64::NAN)),
                     label: c.label.clone(),
                     evidence: e,
+                    between_runs: None,
                 },
                 reasons,
                 alternatives,

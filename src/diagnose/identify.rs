@@ -315,6 +315,9 @@ pub struct Found {
     pub label: String,
     /// The evidence behind it.
     pub evidence: Evidence,
+    /// One value for all runs against a value per run
+    /// ([`super::between_runs`]); `None` for the whole alternatives.
+    pub between_runs: Option<super::between_runs::Variation>,
 }
 
 /// An effect the selection chose but the gate did not name.
@@ -602,6 +605,7 @@ pub fn identify(inp: &Inputs) -> Identification {
         g.evidence
     };
     let mut found = Vec::new();
+    let mut named_ci = Vec::new();
     let mut impossible = Vec::new();
     let mut pos = 0;
     for &ci in &best.chosen {
@@ -627,6 +631,7 @@ pub fn identify(inp: &Inputs) -> Identification {
                     cv: (f64::NAN, f64::NAN),
                     label: c.label.clone(),
                     evidence: e,
+                    between_runs: None,
                 },
                 reasons: vec![
                     "its fitted value is physically impossible (at or below zero), so the fit is not this effect"
@@ -651,7 +656,9 @@ pub fn identify(inp: &Inputs) -> Identification {
             cv: step.map(|s| s.cv).unwrap_or((f64::NAN, f64::NAN)),
             label: c.label.clone(),
             evidence: e,
+            between_runs: None,
         });
+        named_ci.push(ci);
         pos += k;
     }
     let n_rows: usize = best.rows.iter().map(|r| r.rows.len()).sum();
@@ -667,6 +674,7 @@ pub fn identify(inp: &Inputs) -> Identification {
             cv: alternative_cv,
             label: "encoder delay".into(),
             evidence: Evidence::default(),
+            between_runs: None,
         });
     }
     if let Some(c) = best.clip {
@@ -681,6 +689,7 @@ pub fn identify(inp: &Inputs) -> Identification {
             cv: alternative_cv,
             label: "clipped current readings".into(),
             evidence: Evidence::default(),
+            between_runs: None,
         });
     }
     let mut ambiguous: Vec<Ambiguous> = gate.ambiguous;
@@ -696,8 +705,16 @@ pub fn identify(inp: &Inputs) -> Identification {
     let row_noise = predicted_noise(&sigs, &noise, &bf, &best.rows, 0x5eed);
     let free = model0.free_joints().to_vec();
     let any_thrust = !thrusters.is_empty() && runs.iter().any(|(r, _)| r.thrust.iter().any(|f| *f != 0.0));
-    let mut adequacy = group_checks(&best.rows, &best.beta_full, &row_noise, &free, any_thrust, true);
-    let mut nominal_checks = group_checks(&base.rows, &vec![0.0; ncol], &row_noise, &free, any_thrust, false);
+    // One value for all runs, or a value per run: each named effect's
+    // columns split by run; the checks with each run's own values where
+    // an effect varies.
+    let per_run_beta = vary_between_runs(&mut found, &named_ci, &best, &cands, params.file.imu.at);
+    let betas: Vec<&[f64]> = match &per_run_beta {
+        Some(b) => b.iter().map(|v| v.as_slice()).collect(),
+        None => vec![best.beta_full.as_slice()],
+    };
+    let mut adequacy = group_checks(&best.rows, &betas, &row_noise, &free, any_thrust, true);
+    let mut nominal_checks = group_checks(&base.rows, &[&vec![0.0; ncol]], &row_noise, &free, any_thrust, false);
     // The momentum audit: the base's rotation and translation along the
     // recorded joint path against conservation, nominal and with the effects.
     let audit = super::momentum::audit_with_effects(runs, params, inp.experiment, &[]);
@@ -856,6 +873,53 @@ fn audit_with(
     }
     a.ratio_sigma = (a.ratio_sigma.powi(2) + spread).sqrt();
     a
+}
+
+/// Each named linear effect tested for a value per run
+/// ([`super::between_runs`]); where one varies, its parameters become the
+/// runs' mean, its σ the mean's with the spread included (never below the
+/// honest σ), and the per-run column values of the fit are returned.
+fn vary_between_runs(
+    found: &mut [Found],
+    named_ci: &[usize],
+    h: &Hypothesis,
+    cands: &[Candidate],
+    imu: [f64; 2],
+) -> Option<Vec<Vec<f64>>> {
+    let normals = h.normals(h.beta_full.len());
+    let cols = h.cols(cands);
+    let maps: Vec<Box<dyn Fn(&[f64]) -> Vec<f64>>> = named_ci
+        .iter()
+        .map(|&ci| {
+            let c = cands[ci].clone();
+            Box::new(move |b: &[f64]| c.effect(b, imu).real_parameters().iter().map(|p| p.1).collect())
+                as Box<dyn Fn(&[f64]) -> Vec<f64>>
+        })
+        .collect();
+    let effects: Vec<super::between_runs::Columns> = named_ci
+        .iter()
+        .zip(found.iter())
+        .zip(&maps)
+        .map(|((&ci, f), m)| super::between_runs::Columns {
+            split: select::columns(cands, &[ci]),
+            floor: f.evidence.floor.clone(),
+            params: m.as_ref(),
+        })
+        .collect();
+    let (tests, betas) = super::between_runs::judge(&normals, &cols, &h.beta_full, &effects);
+    for (f, t) in found.iter_mut().zip(tests) {
+        if let Some(v) = t.as_ref().filter(|v| v.varies) {
+            for (j, name) in parameter_names(&f.effect).iter().enumerate() {
+                if let Some(e) = f.effect.with_parameter(name, v.mean[j]) {
+                    f.effect = e;
+                }
+                let s = f.uncertainty.entry(name.clone()).or_insert(0.0);
+                *s = s.max(v.sigma_mean[j]);
+            }
+        }
+        f.between_runs = t;
+    }
+    betas
 }
 
 /// A force on the base acts on the attitude too when the angular momentum

@@ -262,6 +262,7 @@ pub fn explain(s: &Setup, best: &Hypothesis, signals: &[RunSignals], outside: &[
             }
             .into(),
             evidence: Evidence::default(),
+            between_runs: None,
         };
         if gain > 2.0 * s.thresholds.min_delta_chi2 && cv1 < cv0 {
             whole.push(f);
@@ -366,6 +367,7 @@ pub fn explain(s: &Setup, best: &Hypothesis, signals: &[RunSignals], outside: &[
             cv: (cv_without, cv_with),
             label: c.label.clone(),
             evidence: e,
+            between_runs: None,
         };
         if reasons.is_empty() {
             named.push(ci);
@@ -399,7 +401,7 @@ pub fn explain(s: &Setup, best: &Hypothesis, signals: &[RunSignals], outside: &[
     }
     found.extend(whole);
     ambiguous.extend(whole_ambiguous);
-    let checks = group_checks(&h.rows, &h.beta_full, s.row_noise, &free, s.any_thrust, true);
+    let checks = group_checks(&h.rows, &[&h.beta_full], s.row_noise, &free, s.any_thrust, true);
     let failing: Vec<&Check> = checks.iter().filter(|c| !c.pass).collect();
     let mut verdict = String::new();
     if !failing.is_empty() && !found.is_empty() {

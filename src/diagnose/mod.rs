@@ -24,6 +24,7 @@
 
 pub mod audit_fit;
 pub mod augment;
+pub mod between_runs;
 pub mod candidates;
 pub mod characterise;
 pub mod checks;

@@ -75,8 +75,39 @@ fn pm(f: &Found, name: &str, value: f64, prec: usize) -> String {
     }
 }
 
-/// One sentence naming the physics, with the parameters ± uncertainties.
+/// One sentence naming the physics, with the parameters ± uncertainties,
+/// and how they vary between runs when they do ("c = 0.50 ± 0.05 N s/m,
+/// varying by ±0.12 (1σ) between runs").
 pub fn sentence(f: &Found, d: &Diagnosis) -> String {
+    let s = effect_sentence(f, d);
+    match between_runs_clause(f) {
+        Some(c) => format!("{s} {c}"),
+        None => s,
+    }
+}
+
+/// "Its parameter varies between runs: c = 0.50, varying by ±0.12 (1σ)
+/// between runs (χ² over 6 runs 41.0 > 20.5)", or `None`.
+pub fn between_runs_clause(f: &Found) -> Option<String> {
+    let v = f.between_runs.as_ref().filter(|v| v.varies)?;
+    let names = parameter_names(&f.effect);
+    let parts: Vec<String> = names
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| v.spread.get(*j).is_some_and(|t| *t > 0.0))
+        .map(|(j, n)| format!("{n} = {:.4}, varying by ±{:.4} (1σ)", v.mean[j], v.spread[j]))
+        .collect();
+    Some(format!(
+        "It differs between runs: {} between runs (one value for all {} runs rejected: χ² = {:.1} > {:.1}, {} degrees of freedom; each run's value is in per_run).",
+        parts.join(", "),
+        v.per_run.len(),
+        v.q,
+        v.threshold,
+        v.dof
+    ))
+}
+
+fn effect_sentence(f: &Found, d: &Diagnosis) -> String {
     let p = &d.params.file;
     let sig = if f.z.is_finite() {
         format!(" ({:.0}σ)", f.z)
@@ -454,7 +485,15 @@ pub fn json(d: &Diagnosis) -> Value {
             evidence["exact_refit"] = json!(f.evidence.exact);
             evidence["survives_exact_refit"] = json!(f.evidence.survives_exact);
             evidence["held_out_positions"] = json!(f.evidence.position);
+            evidence["between_runs"] = json!(f.between_runs);
             obj.insert("evidence".into(), evidence);
+            // conventions.md: an effect whose parameter differs from run to
+            // run is named with its mean, its spread and each run's value.
+            if let Some(v) = f.between_runs.as_ref().filter(|v| v.varies) {
+                let (spread, per_run) = super::between_runs::by_name(v, &d.runs, &parameter_names(&f.effect));
+                obj.insert("spread".into(), json!(spread));
+                obj.insert("per_run".into(), json!(per_run));
+            }
             e
         })
         .collect();

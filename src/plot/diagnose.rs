@@ -188,5 +188,91 @@ pub fn figures(d: &Diagnosis) -> Vec<Numbered> {
             ),
         });
     }
+    out.extend(between_runs(d));
+    out
+}
+
+/// For each named effect whose parameter differs between runs: each run's
+/// estimate with its ±1σ (solid blue bars), the runs' mean (solid green)
+/// and the mean ± the spread between runs (dashed red), against the run's
+/// number.
+pub fn between_runs(d: &Diagnosis) -> Vec<Numbered> {
+    let mut out = Vec::new();
+    for f in &d.identification.found {
+        let Some(v) = f.between_runs.as_ref().filter(|v| v.varies) else {
+            continue;
+        };
+        let names = crate::diagnose::parameter_names(&f.effect);
+        let runs = v.per_run.len();
+        let mut panels = Vec::new();
+        for (j, name) in names.iter().enumerate() {
+            if v.spread.get(j).is_none_or(|t| *t <= 0.0) {
+                continue;
+            }
+            let mut bars = Vec::new();
+            for r in 0..runs {
+                let (b, s) = (v.per_run[r][j], v.per_run_sigma[r][j]);
+                let x = (r + 1) as f64;
+                bars.extend([(x, b - s), (x, b + s), (f64::NAN, f64::NAN)]);
+                bars.extend([(x - 0.15, b), (x + 0.15, b), (f64::NAN, f64::NAN)]);
+            }
+            let line = |y: f64| vec![(0.5, y), (runs as f64 + 0.5, y)];
+            let (m, t) = (v.mean[j], v.spread[j]);
+            panels.push(Panel {
+                title: format!("{}.{name}: each run's value", crate::diagnose::term_name(&f.effect)),
+                y_label: name.clone(),
+                series: vec![
+                    Series {
+                        points: bars,
+                        style: Style::Observed,
+                        run: None,
+                    },
+                    Series {
+                        points: line(m),
+                        style: Style::Augmented,
+                        run: None,
+                    },
+                    Series {
+                        points: line(m - t),
+                        style: Style::Calculated,
+                        run: None,
+                    },
+                    Series {
+                        points: line(m + t),
+                        style: Style::Calculated,
+                        run: None,
+                    },
+                ],
+                y_range: None,
+            });
+        }
+        if panels.is_empty() {
+            continue;
+        }
+        let term = crate::diagnose::term_name(&f.effect);
+        out.push(Numbered {
+            figure: Figure {
+                x_label: Some("run".into()),
+                stem: format!("between_runs_{}", term.replace(['[', ']'], "_").trim_end_matches('_')),
+                title: format!("{term}: a value per run"),
+                panels,
+                legend: vec![
+                    (Style::Observed, "each run's estimate ± 1σ".into()),
+                    (Style::Augmented, "mean over runs".into()),
+                    (Style::Calculated, "mean ± 1σ between runs".into()),
+                ],
+                x_range: (0.5, runs as f64 + 0.5),
+                runs: Vec::new(),
+            },
+            thesis: String::new(),
+            caption: format!(
+                "{term} fitted run by run (every other effect shared): one value for all {runs} runs is rejected (χ² = {:.1} > {:.1} with {} degrees of freedom); the runs are numbered in the order of the diagnosis ({}).",
+                v.q,
+                v.threshold,
+                v.dof,
+                d.runs.join(", ")
+            ),
+        });
+    }
     out
 }
