@@ -233,9 +233,26 @@ fn judge(c: &Case, id: &Identification) -> Outcome {
         {
             let sizes = effect_sizes(t0, &params);
             match f.between_runs.as_ref().filter(|v| v.varies) {
+                // Not said: right only when the runs' own σ would hide the
+                // true values' scatter (their χ² over runs with the
+                // diagnosis's per-run σ below its threshold).
                 None => {
-                    spread_wrong = true;
-                    let _ = write!(note, "{}: its spread between runs not said; ", t.id());
+                    let hidden = f.between_runs.as_ref().is_some_and(|v| {
+                        (0..sizes.len()).all(|j| {
+                            let vals: Vec<f64> = per_run.iter().map(|r| effect_values(&r[k])[j]).collect();
+                            let m = vals.iter().sum::<f64>() / vals.len() as f64;
+                            let q: f64 = vals
+                                .iter()
+                                .zip(&v.per_run_sigma)
+                                .map(|(x, s)| (x - m).powi(2) / (s[j] * s[j]).max(1e-300))
+                                .sum();
+                            q < v.threshold
+                        })
+                    });
+                    if !hidden {
+                        spread_wrong = true;
+                        let _ = write!(note, "{}: its spread between runs not said; ", t.id());
+                    }
                 }
                 Some(v) => {
                     for (j, size) in sizes.iter().enumerate() {
@@ -335,6 +352,13 @@ fn describe(c: &Case, id: &Identification) -> String {
     );
     for f in &id.found {
         let _ = writeln!(s, "  named {:?} ± {:?} ({:.1}σ)", f.effect, f.uncertainty, f.z);
+        if let Some(v) = &f.between_runs {
+            let _ = writeln!(
+                s,
+                "    between runs: Q {:.1} (threshold {:.1}), varies {}, spread {:?}",
+                v.q, v.threshold, v.varies, v.spread
+            );
+        }
     }
     for a in &id.ambiguous {
         let e = &a.found.evidence;

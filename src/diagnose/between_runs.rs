@@ -248,6 +248,20 @@ pub fn per_run_betas(normals: &[Normal], cols: &[usize], split: &[usize], beta: 
     Some(out)
 }
 
+/// Every run shows the effect on its own (a test in the columns' values):
+/// one of its parameters at ≥ `min_z` of its own σ in every run, with the
+/// sign of its mean.
+pub fn every_run_shows(v: &Variation, min_z: f64) -> bool {
+    let k = v.mean.len();
+    (0..k).any(|j| {
+        let s = v.mean[j].signum();
+        v.per_run
+            .iter()
+            .zip(&v.per_run_sigma)
+            .all(|(b, sd)| b[j] * s >= min_z * sd[j])
+    })
+}
+
 /// A named effect as the test over runs sees it: its columns, its
 /// model-form floor on them, and the map from its columns' values to its
 /// parameters (affine: a nominal value plus the column, or a change of

@@ -604,6 +604,7 @@ pub fn identify(inp: &Inputs) -> Identification {
         }
         g.evidence
     };
+    let (named_set, gate_ambiguous) = present_in_every_run(&best, &cands, &gate, &ev, params.file.imu.at);
     let mut found = Vec::new();
     let mut named_ci = Vec::new();
     let mut impossible = Vec::new();
@@ -611,7 +612,7 @@ pub fn identify(inp: &Inputs) -> Identification {
     for &ci in &best.chosen {
         let c = &cands[ci];
         let k = c.columns();
-        if !gate.named.contains(&ci) {
+        if !named_set.contains(&ci) {
             pos += k;
             continue;
         }
@@ -692,7 +693,7 @@ pub fn identify(inp: &Inputs) -> Identification {
             between_runs: None,
         });
     }
-    let mut ambiguous: Vec<Ambiguous> = gate.ambiguous;
+    let mut ambiguous: Vec<Ambiguous> = gate_ambiguous;
     ambiguous.extend(impossible);
 
     // ---------------------------------------------------------------- adequacy
@@ -920,6 +921,45 @@ fn vary_between_runs(
         f.between_runs = t;
     }
     betas
+}
+
+/// The gate's named effects, and its ambiguous ones less those held back
+/// only by their honest σ when that σ is wide because the value differs
+/// between runs: such an effect is named when the runs need values of
+/// their own ([`super::between_runs::test`]) and every run shows it at
+/// ≥ 5σ of its own σ (the floor included), with one sign.
+fn present_in_every_run(
+    h: &Hypothesis,
+    cands: &[Candidate],
+    gate: &Gate,
+    ev: &BTreeMap<usize, Evidence>,
+    imu: [f64; 2],
+) -> (Vec<usize>, Vec<Ambiguous>) {
+    let mut named = gate.named.clone();
+    let mut ambiguous = Vec::new();
+    let normals = h.normals(h.beta_full.len());
+    let cols = h.cols(cands);
+    for a in &gate.ambiguous {
+        let only_sigma = !a.reasons.is_empty()
+            && a.reasons
+                .iter()
+                .all(|r| r.starts_with("its significance with the honest"));
+        let ci = h.chosen.iter().copied().find(|&ci| {
+            let c = &cands[ci];
+            term_name(&c.effect(&vec![0.0; c.columns()], imu)) == term_name(&a.found.effect)
+        });
+        let every_run = only_sigma
+            && ci.is_some_and(|ci| {
+                let floor = ev.get(&ci).map(|e| e.floor.clone()).unwrap_or_default();
+                super::between_runs::test(&normals, &cols, &select::columns(cands, &[ci]), &floor)
+                    .is_some_and(|v| v.varies && super::between_runs::every_run_shows(&v, evidence::MIN_Z_HONEST))
+            });
+        match ci.filter(|_| every_run) {
+            Some(ci) => named.push(ci),
+            None => ambiguous.push(a.clone()),
+        }
+    }
+    (named, ambiguous)
 }
 
 /// A force on the base acts on the attitude too when the angular momentum
