@@ -94,8 +94,8 @@ pub fn split_fit(normals: &[Normal], shared: &[usize], split: &[usize]) -> Optio
 }
 
 /// The χ² quantile of `dof` degrees of freedom with upper tail `alpha`
-/// (Wilson–Hilferty: within 1 % of the exact quantile from 3 degrees of
-/// freedom on at these tails).
+/// (Wilson–Hilferty: 1.2 % above the exact quantile at 5 degrees of
+/// freedom and 10⁻³, closer with more; slightly conservative).
 pub fn chi2_quantile(dof: usize, alpha: f64) -> f64 {
     let nu = dof.max(1) as f64;
     let z = normal_upper_quantile(alpha);
@@ -413,13 +413,13 @@ mod tests {
     }
 
     /// The χ² quantile against tabulated values (χ²₅ 0.999 = 20.515,
-    /// χ²₁₀ 0.999 = 29.588, χ²₂₀ 0.95 = 31.410).
+    /// χ²₁₀ 0.999 = 29.588, χ²₂₀ 0.95 = 31.410), within 1.5 %.
     #[test]
     fn chi2_quantiles_match_the_tables() {
         for (dof, alpha, exact) in [(5, 1e-3, 20.515), (10, 1e-3, 29.588), (20, 0.05, 31.410)] {
             let q = chi2_quantile(dof, alpha);
             assert!(
-                (q - exact).abs() < 0.01 * exact,
+                (q - exact).abs() < 0.015 * exact,
                 "χ²_{dof}({alpha}) = {q}, table {exact}"
             );
         }
