@@ -56,9 +56,20 @@ pub struct Hypothesis {
     pub log_var_per_row: f64,
     /// Every column's estimate (zero where not chosen).
     pub beta_full: Vec<f64>,
+    /// Columns beyond the candidates' fitted in every fit (the library's
+    /// terms of a force outside the vocabulary, [`super::mixed`]); empty
+    /// for the vocabulary alone.
+    pub forced: Vec<usize>,
 }
 
 impl Hypothesis {
+    /// The fit's columns: the chosen candidates', then the forced ones.
+    pub fn cols(&self, cands: &[Candidate]) -> Vec<usize> {
+        let mut c = select::columns(cands, &self.chosen);
+        c.extend(self.forced.iter().copied());
+        c
+    }
+
     /// The normals of the rows with this hypothesis's noise levels.
     pub fn normals(&self, ncol: usize) -> Vec<select::Normal> {
         select::normals(&self.rows, &self.sigma, ncol, &self.beta_full)
@@ -106,7 +117,7 @@ pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds, p
     }
     let n_rows: usize = rows.iter().map(|r| r.rows.len()).sum();
     let score = |h: &Hypothesis| h.log_var_per_row * n_rows as f64 + h.fit.beta.len() as f64 * (n_rows as f64).ln();
-    let a = select_from(cands, &rows, th, full_sigma, hint);
+    let a = select_from(cands, &rows, th, full_sigma, hint, &[]);
     // A third start for the friction that hides in its own band: each
     // Coulomb candidate's f fitted alone from the nominal model and refitted
     // until it settles, the rows inside the band weighed as unknown within
@@ -142,9 +153,17 @@ pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds, p
     // a whole selection)
     let probe_gain =
         (select::log_variance_per_row(&rows, &zero) - select::log_variance_per_row(&rows, &probe)) * n_rows as f64;
-    let c = (probe_friction && probe.iter().any(|b| *b > 0.0) && probe_gain > th.min_delta_chi2)
-        .then(|| select_from(cands, &rows, th, select::noise_levels(&rows, &probe), probe.clone()));
-    let b = select_from(cands, &rows, th, nominal_sigma, zero);
+    let c = (probe_friction && probe.iter().any(|b| *b > 0.0) && probe_gain > th.min_delta_chi2).then(|| {
+        select_from(
+            cands,
+            &rows,
+            th,
+            select::noise_levels(&rows, &probe),
+            probe.clone(),
+            &[],
+        )
+    });
+    let b = select_from(cands, &rows, th, nominal_sigma, zero, &[]);
     // A start whose final fit puts a mass, an inertia or a torque constant
     // at or below zero, or a friction or drag below zero, is the trivial
     // model every row fits (all of the vehicle's inertia and drive scaled
@@ -176,25 +195,38 @@ pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds, p
     {
         best = c;
     }
+    // The friction law of each joint completed where only one part was
+    // chosen, judged by the likelihood with each fit's own noise levels.
+    let mut best = super::friction::complete(cands, &rows, th, best);
     best.rows = rows;
     best
 }
 
-fn select_from(
+/// The selection from one start (noise levels `sigma`, the unknown parts
+/// weighed at `hint`), with the columns `forced` (beyond the candidates')
+/// in every fit, repeated with the noise levels re-estimated until the
+/// chosen set settles.
+pub(crate) fn select_from(
     cands: &[Candidate],
     rows: &[RunRows],
     th: &Thresholds,
     mut sigma: BTreeMap<NoiseKey, f64>,
     mut hint: Vec<f64>,
+    forced: &[usize],
 ) -> Hypothesis {
-    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
+    let ncol = hint.len();
+    let cols_of = |c: &[usize]| -> Vec<usize> {
+        let mut v = select::columns(cands, c);
+        v.extend(forced.iter().copied());
+        v
+    };
     let all: Vec<usize> = (0..rows.len()).collect();
     let mut chosen: Vec<usize> = Vec::new();
     let mut log = Vec::new();
     for _ in 0..8 {
         let normals = select::normals(rows, &sigma, ncol, &hint);
-        let (c, l) = select::forward(cands, &normals, th);
-        let cols = select::columns(cands, &c);
+        let (c, l) = select::forward_with(cands, &normals, th, forced);
+        let cols = cols_of(&c);
         let f = select::fit(&normals, &cols, &all).expect("fit");
         let beta_full = full_beta(ncol, &cols, &f.beta);
         let new_sigma = select::noise_levels(rows, &beta_full);
@@ -208,7 +240,7 @@ fn select_from(
         }
     }
     let normals = select::normals(rows, &sigma, ncol, &hint);
-    let cols = select::columns(cands, &chosen);
+    let cols = cols_of(&chosen);
     let fit = select::fit(&normals, &cols, &all).expect("fit");
     let beta_full = full_beta(ncol, &cols, &fit.beta);
     let log_var_per_row = select::log_variance_per_row(rows, &beta_full);
@@ -222,6 +254,7 @@ fn select_from(
         log,
         log_var_per_row,
         beta_full,
+        forced: forced.to_vec(),
     }
 }
 
@@ -231,9 +264,8 @@ fn select_from(
 /// hypothesis with its own noise levels, so that hypotheses whose rows
 /// differ, as an encoder delay's or a clip's do, can be compared).
 pub(crate) fn held_out_score(h: &Hypothesis, cands: &[Candidate]) -> f64 {
-    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
-    let normals = h.normals(ncol);
-    let cols = select::columns(cands, &h.chosen);
+    let normals = h.normals(h.beta_full.len());
+    let cols = h.cols(cands);
     let runs = h.rows.len();
     let (mut total, mut n) = (0.0, 0usize);
     for r in 0..runs {
@@ -283,6 +315,9 @@ pub struct Found {
     pub label: String,
     /// The evidence behind it.
     pub evidence: Evidence,
+    /// One value for all runs against a value per run
+    /// ([`super::between_runs`]); `None` for the whole alternatives.
+    pub between_runs: Option<super::between_runs::Variation>,
 }
 
 /// An effect the selection chose but the gate did not name.
@@ -339,6 +374,10 @@ pub struct Identification {
     /// state functions (empty when every check holds, or when no term of
     /// the library earns its place).
     pub outside: Vec<super::characterise::Unexplained>,
+    /// The vocabulary fitted beside that force and judged again
+    /// ([`super::mixed`]): when it names effects, they are `found` and the
+    /// force's terms in `outside` are refitted beside them.
+    pub mixed: Option<super::mixed::Mixed>,
 }
 
 impl Identification {
@@ -351,6 +390,40 @@ impl Identification {
     /// The physics checks that still fail with the effects fitted.
     pub fn failing(&self) -> Vec<&Check> {
         self.adequacy.iter().filter(|c| !c.pass).collect()
+    }
+
+    /// The joint explanation when it names effects beside a force outside
+    /// the vocabulary.
+    pub fn beside(&self) -> Option<&super::mixed::Mixed> {
+        self.mixed.as_ref().filter(|m| !m.found.is_empty())
+    }
+
+    /// The effects of the model the diagnosis holds with their parameters
+    /// fitted without run `r` (for its held-out comparison): the chosen
+    /// linear effects (the ambiguous ones kept beside the named, as the
+    /// adequacy checks have them; beside a force outside the vocabulary,
+    /// the joint fit's, the force itself not being an effect), then the
+    /// encoder delay and the clip.
+    pub fn held_out_effects(&self, r: usize, imu_nominal: [f64; 2]) -> Option<Vec<Effect>> {
+        let h = self.beside().map_or(&self.hypothesis, |m| &m.hypothesis);
+        let normals = h.normals(h.beta_full.len());
+        let cols = h.cols(&self.candidates);
+        let others: Vec<usize> = (0..normals.len()).filter(|&x| x != r).collect();
+        let fit = select::fit(&normals, &cols, &others)?;
+        let mut effects = Vec::new();
+        let mut pos = 0;
+        for &ci in &h.chosen {
+            let c = &self.candidates[ci];
+            let k = c.columns();
+            effects.push(c.effect(&fit.beta[pos..pos + k], imu_nominal));
+            pos += k;
+        }
+        effects.extend(
+            self.fitted()
+                .filter(|f| matches!(f.effect, Effect::EncoderDelay { .. } | Effect::CurrentClip { .. }))
+                .map(|f| f.effect),
+        );
+        Some(effects)
     }
 }
 
@@ -531,13 +604,15 @@ pub fn identify(inp: &Inputs) -> Identification {
         }
         g.evidence
     };
+    let (named_set, gate_ambiguous) = present_in_every_run(&best, &cands, &gate, &ev, params.file.imu.at);
     let mut found = Vec::new();
+    let mut named_ci = Vec::new();
     let mut impossible = Vec::new();
     let mut pos = 0;
     for &ci in &best.chosen {
         let c = &cands[ci];
         let k = c.columns();
-        if !gate.named.contains(&ci) {
+        if !named_set.contains(&ci) {
             pos += k;
             continue;
         }
@@ -557,6 +632,7 @@ pub fn identify(inp: &Inputs) -> Identification {
                     cv: (f64::NAN, f64::NAN),
                     label: c.label.clone(),
                     evidence: e,
+                    between_runs: None,
                 },
                 reasons: vec![
                     "its fitted value is physically impossible (at or below zero), so the fit is not this effect"
@@ -581,7 +657,9 @@ pub fn identify(inp: &Inputs) -> Identification {
             cv: step.map(|s| s.cv).unwrap_or((f64::NAN, f64::NAN)),
             label: c.label.clone(),
             evidence: e,
+            between_runs: None,
         });
+        named_ci.push(ci);
         pos += k;
     }
     let n_rows: usize = best.rows.iter().map(|r| r.rows.len()).sum();
@@ -597,6 +675,7 @@ pub fn identify(inp: &Inputs) -> Identification {
             cv: alternative_cv,
             label: "encoder delay".into(),
             evidence: Evidence::default(),
+            between_runs: None,
         });
     }
     if let Some(c) = best.clip {
@@ -611,9 +690,10 @@ pub fn identify(inp: &Inputs) -> Identification {
             cv: alternative_cv,
             label: "clipped current readings".into(),
             evidence: Evidence::default(),
+            between_runs: None,
         });
     }
-    let mut ambiguous: Vec<Ambiguous> = gate.ambiguous;
+    let mut ambiguous: Vec<Ambiguous> = gate_ambiguous;
     ambiguous.extend(impossible);
 
     // ---------------------------------------------------------------- adequacy
@@ -626,33 +706,23 @@ pub fn identify(inp: &Inputs) -> Identification {
     let row_noise = predicted_noise(&sigs, &noise, &bf, &best.rows, 0x5eed);
     let free = model0.free_joints().to_vec();
     let any_thrust = !thrusters.is_empty() && runs.iter().any(|(r, _)| r.thrust.iter().any(|f| *f != 0.0));
-    let mut adequacy = group_checks(&best.rows, &best.beta_full, &row_noise, &free, any_thrust, true);
-    let mut nominal_checks = group_checks(&base.rows, &vec![0.0; ncol], &row_noise, &free, any_thrust, false);
+    // One value for all runs, or a value per run: each named effect's
+    // columns split by run; the checks with each run's own values where
+    // an effect varies.
+    let per_run_beta = vary_between_runs(&mut found, &named_ci, &best, &cands, params.file.imu.at);
+    let betas: Vec<&[f64]> = match &per_run_beta {
+        Some(b) => b.iter().map(|v| v.as_slice()).collect(),
+        None => vec![best.beta_full.as_slice()],
+    };
+    let mut adequacy = group_checks(&best.rows, &betas, &row_noise, &free, any_thrust, true);
+    let mut nominal_checks = group_checks(&base.rows, &[&vec![0.0; ncol]], &row_noise, &free, any_thrust, false);
     // The momentum audit: the base's rotation and translation along the
     // recorded joint path against conservation, nominal and with the effects.
     let audit = crate::momentum::audit_with_effects(runs, params, inp.experiment, &[]);
-    let named_effects: Vec<Effect> = found.iter().map(|f| f.effect).collect();
-    let audit_after = crate::momentum::audit_with_effects(runs, params, inp.experiment, &named_effects);
     if let Some(c) = super::checks::audit_check(&audit, false) {
         nominal_checks.insert(0, c);
     }
-    // The audit's ratio with the effects is only as sure as their
-    // parameters: each stepped by its honest σ, the ratio's change adds in
-    // quadrature to the ratio's own uncertainty.
-    let mut audit_after = audit_after;
-    let mut spread = 0.0;
-    for (k, f) in found.iter().enumerate() {
-        let stepped = step_effect(&f.effect, &f.uncertainty);
-        if let Some(e) = stepped {
-            let mut effs = named_effects.clone();
-            effs[k] = e;
-            let a = crate::momentum::audit_with_effects(runs, params, inp.experiment, &effs);
-            if a.ratio.is_finite() {
-                spread += (a.ratio - audit_after.ratio).powi(2);
-            }
-        }
-    }
-    audit_after.ratio_sigma = (audit_after.ratio_sigma.powi(2) + spread).sqrt();
+    let audit_after = audit_with(runs, params, inp.experiment, &found);
     if let Some(c) = super::checks::audit_check(&audit_after, true) {
         adequacy.insert(0, c);
     }
@@ -666,20 +736,60 @@ pub fn identify(inp: &Inputs) -> Identification {
         Vec::new()
     } else {
         let models: Vec<&Model> = runs.iter().map(|(_, m)| m).collect();
-        let mut v =
-            super::characterise::characterise(&best, &cands, &sigs, &models, &row_noise, th, any_thrust, form.ramp);
+        let mut v = super::characterise::characterise(
+            &best,
+            &cands,
+            &sigs,
+            &models,
+            &row_noise,
+            th,
+            any_thrust,
+            form.ramp,
+            Default::default(),
+        );
         // A force on the base acts on the attitude too when the angular
         // momentum check fails with the vocabulary alone.
         let theta_fails = adequacy
             .iter()
             .any(|c| !c.pass && c.what == rows::Group::Momentum(0).name(&free));
-        for u in v.iter_mut() {
-            if u.acts_on.iter().any(|a| a == "x_cm") && theta_fails && !u.acts_on.iter().any(|a| a == "theta") {
-                u.acts_on.push("theta".into());
-            }
-        }
+        add_theta(&mut v, theta_fails);
         v
     };
+    // ---------------------------------------------------------------- the vocabulary beside it
+    // When a force outside the vocabulary is characterised, the
+    // vocabulary's effects are fitted beside it and judged again; those
+    // that hold up are named, the force stays unexplained.
+    let mixed = if outside.is_empty() || std::env::var("SPACEARM_NO_MIXED").is_ok() {
+        None
+    } else {
+        let setup = super::mixed::Setup {
+            runs,
+            params,
+            experiment: inp.experiment,
+            cands: &cands,
+            paths: &paths,
+            thrusters,
+            thresholds: th,
+            build: &build_ref,
+            sig_with: &sig_ref,
+            row_noise: &row_noise,
+            any_thrust,
+            v_cm: &v_cm,
+        };
+        super::mixed::explain(&setup, &best, &sigs, &outside)
+    };
+    let (mut found, mut unconfirmed, mut outside, mut audit_after) = (found, unconfirmed, outside, audit_after);
+    if let Some(m) = mixed.as_ref().filter(|m| !m.found.is_empty()) {
+        found = m.found.clone();
+        unconfirmed = Vec::new();
+        ambiguous = m.ambiguous.clone();
+        outside = m.outside.clone();
+        let theta_fails = adequacy
+            .iter()
+            .any(|c| !c.pass && c.what == rows::Group::Momentum(0).name(&free));
+        add_theta(&mut outside, theta_fails);
+        audit_after = audit_with(runs, params, inp.experiment, &found);
+    }
     // Correlations of every kept effect's parameters (the ambiguous ones
     // are fitted beside the named ones), named by term.
     let mut names = Vec::new();
@@ -710,9 +820,15 @@ pub fn identify(inp: &Inputs) -> Identification {
             log: vec![],
             log_var_per_row: 0.0,
             beta_full: vec![0.0; ncol],
+            forced: vec![],
         }
     };
+    let (correlation, names) = match mixed.as_ref().filter(|m| !m.found.is_empty()) {
+        Some(m) => mixed_correlation(&cands, m, params, &free),
+        None => (correlation, names),
+    };
     Identification {
+        mixed,
         found,
         ambiguous,
         unconfirmed,
@@ -732,6 +848,162 @@ pub fn identify(inp: &Inputs) -> Identification {
         audit,
         audit_after,
     }
+}
+
+/// The momentum audit with the effects `found`: its ratio is only as sure
+/// as their parameters, so each is stepped by its honest σ and the
+/// ratio's change adds in quadrature to the ratio's own uncertainty.
+fn audit_with(
+    runs: &[(Recording, Model)],
+    params: &crate::params::Params,
+    experiment: &crate::recording::Experiment,
+    found: &[Found],
+) -> crate::momentum::FolderAudit {
+    let named: Vec<Effect> = found.iter().map(|f| f.effect).collect();
+    let mut a = crate::momentum::audit_with_effects(runs, params, experiment, &named);
+    let mut spread = 0.0;
+    for (k, f) in found.iter().enumerate() {
+        if let Some(e) = step_effect(&f.effect, &f.uncertainty) {
+            let mut effs = named.clone();
+            effs[k] = e;
+            let b = crate::momentum::audit_with_effects(runs, params, experiment, &effs);
+            if b.ratio.is_finite() {
+                spread += (b.ratio - a.ratio).powi(2);
+            }
+        }
+    }
+    a.ratio_sigma = (a.ratio_sigma.powi(2) + spread).sqrt();
+    a
+}
+
+/// Each named linear effect tested for a value per run
+/// ([`super::between_runs`]); where one varies, its parameters become the
+/// runs' mean, its σ the mean's with the spread included (never below the
+/// honest σ), and the per-run column values of the fit are returned.
+fn vary_between_runs(
+    found: &mut [Found],
+    named_ci: &[usize],
+    h: &Hypothesis,
+    cands: &[Candidate],
+    imu: [f64; 2],
+) -> Option<Vec<Vec<f64>>> {
+    let normals = h.normals(h.beta_full.len());
+    let cols = h.cols(cands);
+    let maps: Vec<Box<dyn Fn(&[f64]) -> Vec<f64>>> = named_ci
+        .iter()
+        .map(|&ci| {
+            let c = cands[ci].clone();
+            Box::new(move |b: &[f64]| c.effect(b, imu).real_parameters().iter().map(|p| p.1).collect())
+                as Box<dyn Fn(&[f64]) -> Vec<f64>>
+        })
+        .collect();
+    let effects: Vec<super::between_runs::Columns> = named_ci
+        .iter()
+        .zip(found.iter())
+        .zip(&maps)
+        .map(|((&ci, f), m)| super::between_runs::Columns {
+            split: select::columns(cands, &[ci]),
+            floor: f.evidence.floor.clone(),
+            params: m.as_ref(),
+        })
+        .collect();
+    let (tests, betas) = super::between_runs::judge(&normals, &cols, &h.beta_full, &effects);
+    for (f, t) in found.iter_mut().zip(tests) {
+        if let Some(v) = t.as_ref().filter(|v| v.varies) {
+            for (j, name) in parameter_names(&f.effect).iter().enumerate() {
+                if let Some(e) = f.effect.with_parameter(name, v.mean[j]) {
+                    f.effect = e;
+                }
+                let s = f.uncertainty.entry(name.clone()).or_insert(0.0);
+                *s = s.max(v.sigma_mean[j]);
+            }
+        }
+        f.between_runs = t;
+    }
+    betas
+}
+
+/// The gate's named effects, and its ambiguous ones less those held back
+/// only by their honest σ when that σ is wide because the value differs
+/// between runs: such an effect is named when the runs need values of
+/// their own ([`super::between_runs::test`]) and every run shows it at
+/// ≥ 5σ of its own σ (the floor included), with one sign.
+fn present_in_every_run(
+    h: &Hypothesis,
+    cands: &[Candidate],
+    gate: &Gate,
+    ev: &BTreeMap<usize, Evidence>,
+    imu: [f64; 2],
+) -> (Vec<usize>, Vec<Ambiguous>) {
+    let mut named = gate.named.clone();
+    let mut ambiguous = Vec::new();
+    let normals = h.normals(h.beta_full.len());
+    let cols = h.cols(cands);
+    for a in &gate.ambiguous {
+        let only_sigma = !a.reasons.is_empty()
+            && a.reasons
+                .iter()
+                .all(|r| r.starts_with("its significance with the honest"));
+        let ci = h.chosen.iter().copied().find(|&ci| {
+            let c = &cands[ci];
+            term_name(&c.effect(&vec![0.0; c.columns()], imu)) == term_name(&a.found.effect)
+        });
+        let every_run = only_sigma
+            && ci.is_some_and(|ci| {
+                let floor = ev.get(&ci).map(|e| e.floor.clone()).unwrap_or_default();
+                super::between_runs::test(&normals, &cols, &select::columns(cands, &[ci]), &floor)
+                    .is_some_and(|v| v.varies && super::between_runs::every_run_shows(&v, evidence::MIN_Z_HONEST))
+            });
+        match ci.filter(|_| every_run) {
+            Some(ci) => named.push(ci),
+            None => ambiguous.push(a.clone()),
+        }
+    }
+    (named, ambiguous)
+}
+
+/// A force on the base acts on the attitude too when the angular momentum
+/// check fails with the vocabulary alone.
+fn add_theta(v: &mut [super::characterise::Unexplained], theta_fails: bool) {
+    for u in v.iter_mut() {
+        if u.acts_on.iter().any(|a| a == "x_cm") && theta_fails && !u.acts_on.iter().any(|a| a == "theta") {
+            u.acts_on.push("theta".into());
+        }
+    }
+}
+
+/// The correlations of the joint fit's parameters: the effects', then the
+/// force's (named `outside: <term>.<k>`).
+fn mixed_correlation(
+    cands: &[Candidate],
+    m: &super::mixed::Mixed,
+    params: &crate::params::Params,
+    free: &[usize],
+) -> (Vec<Vec<f64>>, Vec<String>) {
+    let h = &m.hypothesis;
+    let mut names = Vec::new();
+    for &ci in &h.chosen {
+        let c = &cands[ci];
+        let e = c.effect(&vec![0.0; c.columns()], params.file.imu.at);
+        for name in parameter_names(&e) {
+            names.push(format!("{}.{name}", term_name(&e)));
+        }
+    }
+    for t in &m.terms {
+        for k in 0..t.columns() {
+            names.push(format!("outside: {}.{k}", t.name(free)));
+        }
+    }
+    let k = h.fit.beta.len().min(names.len());
+    let cov = &h.fit.cov;
+    let corr = (0..k)
+        .map(|i| {
+            (0..k)
+                .map(|j| cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt())
+                .collect()
+        })
+        .collect();
+    (corr, names)
 }
 
 /// An effect that moves the momentum audit, with its parameters stepped by

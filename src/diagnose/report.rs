@@ -75,8 +75,39 @@ fn pm(f: &Found, name: &str, value: f64, prec: usize) -> String {
     }
 }
 
-/// One sentence naming the physics, with the parameters ± uncertainties.
+/// One sentence naming the physics, with the parameters ± uncertainties,
+/// and how they vary between runs when they do ("c = 0.50 ± 0.05 N s/m,
+/// varying by ±0.12 (1σ) between runs").
 pub fn sentence(f: &Found, d: &Diagnosis) -> String {
+    let s = effect_sentence(f, d);
+    match between_runs_clause(f) {
+        Some(c) => format!("{s} {c}"),
+        None => s,
+    }
+}
+
+/// "Its parameter varies between runs: c = 0.50, varying by ±0.12 (1σ)
+/// between runs (χ² over 6 runs 41.0 > 20.5)", or `None`.
+pub fn between_runs_clause(f: &Found) -> Option<String> {
+    let v = f.between_runs.as_ref().filter(|v| v.varies)?;
+    let names = parameter_names(&f.effect);
+    let parts: Vec<String> = names
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| v.spread.get(*j).is_some_and(|t| *t > 0.0))
+        .map(|(j, n)| format!("{n} = {:.4}, varying by ±{:.4} (1σ)", v.mean[j], v.spread[j]))
+        .collect();
+    Some(format!(
+        "It differs between runs: {} between runs (one value for all {} runs rejected: χ² = {:.1} > {:.1}, {} degrees of freedom; each run's value is in per_run).",
+        parts.join(", "),
+        v.per_run.len(),
+        v.q,
+        v.threshold,
+        v.dof
+    ))
+}
+
+fn effect_sentence(f: &Found, d: &Diagnosis) -> String {
     let p = &d.params.file;
     let sig = if f.z.is_finite() {
         format!(" ({:.0}σ)", f.z)
@@ -269,6 +300,7 @@ pub fn findings(d: &Diagnosis) -> Vec<String> {
             }
         ));
     }
+    let free = free_joints(d);
     for u in &id.outside {
         v.push(format!(
             "Outside the vocabulary (acts on {}): {}",
@@ -278,6 +310,21 @@ pub fn findings(d: &Diagnosis) -> Vec<String> {
                 u.acts_on.join(", ")
             },
             u.sentence
+        ));
+        if let Some(m) = id.beside() {
+            for t in super::mixed::told_apart_from(m, u, &free) {
+                v.push(format!("Told apart: {}", t.sentence));
+            }
+        }
+    }
+    if let Some(m) = id
+        .mixed
+        .as_ref()
+        .filter(|m| m.found.is_empty() && !m.verdict.is_empty())
+    {
+        v.push(format!(
+            "Fitted beside the force outside the vocabulary: {}.",
+            m.verdict
         ));
     }
     for c in failing {
@@ -383,6 +430,14 @@ pub fn acts_on_of_channel(ch: &str) -> Vec<String> {
     }
 }
 
+/// The free joints of a diagnosis's runs.
+fn free_joints(d: &Diagnosis) -> Vec<usize> {
+    d.comparisons
+        .first()
+        .map(|c| c.nominal.free_joints.clone())
+        .unwrap_or_default()
+}
+
 /// The JSON report: `{"effects": [...], "unexplained": [...], "fit": {...}}`.
 pub fn json(d: &Diagnosis) -> Value {
     let free = d
@@ -440,7 +495,15 @@ pub fn json(d: &Diagnosis) -> Value {
             evidence["exact_refit"] = json!(f.evidence.exact);
             evidence["survives_exact_refit"] = json!(f.evidence.survives_exact);
             evidence["held_out_positions"] = json!(f.evidence.position);
+            evidence["between_runs"] = json!(f.between_runs);
             obj.insert("evidence".into(), evidence);
+            // conventions.md: an effect whose parameter differs from run to
+            // run is named with its mean, its spread and each run's value.
+            if let Some(v) = f.between_runs.as_ref().filter(|v| v.varies) {
+                let (spread, per_run) = super::between_runs::by_name(v, &d.runs, &parameter_names(&f.effect));
+                obj.insert("spread".into(), json!(spread));
+                obj.insert("per_run".into(), json!(per_run));
+            }
             e
         })
         .collect();
@@ -453,6 +516,11 @@ pub fn json(d: &Diagnosis) -> Value {
         .outside
         .iter()
         .map(|u| {
+            let told: Vec<&super::mixed::ToldApart> = d
+                .identification
+                .beside()
+                .map(|m| super::mixed::told_apart_from(m, u, &free))
+                .unwrap_or_default();
             json!({
                 "kind": "outside_vocabulary",
                 "acts_on": u.acts_on,
@@ -460,6 +528,7 @@ pub fn json(d: &Diagnosis) -> Value {
                 "sentence": u.sentence,
                 "terms": u.terms,
                 "checks_after": u.checks_after,
+                "told_apart": told,
             })
         })
         .collect();
@@ -789,6 +858,7 @@ pub fn markdown(d: &Diagnosis) -> String {
     }
     if !id.outside.is_empty() {
         let _ = writeln!(s, "## Outside the vocabulary\n");
+        let free = free_joints(d);
         for u in &id.outside {
             let _ = writeln!(
                 s,
@@ -801,6 +871,20 @@ pub fn markdown(d: &Diagnosis) -> String {
                 },
                 u.depends_on.join(", ")
             );
+            if let Some(m) = id.beside() {
+                for t in super::mixed::told_apart_from(m, u, &free) {
+                    let _ = writeln!(s, "  - Told apart: {}", t.sentence);
+                }
+            }
+        }
+        if let Some(m) = id.beside() {
+            let _ = writeln!(
+                s,
+                "\nThe effects above were fitted together with this force (its terms refitted beside them) and judged again by the same rules: significance with the honest σ, the runs held out of the joint fit, and for drag, tilt and thrust the exact refit with the force in the propagation."
+            );
+            let _ = m;
+        } else if let Some(m) = id.mixed.as_ref().filter(|m| !m.verdict.is_empty()) {
+            let _ = writeln!(s, "\nFitted beside this force: {}.", m.verdict);
         }
         let _ = writeln!(s);
     }
