@@ -207,18 +207,14 @@ fn check_other(
     strict: bool,
     effects: &[spacearm::effects::Effect],
     basis: Option<String>,
+    thrust: Option<&spacearm::thrusters::fit::ThrustFit>,
 ) -> anyhow::Result<CheckOn> {
     let f = spacearm::diagnose::read_folder(dir, overrides, default_params, strict)
         .with_context(|| format!("--check-on {}", dir.display()))?;
-    Ok(spacearm::torque_free::check_on(
-        dir,
-        &f.experiment,
-        &f.params,
-        &f.runs,
-        &f.failures,
-        effects,
-        basis,
-    ))
+    let thrust = thrust.and_then(|t| spacearm::thrusters::fit::check(t, &f.runs, &f.params));
+    let mut c = spacearm::torque_free::check_on(dir, &f.experiment, &f.params, &f.runs, &f.failures, effects, basis);
+    c.thrust = thrust;
+    Ok(c)
 }
 
 /// A check on other days must be on other runs: `--check-on` the folder
@@ -321,6 +317,10 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
                     Outcome::Full(d) => (d.identification.found.iter().map(|f| f.effect).collect(), None),
                     Outcome::TorqueFree(d) => d.to_check(),
                 };
+                let thrust = match &o {
+                    Outcome::TorqueFree(d) => d.thrust.as_ref(),
+                    Outcome::Full(_) => None,
+                };
                 Some(check_other(
                     b,
                     &overrides,
@@ -328,6 +328,7 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
                     a.runs.strict,
                     &effects,
                     basis,
+                    thrust,
                 )?)
             }
             None => None,

@@ -4,4 +4,5 @@
 
 pub mod dist;
 pub mod linfit;
+pub mod normal;
 pub mod rules;

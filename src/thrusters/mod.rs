@@ -7,6 +7,7 @@
 //! The thruster-controlled phase of a run, delivered against commanded
 //! wrench, is measured in [`measure`].
 
+pub mod fit;
 pub mod measure;
 
 pub mod allocation;

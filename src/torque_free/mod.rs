@@ -48,6 +48,10 @@ pub struct TorqueFree {
     /// The runs' drift read across the runs: vocabulary effects it shows
     /// (a tilt, base friction) and what is left, characterised.
     pub characterised: characterise::Characterised,
+    /// The thrusters' and the table's model fitted to the controlled phase
+    /// (issue 18, [`crate::thrusters::fit`]); None when no run commands a
+    /// base wrench.
+    pub thrust: Option<crate::thrusters::fit::ThrustFit>,
     /// Why no torque-based analysis was possible.
     pub reason: String,
 }
@@ -213,7 +217,9 @@ pub fn diagnose(
                 .collect::<Option<Vec<f64>>>()?,
         )
     });
+    let thrust = crate::thrusters::fit::diagnose(runs, &params);
     TorqueFree {
+        thrust,
         dir: dir.to_path_buf(),
         experiment,
         params,
@@ -254,6 +260,10 @@ pub struct CheckOn {
     pub outliers: Vec<fit::Outlier>,
     /// Runs skipped when reading, with the reason.
     pub skipped: Vec<(String, String)>,
+    /// The thrust model of the diagnosed folder evaluated, unchanged, on
+    /// these runs (issue 18; filled by the caller through
+    /// [`crate::thrusters::fit::check`]).
+    pub thrust: Option<crate::thrusters::fit::ThrustCheck>,
 }
 
 impl CheckOn {
@@ -300,5 +310,6 @@ pub fn check_on(
             .iter()
             .map(|(p, e)| (p.strip_prefix(dir).unwrap_or(p).display().to_string(), e.clone()))
             .collect(),
+        thrust: None,
     }
 }

@@ -274,6 +274,9 @@ pub fn findings(d: &TorqueFree) -> Vec<String> {
             moved.join(", ")
         ));
     }
+    if let Some(t) = &d.thrust {
+        v.extend(crate::thrusters::fit::output::findings(t));
+    }
     v
 }
 
@@ -450,6 +453,7 @@ pub fn json(d: &TorqueFree, check: Option<&CheckOn>) -> Value {
         },
         "residuals": d.residuals,
         "findings": findings(d),
+        "thrust": d.thrust,
         "skipped": d.failures.iter().map(|(p, e)| json!({"run": p.display().to_string(), "reason": e})).collect::<Vec<_>>(),
     });
     if let (Some(c), Some(o)) = (check, v.as_object_mut()) {
@@ -475,6 +479,7 @@ pub fn check_json(c: &CheckOn) -> Value {
         "confirmed": c.confirmed(),
         "outliers": c.outliers,
         "skipped": c.skipped.iter().map(|(r, e)| json!({"run": r, "reason": e})).collect::<Vec<_>>(),
+        "thrust": c.thrust,
     })
 }
 
