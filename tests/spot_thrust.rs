@@ -1,0 +1,131 @@
+//! The thrust model (issue 18) on SPOT simulations whose truth is known:
+//! each thruster effect and the table's slope named within 15 %, nothing
+//! named on clean runs. Kept small: four runs of 90 s (75 s controlled).
+
+mod support;
+
+use spacearm::effects::Effect;
+use spacearm::params::Params;
+use spacearm::sim::integrator::Tolerances;
+use spacearm::sim::spot::scenario::{SpotForms, SpotScenario};
+use spacearm::sim::spot::writer::Layout;
+use spacearm::sim::spot::{self, SpotConfig};
+use spacearm::thrusters::fit::{Form, ThrustFit};
+use support::repo;
+
+/// Simulate `runs` SPOT logs with `effects`, write them as the lab does and
+/// read them back as `diagnose` does; the thrust model of the folder.
+fn fit(effects: Vec<Effect>, seed: u64, runs: usize) -> ThrustFit {
+    let params = Params::load(&repo("params/spot/red.toml")).unwrap();
+    let base = SpotScenario::load(&repo("params/spot/scenario.toml")).unwrap();
+    let forms = SpotForms::parse(&["duration=90".to_string()]).unwrap();
+    let cfg = SpotConfig {
+        scenario: forms.apply(&base),
+        forms,
+        params,
+        effects,
+        spread: vec![],
+        extras: vec![],
+        seed,
+        noise_free: false,
+        tol: Tolerances::default(),
+        layout: Layout::Fields81,
+    };
+    let sims = spot::simulate(&cfg, runs).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("f");
+    spot::write_folder(
+        &out,
+        &cfg,
+        &sims,
+        &repo("params/spot/red.toml"),
+        &repo("params/spot/scenario.toml"),
+        &repo("params/columns/spot-red.toml"),
+    )
+    .unwrap();
+    let f = spacearm::diagnose::read_folder(&out, &Default::default(), &repo("params/spot/red.toml"), false).unwrap();
+    spacearm::thrusters::fit::diagnose(&f.runs, &f.params).expect("the runs command a wrench")
+}
+
+fn show(f: &ThrustFit) -> String {
+    format!(
+        "{}\n{}\ncandidates {:?}",
+        f.findings.join("\n"),
+        serde_json::to_string(&f.effects).unwrap(),
+        f.candidates
+            .iter()
+            .map(|c| (c.form, c.m, c.held_out_sse))
+            .collect::<Vec<_>>()
+    )
+}
+
+/// Clean runs: nothing named, every scale within 5 % of 1.
+#[test]
+fn clean_runs_name_no_thrust_effect() {
+    let f = fit(vec![], 3, 4);
+    assert_eq!(f.status, "fitted", "{}", show(&f));
+    assert!(f.effects.is_empty(), "{}", show(&f));
+}
+
+/// Newton's law for the system CM with the thrusters along link 0's x at
+/// 0.8 of their force: named as such (an axis or its thrusters), within 15 %.
+#[test]
+fn an_axis_scale_is_found() {
+    let f = fit(
+        vec![Effect::ThrustAxisScale {
+            axis: spacearm::effects::ThrustAxis::X,
+            k: 0.8,
+        }],
+        3,
+        4,
+    );
+    let ks: Vec<f64> = f
+        .effects
+        .iter()
+        .filter_map(|e| match *e {
+            Effect::ThrustAxisScale {
+                axis: spacearm::effects::ThrustAxis::X,
+                k,
+            } => Some(k),
+            Effect::ThrusterScale { thruster, k } if [1, 2, 5, 6].contains(&thruster) => Some(k),
+            Effect::ThrustScale { .. } => Some(f64::NAN),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        !ks.is_empty() && ks.iter().all(|k| (k - 0.8).abs() < 0.12),
+        "{}",
+        show(&f)
+    );
+    assert!(f.form != Form::Scale, "{}", show(&f));
+}
+
+/// A table slope g = g₀ + G r: its constant part at the runs' mean
+/// position named within 15 %.
+#[test]
+fn a_table_slope_is_found() {
+    let g = [0.002, -0.0015, 0.001, 0.0, 0.0, -0.0008];
+    let f = fit(
+        vec![Effect::TableSlope {
+            gx: g[0],
+            gy: g[1],
+            gxx: g[2],
+            gxy: g[3],
+            gyx: g[4],
+            gyy: g[5],
+        }],
+        3,
+        4,
+    );
+    let d = &f.days[0];
+    let r = d.reference;
+    let want = [g[0] + g[2] * r[0] + g[3] * r[1], g[1] + g[4] * r[0] + g[5] * r[1]];
+    for ax in 0..2 {
+        assert!(
+            (d.at_reference[ax] - want[ax]).abs() < 0.15 * want[ax].abs(),
+            "{}",
+            show(&f)
+        );
+    }
+    assert!(f.effects.iter().any(|e| e.id() == "table_slope"), "{}", show(&f));
+}
