@@ -7,12 +7,16 @@
 mod support;
 
 use spacearm::effects::Effect;
+use spacearm::math::rotate;
 use spacearm::params::Params;
 use spacearm::recording::Recording;
 use spacearm::sim::integrator::Tolerances;
+use spacearm::sim::plant::{COULOMB_SMOOTHING, Instant};
 use spacearm::sim::scenario::Scenario;
 use spacearm::sim::{SimConfig, SimRun, simulate_run};
-use support::repo;
+use support::dual::{Dual, Scalar};
+use support::lagrange::Direct;
+use support::{abv, repo};
 
 fn run(effects: Vec<Effect>) -> Recording {
     sim("2dof", effects).recording
@@ -55,22 +59,153 @@ fn diff(a: &Recording, b: &Recording) -> Diff {
     }
 }
 
+// ---- An independent computation of what each effect must do -------------
+//
+// The simulator's true state and accelerations at every line (`SimRun::
+// samples`) are put into Lagrange's equations built by the direct-kinematics
+// code of tests/support (no barycentric vector, no `model::Workspace`):
+// Q = H(u) ü + C(u, u̇) is the generalized force the plant applied, in
+// u = (x_cm, y_cm, θ, q₁, q₂) with the CM in the Table frame. Each effect's
+// force is then computed here from its own law and compared with Q minus
+// the motors' torques.
+
+/// u, u̇ and ü of one line of a 2-DOF run.
+fn state(s: &Instant) -> ([f64; 5], [f64; 5], [f64; 5]) {
+    let a = rotate(s.y[2], s.cm_acc0);
+    let mut u = [0.0; 5];
+    let mut ud = [0.0; 5];
+    u.copy_from_slice(&s.y[..5]);
+    ud.copy_from_slice(&s.y[5..10]);
+    (u, ud, [a.x, a.y, s.rot_acc[0], s.rot_acc[1], s.rot_acc[2]])
+}
+
+/// The generalized force on the chain beyond the motors' torques,
+/// H ü + C − (0, 0, 0, τ_motor), by the independent Lagrangian of `p`.
+fn applied_beyond_motors(p: &Params, s: &Instant) -> [f64; 5] {
+    let direct = Direct::from_params(p);
+    let (u, ud, udd) = state(s);
+    let (h, _) = direct.h_and_hdot(&u, &ud);
+    let c = direct.c(&u, &ud);
+    let mut q = [0.0; 5];
+    for i in 0..5 {
+        q[i] = (0..5).map(|j| h[i][j] * udd[j]).sum::<f64>() + c[i];
+    }
+    q[3] -= s.motor_torque[0];
+    q[4] -= s.motor_torque[1];
+    q
+}
+
+/// Position of a point `at` of link `link` (link frame, from the joint), by
+/// the independent direct kinematics.
+fn point<S: Scalar>(direct: &Direct, u: &[S], link: usize, at: [f64; 2]) -> [S; 2] {
+    let (p, a) = direct.kinematics(u);
+    let r = [at[0] - direct.cm[link][0], at[1] - direct.cm[link][1]];
+    let (c, s) = (a[link].cos(), a[link].sin());
+    [
+        p[link][0] + c.scale(r[0]) - s.scale(r[1]),
+        p[link][1] + s.scale(r[0]) + c.scale(r[1]),
+    ]
+}
+
+/// The point's Table-frame velocity and its Jacobian ∂p/∂u (one column a
+/// coordinate), by dual numbers.
+fn point_velocity_and_jacobian(
+    direct: &Direct,
+    u: &[f64; 5],
+    ud: &[f64; 5],
+    link: usize,
+    at: [f64; 2],
+) -> ([f64; 2], [[f64; 2]; 5]) {
+    let x: Vec<Dual<f64>> = (0..5).map(|m| Dual::new(u[m], ud[m])).collect();
+    let v = point(direct, &x, link, at);
+    let mut jac = [[0.0; 2]; 5];
+    for (i, col) in jac.iter_mut().enumerate() {
+        let x: Vec<Dual<f64>> = (0..5)
+            .map(|m| Dual::new(u[m], if m == i { 1.0 } else { 0.0 }))
+            .collect();
+        let p = point(direct, &x, link, at);
+        *col = [p[0].eps, p[1].eps];
+    }
+    ([v[0].eps, v[1].eps], jac)
+}
+
+/// The largest |a_i − b_i| over the five coordinates.
+fn max_gap(a: &[f64; 5], b: &[f64; 5]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+
+/// The nominal vehicle with one link's inertia or mass replaced.
+fn with_link(mass: Option<(usize, f64)>, inertia: Option<(usize, f64)>) -> Params {
+    let mut p = Params::load(&repo("params/abv.toml")).unwrap();
+    if let Some((k, m)) = mass {
+        p.file.links[k].mass = m;
+    }
+    if let Some((k, i)) = inertia {
+        p.file.links[k].inertia = i;
+    }
+    p
+}
+
+/// Joint friction is a torque in its own joint only, against its rate
+/// (Lagrange's equations, independent code): beyond the motors the plant
+/// applies exactly −b q̇ (viscous) or −f tanh(q̇/ε) (Coulomb, ε the default
+/// smoothing) in that joint, and nothing on the base or the other joint.
 #[test]
 fn joint_friction_slows_the_joints() {
+    let p = abv();
     let base = run(vec![]);
     for e in [
         Effect::JointViscous { joint: 2, b: 0.1 },
         Effect::JointCoulomb { joint: 1, f: 0.3 },
     ] {
-        let d = diff(&base, &run(vec![e]));
+        let r = sim("2dof", vec![e]);
+        let mut peak = 0.0f64;
+        for (i, s) in r.samples.iter().enumerate() {
+            let mut want = [0.0; 5];
+            let (j, tau) = match e {
+                Effect::JointViscous { joint, b } => (joint, -b * s.y[7 + joint]),
+                Effect::JointCoulomb { joint, f } => (joint, -f * (s.y[7 + joint] / COULOMB_SMOOTHING).tanh()),
+                _ => unreachable!(),
+            };
+            want[2 + j] = tau;
+            assert!(tau * s.y[7 + j] <= 0.0, "{e:?}: friction opposes the rate");
+            let got = applied_beyond_motors(&p, s);
+            assert!(max_gap(&got, &want) < 1e-8, "{e:?} line {i}: {got:?} against {want:?}");
+            peak = peak.max(tau.abs());
+        }
+        assert!(peak > 0.05, "{e:?}: the friction torque reached only {peak} N m");
+        let d = diff(&base, &r.recording);
         assert!(d.q > 1e-3, "{e:?}: joint angles must change ({})", d.q);
     }
 }
 
-/// Puck drag is an external force: the base path changes.
+/// Puck drag is −c v at every puck: by the independent kinematics, the
+/// plant's generalized force beyond the motors is Σ_p J_pᵀ(−c v_p) at every
+/// line (its x, y part Newton's law for the CM: M a_cm = −c Σ v_p), and the
+/// base's recorded path changes.
 #[test]
 fn puck_drag_moves_the_base() {
-    let d = diff(&run(vec![]), &run(vec![Effect::PuckDrag { c: 0.5 }]));
+    let c = 0.5;
+    let p = abv();
+    let direct = Direct::from_params(&p);
+    let r = sim("2dof", vec![Effect::PuckDrag { c }]);
+    let mut peak = 0.0f64;
+    for (i, s) in r.samples.iter().enumerate() {
+        let (u, ud, _) = state(s);
+        let mut want = [0.0; 5];
+        for pk in &p.file.pucks {
+            let (v, jac) = point_velocity_and_jacobian(&direct, &u, &ud, pk.link, pk.at);
+            let f = [-c * v[0], -c * v[1]];
+            for k in 0..5 {
+                want[k] += jac[k][0] * f[0] + jac[k][1] * f[1];
+            }
+        }
+        let got = applied_beyond_motors(&p, s);
+        assert!(max_gap(&got, &want) < 1e-8, "line {i}: {got:?} against {want:?}");
+        peak = peak.max(want[0].hypot(want[1]));
+    }
+    assert!(peak > 1e-3, "the drag on the CM reached only {peak} N");
+    let d = diff(&run(vec![]), &r.recording);
     assert!(d.base > 1e-4 && d.q > 1e-6, "base {} q {}", d.base, d.q);
 }
 
@@ -82,8 +217,25 @@ fn table_tilt_moves_the_cm_only() {
     // The two integrations take different adaptive steps, so they agree to
     // the integration error (~1e-6 here), against a 0.011 m/s² pull that
     // moves the base by centimetres.
-    let d = diff(&run(vec![]), &run(vec![Effect::TableTilt { gx: 0.01, gy: -0.005 }]));
-    assert!(d.base > 1e-2, "base drift {}", d.base);
+    let (gx, gy) = (0.01, -0.005);
+    let level = run(vec![]);
+    let tilted = run(vec![Effect::TableTilt { gx, gy }]);
+    // Newton for the CM, internal motion unchanged: the base's recorded
+    // position moves by exactly ½ g t² from the level table's (same start).
+    let mut drift = 0.0f64;
+    for i in 0..level.len() {
+        let t = level.t[i] - level.t[0];
+        let (dx, dy) = (tilted.base_x[i] - level.base_x[i], tilted.base_y[i] - level.base_y[i]);
+        assert!(
+            (dx - 0.5 * gx * t * t).abs() < 1e-5 && (dy - 0.5 * gy * t * t).abs() < 1e-5,
+            "line {i}, t {t} s: moved ({dx}, {dy}) m, Newton ({}, {}) m",
+            0.5 * gx * t * t,
+            0.5 * gy * t * t
+        );
+        drift = drift.max(dx.hypot(dy));
+    }
+    assert!(drift > 1e-2, "base drift {drift}");
+    let d = diff(&level, &tilted);
     assert!(
         d.q < 1e-5 && d.gyro < 1e-4,
         "internal motion unchanged: q {} gyro {}",
@@ -93,13 +245,27 @@ fn table_tilt_moves_the_cm_only() {
     assert!(d.accel < 1e-4, "accelerometer blind to the tilt: {}", d.accel);
 }
 
-/// A higher true torque constant drives the joints harder for the same current.
+/// A higher true torque constant drives the joint harder for the same
+/// current: Lagrange's equations (independent code) give joint 1 exactly
+/// k_τ = 7.5 N m/A times its current (25 % above the nominal 6.0 the
+/// controller assumes) and joint 2 its nominal 6.0.
 #[test]
 fn torque_constant_changes_motion_not_the_law() {
-    let d = diff(
-        &run(vec![]),
-        &run(vec![Effect::TorqueConstant { joint: 1, k_tau: 7.5 }]),
-    );
+    let p = abv();
+    let k_nominal = [p.file.joints[0].torque_constant, p.file.joints[1].torque_constant];
+    assert_eq!(k_nominal, [6.0, 6.0]);
+    let r = sim("2dof", vec![Effect::TorqueConstant { joint: 1, k_tau: 7.5 }]);
+    let mut peak = 0.0f64;
+    for (i, s) in r.samples.iter().enumerate() {
+        let mut q = applied_beyond_motors(&p, s);
+        q[3] += s.motor_torque[0];
+        q[4] += s.motor_torque[1];
+        let want = [0.0, 0.0, 0.0, 7.5 * s.current[0], 6.0 * s.current[1]];
+        assert!(max_gap(&q, &want) < 1e-8, "line {i}: {q:?} against {want:?}");
+        peak = peak.max(((7.5 - k_nominal[0]) * s.current[0]).abs());
+    }
+    assert!(peak > 0.1, "the extra torque reached only {peak} N m");
+    let d = diff(&run(vec![]), &r.recording);
     assert!(d.q > 1e-3, "{}", d.q);
 }
 
@@ -137,13 +303,26 @@ fn gyro_bias_offsets_the_rate() {
     assert!(diff(&a, &b).q < 1e-12);
 }
 
-/// A different true inertia changes the dynamics.
+/// A different true inertia changes the dynamics: the run satisfies
+/// Lagrange's equations (independent code) of the vehicle with I₀ = 0.30,
+/// and those of the nominal vehicle (0.251) miss by exactly
+/// (0.251 − 0.30) θ̈ on θ, and by nothing elsewhere.
 #[test]
 fn inertia_error_changes_the_dynamics() {
-    let d = diff(
-        &run(vec![]),
-        &run(vec![Effect::InertiaError { link: 0, inertia: 0.30 }]),
-    );
+    let (nominal, truth) = (abv(), with_link(None, Some((0, 0.30))));
+    assert_eq!(nominal.file.links[0].inertia, 0.251);
+    let r = sim("2dof", vec![Effect::InertiaError { link: 0, inertia: 0.30 }]);
+    let mut peak = 0.0f64;
+    for (i, s) in r.samples.iter().enumerate() {
+        let exact = applied_beyond_motors(&truth, s);
+        assert!(max_gap(&exact, &[0.0; 5]) < 1e-8, "line {i}: {exact:?}");
+        let want = [0.0, 0.0, (0.251 - 0.30) * s.rot_acc[0], 0.0, 0.0];
+        let got = applied_beyond_motors(&nominal, s);
+        assert!(max_gap(&got, &want) < 1e-8, "line {i}: {got:?} against {want:?}");
+        peak = peak.max(want[2].abs());
+    }
+    assert!(peak > 1e-2, "the inertia's torque reached only {peak} N m");
+    let d = diff(&run(vec![]), &r.recording);
     assert!(d.gyro > 1e-3 && d.q > 1e-4, "gyro {} q {}", d.gyro, d.q);
 }
 
@@ -171,6 +350,16 @@ fn mass_error_changes_the_dynamics() {
     assert_eq!(m.mass(0), 15.11);
     assert_eq!(m.inertia(0), 0.251, "the inertia about the link's CM is kept");
     assert!((m.total_mass() - (15.11 + 4.189 + 3.518)).abs() < 1e-12);
+    // The run satisfies Lagrange's equations (independent code) of the
+    // vehicle with the true mass and not those of the nominal one.
+    let (nominal, truth) = (abv(), with_link(Some((0, 15.11)), None));
+    let mut miss = 0.0f64;
+    for (i, s) in b.samples.iter().enumerate() {
+        let exact = applied_beyond_motors(&truth, s);
+        assert!(max_gap(&exact, &[0.0; 5]) < 1e-8, "line {i}: {exact:?}");
+        miss = miss.max(max_gap(&applied_beyond_motors(&nominal, s), &[0.0; 5]));
+    }
+    assert!(miss > 1e-2, "the nominal vehicle misses by only {miss}");
     let d = diff(&a.recording, &b.recording);
     assert!(d.gyro > 1e-3 && d.q > 1e-5, "gyro {} q {}", d.gyro, d.q);
     assert_eq!(a.recording.thrust, b.recording.thrust);
@@ -242,6 +431,20 @@ fn thrust_scale_scales_the_delivered_force_only() {
         "the log keeps the commanded force"
     );
     assert!(a.recording.thrust.iter().all(|&f| f == t3.force));
+    // The whole generalized force by the independent kinematics: J_tᵀ of
+    // k F along the thruster's direction, turned with the base, at its nozzle.
+    let p = abv();
+    let direct = Direct::from_params(&p);
+    let spec = p.file.thrusters.iter().find(|t| t.id == 3).unwrap();
+    for (i, s) in b.samples.iter().enumerate() {
+        let (u, ud, _) = state(s);
+        let (_, jac) = point_velocity_and_jacobian(&direct, &u, &ud, 0, spec.at);
+        let dir = rotate(u[2], spacearm::math::Vec2::new(spec.direction[0], spec.direction[1]));
+        let f = dir * (k * spec.force);
+        let want: [f64; 5] = std::array::from_fn(|c| jac[c][0] * f.x + jac[c][1] * f.y);
+        let got = applied_beyond_motors(&p, s);
+        assert!(max_gap(&got, &want) < 1e-8, "line {i}: {got:?} against {want:?}");
+    }
     let d = diff(&a.recording, &b.recording);
     assert!(d.base > 1e-3 && d.accel > 1e-3, "base {} accel {}", d.base, d.accel);
     let (c, e) = (run(vec![]), run(vec![Effect::ThrustScale { k }]));
