@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Diagnose every folder of the two independent simulators' sets
-# (../shared/samples and ../shared/samples2) blind and score it against its
-# truth.json (tests/independent_samples.rs); the table is written to
-# target/independent-samples.md.
+# (../shared/samples and ../shared/samples2, or SPACEARM_SHARED/samples*)
+# blind and score it against its truth.json (tests/independent_samples.rs,
+# which also runs in the default suite); the per-folder table is written to
+# target/independent-samples.md and printed, also when the test fails.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=target/independent-samples.md
 rm -f "$out"
-INDEPENDENT_SAMPLES_OUT="$PWD/$out" cargo test --release --quiet --test independent_samples -- --ignored --exact independent_samples --nocapture >/dev/null
-test -s "$out"
-cat "$out"
+status=0
+CI=1 INDEPENDENT_SAMPLES_OUT="$PWD/$out" cargo test --release --quiet --test independent_samples -- --exact every_independent_folder_is_diagnosed_right >/dev/null 2>target/independent-samples.err || status=$?
+if [ -s "$out" ]; then cat "$out"; else cat target/independent-samples.err >&2; fi
+exit "$status"

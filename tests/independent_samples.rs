@@ -5,11 +5,14 @@
 //! (clean folders: nothing named and nothing unexplained); a *false
 //! positive* is any named effect not in the truth.
 //!
-//! `#[ignore]`d (about a minute in release, far longer in debug):
-//! `scripts/independent-samples.sh` runs it and writes its table to
-//! `target/independent-samples.md`, which BENCHMARKS.md quotes. The clean
-//! folders and the viscous sample stay in `tests/diagnose.rs`, which runs
-//! with the rest of the suite.
+//! In the default suite: every folder must be right except those named in
+//! [`ALLOWED_TO_MISS`], and none may name an effect that is not there. The
+//! sets are read from `SPACEARM_SHARED` (a worktree's `../shared` is not
+//! the project's) or else `../shared` beside the repository. Where they are
+//! absent the test says so on stderr (past the harness's capture) and passes, except under CI (`CI` set
+//! and not `0` or `false`; `.ci/run` sets it), where absence is a failure.
+//! `scripts/independent-samples.sh` runs it alone and prints the per-folder
+//! table it writes to `target/independent-samples.md`.
 
 mod support;
 
@@ -98,42 +101,87 @@ fn score(dir: &Path, d: &Diagnosis) -> Scored {
     }
 }
 
+/// The folders allowed to miss, each with the reason (measured with
+/// `scripts/independent-samples.sh`). A miss is never a false positive:
+/// these folders must still name nothing that is not there.
+const ALLOWED_TO_MISS: &[(&str, &str)] = &[
+    (
+        "samples2/inertia_error-2dof",
+        "link 1 +30 % under samples2's back-EMF drive, not named: the link-inertia misses of the recovery matrix's back-EMF form, on another simulator",
+    ),
+    (
+        "samples2/joint_offset-2dof",
+        "ambiguous on 2026-12-21 (0.0206 ± 0.0013 rad for 0.02, held back because every check is at the noise); it was right on 2026-12-20, before issues 19-20 merged",
+    ),
+];
+
+/// How many folders with a truth.json the two sets hold (5 + 18 on
+/// 2026-12-21): fewer means a set was not found whole.
+const EXPECTED_FOLDERS: usize = 23;
+
+/// Whether this is a CI run, where the shared sets must be present.
+fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && !v.eq_ignore_ascii_case("false"))
+}
+
+/// The shared folder: `SPACEARM_SHARED`, else `../shared` beside the repository.
+fn shared() -> PathBuf {
+    std::env::var_os("SPACEARM_SHARED").map_or_else(|| repo("../shared"), PathBuf::from)
+}
+
+/// "samples2/joint_viscous-2dof": the set and the folder.
+fn label(d: &Path) -> String {
+    format!(
+        "{}/{}",
+        d.parent()
+            .and_then(|p| p.file_name())
+            .unwrap_or_default()
+            .to_string_lossy(),
+        d.file_name().unwrap_or_default().to_string_lossy()
+    )
+}
+
 #[test]
-#[ignore = "about a minute in release: scripts/independent-samples.sh runs it"]
-fn independent_samples() {
-    // The shared folders beside the repository (the repository keeps a copy
-    // of the first set only, in tests/fixtures).
-    let roots = [repo("../shared/samples"), repo("../shared/samples2")];
-    for r in &roots {
-        assert!(
-            r.is_dir(),
-            "{}: not found (this test reads the shared sample sets)",
+fn every_independent_folder_is_diagnosed_right() {
+    let shared = shared();
+    let roots = [shared.join("samples"), shared.join("samples2")];
+    if let Some(r) = roots.iter().find(|r| !r.is_dir()) {
+        let msg = format!(
+            "\n*** independent_samples: {} not found: the independent simulators' folders were NOT diagnosed. \
+             Put the shared sets beside the repository or set SPACEARM_SHARED=/path/to/shared. ***\n",
             r.display()
         );
+        assert!(!in_ci(), "{msg}(CI is set: the shared sets are required)");
+        // Straight to stderr, past the test harness's capture, so that a
+        // passing run still shows it.
+        let _ = std::io::Write::write_all(&mut std::io::stderr(), msg.as_bytes());
+        return;
     }
     let dirs: Vec<PathBuf> = roots.iter().flat_map(|r| folders(r)).collect();
-    assert!(
-        dirs.len() >= 20,
-        "expected the two sample sets, found {} folders",
-        dirs.len()
+    assert_eq!(
+        dirs.len(),
+        EXPECTED_FOLDERS,
+        "folders with a truth.json in {} and {}",
+        roots[0].display(),
+        roots[1].display()
     );
     let t0 = std::time::Instant::now();
     let scored: Vec<Scored> = dirs.par_iter().map(|d| score(d, &diagnose(d))).collect();
     let mut t = String::from("| folder | outcome |\n|---|---|\n");
+    let mut wrong = Vec::new();
     for (d, s) in dirs.iter().zip(&scored) {
-        let name = format!(
-            "{}/{}",
-            d.parent()
-                .and_then(|p| p.file_name())
-                .unwrap_or_default()
-                .to_string_lossy(),
-            d.file_name().unwrap_or_default().to_string_lossy()
-        );
-        let _ = writeln!(
-            t,
-            "| {name} | {} |",
-            if s.right { "right".to_string() } else { s.note.clone() }
-        );
+        let name = label(d);
+        let allowed = ALLOWED_TO_MISS.iter().find(|(f, _)| *f == name);
+        let outcome = match (s.right, allowed) {
+            (true, None) => "right".to_string(),
+            (true, Some(_)) => "right (allowed to miss: take it off the list)".to_string(),
+            (false, Some((_, why))) => format!("{}(allowed to miss: {why})", s.note),
+            (false, None) => s.note.clone(),
+        };
+        if (!s.right && allowed.is_none()) || s.false_positive {
+            wrong.push(format!("{name}: {}", s.note));
+        }
+        let _ = writeln!(t, "| {name} | {outcome} |");
     }
     let right = scored.iter().filter(|s| s.right).count();
     let fp = scored.iter().filter(|s| s.false_positive).count();
@@ -148,5 +196,11 @@ fn independent_samples() {
         .map(PathBuf::from)
         .unwrap_or_else(|_| repo("target/independent-samples.md"));
     spacearm::io::atomic_write(&out, t.as_bytes()).expect("write the table");
-    assert_eq!(fp, 0, "false positives:\n{t}");
+    for (f, _) in ALLOWED_TO_MISS {
+        assert!(
+            dirs.iter().any(|d| label(d) == *f),
+            "{f} is allowed to miss but is not among the folders"
+        );
+    }
+    assert!(wrong.is_empty(), "wrong folders:\n{}\n\n{t}", wrong.join("\n"));
 }
