@@ -9,6 +9,6 @@ cd "$(dirname "$0")/.."
 out=target/independent-samples.md
 rm -f "$out"
 status=0
-CI=1 INDEPENDENT_SAMPLES_OUT="$PWD/$out" cargo test --release --quiet --test independent_samples -- --exact every_independent_folder_is_diagnosed_right >/dev/null 2>target/independent-samples.err || status=$?
+SPACEARM_REQUIRE_SHARED=1 INDEPENDENT_SAMPLES_OUT="$PWD/$out" cargo test --release --quiet --test independent_samples -- --exact every_independent_folder_is_diagnosed_right >/dev/null 2>target/independent-samples.err || status=$?
 if [ -s "$out" ]; then cat "$out"; else cat target/independent-samples.err >&2; fi
 exit "$status"

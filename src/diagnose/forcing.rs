@@ -13,10 +13,10 @@
 //! vetoed or kept against that richer alternative.
 
 use super::library::{self, Term};
-use crate::stats::linfit::{difference_noise, lstsq};
-use crate::momentum::{BasePath, ExternalModel, R, Span, held_joints, origin_offsets, propagate};
 use crate::math::{Vec2, rotate};
 use crate::model::{MAX_BODIES, MAX_JOINTS, Model, Workspace};
+use crate::momentum::{BasePath, ExternalModel, R, Span, held_joints, origin_offsets, propagate};
+use crate::stats::linfit::{difference_noise, lstsq};
 
 /// A known forcing of the base, per line: a force (Table frame) and its
 /// torque about the system CM.
@@ -238,8 +238,8 @@ pub fn cm_velocity(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::momentum::{ExternalModel, propagate};
     use crate::model::Assembly;
+    use crate::momentum::{ExternalModel, propagate};
 
     /// A maneuver of the nominal vehicle: both joints swinging, the base
     /// turning, irregular time steps.
