@@ -603,3 +603,72 @@ fn analyze_on_a_synthetic_folder_writes_the_figures_and_the_pooled_ratio() {
     let p = &json["pooled"]["acceleration"];
     assert!((p["ratio"].as_f64().unwrap() - 0.8).abs() < 0.05, "{p}");
 }
+
+/// Issue 20: runs the torque-free diagnosis sets aside (a base that moves
+/// with no thrust commanded, far beyond what the joint path can cause) do
+/// not feed the thrust pool silently: on SPOT's shared real logs they are
+/// flagged in thrust.json and summary.md and left out of the pooled ratio.
+/// Needs `../shared/spot/logs` (or `SPACEARM_SHARED`); says so and passes
+/// where they are absent.
+#[test]
+fn runs_the_audit_sets_aside_leave_the_thrust_pool_flagged() {
+    let shared = std::env::var_os("SPACEARM_SHARED").map_or_else(|| support::repo("../shared"), PathBuf::from);
+    let logs = shared.join("spot/logs");
+    if !logs.is_dir() {
+        eprintln!(
+            "*** {} absent: the thrust pool's outlier flag is not checked ***",
+            logs.display()
+        );
+        return;
+    }
+    let out = tempfile::tempdir().unwrap();
+    let o = out.path().join("an");
+    Command::cargo_bin("spacearm")
+        .unwrap()
+        .current_dir(support::repo("."))
+        .args([
+            "analyze",
+            logs.to_str().unwrap(),
+            "--no-figures",
+            "-q",
+            "--out",
+            o.to_str().unwrap(),
+        ])
+        .args([
+            "--params",
+            "params/spot/red.toml",
+            "--columns",
+            "params/columns/spot-red.toml",
+        ])
+        .assert()
+        .success();
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(o.join("logs/thrust.json")).unwrap()).unwrap();
+    let runs = j["runs"].as_array().unwrap();
+    let aside: Vec<&str> = runs
+        .iter()
+        .filter(|r| r["set_aside"].is_string())
+        .map(|r| r["name"].as_str().unwrap())
+        .collect();
+    assert!(!aside.is_empty(), "no run set aside");
+    for r in &aside {
+        assert!(
+            [
+                "ExperimentData_RED_2023_3_25_11_25/ExpLog1",
+                "ExperimentData_RED_2023_3_25_12_53/ExpLog3",
+                "ExperimentData_RED_2023_3_26_11_7/ExpLog1"
+            ]
+            .contains(r),
+            "{r} set aside"
+        );
+    }
+    // The pool counts the measured runs that are not set aside.
+    let pooled = j["pooled"]["runs"].as_u64().unwrap() as usize;
+    let measured_kept = runs
+        .iter()
+        .filter(|r| r["status"] == "measured" && !r["set_aside"].is_string())
+        .count();
+    assert_eq!(pooled, measured_kept);
+    let md = std::fs::read_to_string(o.join("logs/summary.md")).unwrap();
+    assert!(md.contains("Set aside from the pool"), "summary.md does not flag them");
+}

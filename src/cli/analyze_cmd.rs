@@ -95,13 +95,16 @@ pub fn analyze_dirs(
     let mut failed = FolderFailures::default();
     let names = super::runs_args::dest_names(&runs.dirs);
     for (dir, name) in runs.dirs.iter().zip(names) {
-        let fa = match analyze_folder(dir, &overrides, &default_params, opt, runs.strict, &|| pb.inc(1)) {
+        let mut fa = match analyze_folder(dir, &overrides, &default_params, opt, runs.strict, &|| pb.inc(1)) {
             Ok(fa) => fa,
             Err(e) => {
                 failed.record(dir, e, runs.strict, &pb)?;
                 continue;
             }
         };
+        if fa.thrust.is_some() {
+            set_aside_outliers(&mut fa, dir, &overrides, &default_params, runs.strict, &pb);
+        }
         super::runs_args::report_experiment(dir, &fa.experiment, runs.quiet, &pb);
         super::runs_args::report_skipped(&fa.failures, &pb);
         let dest = out.join(name);
@@ -112,6 +115,38 @@ pub fn analyze_dirs(
     }
     pb.finish_and_clear();
     Ok((done, failed))
+}
+
+/// The runs the torque-free diagnosis sets aside (a base that moves with
+/// no thrust commanded) are left out of the thrust check's pool, flagged in
+/// thrust.json, summary.md and the terminal (issue 20). The folder is read
+/// again as the diagnosis reads it; if that fails the pool stays as it is,
+/// with a warning saying so.
+fn set_aside_outliers(
+    fa: &mut spacearm::analysis::folder::FolderAnalysis,
+    dir: &Path,
+    overrides: &spacearm::recording::ExperimentOverrides,
+    default_params: &Path,
+    strict: bool,
+    pb: &indicatif::ProgressBar,
+) {
+    let aside = spacearm::diagnose::read_folder(dir, overrides, default_params, strict)
+        .map(|f| spacearm::torque_free::moving_without_thrust(&f.runs, &f.params, &f.experiment));
+    match (aside, fa.thrust.as_mut()) {
+        (Ok(aside), Some(t)) if !aside.is_empty() => {
+            for (run, why) in &aside {
+                pb.suspend(|| eprintln!("warning: {run}: left out of the thrust pool: {why}"));
+            }
+            t.set_aside(&aside, &t.options.clone());
+        }
+        (Err(e), Some(_)) => pb.suspend(|| {
+            eprintln!(
+                "warning: {}: the runs could not be audited for outliers ({e:#}); the thrust pool is not screened",
+                dir.display()
+            )
+        }),
+        _ => {}
+    }
 }
 
 /// Tables and figures of one folder.

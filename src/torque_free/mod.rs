@@ -123,6 +123,26 @@ fn folder_form(
     audit::folder::drift_form(&designs.iter().collect::<Vec<_>>())
 }
 
+/// The runs the torque-free diagnosis sets aside because their base moves
+/// with no thrust commanded, far beyond what the joint path can cause:
+/// (run, reason). Another analysis of the same runs (the thrust check)
+/// must not pool them silently.
+pub fn moving_without_thrust(
+    runs: &[(Recording, Model)],
+    params: &Params,
+    experiment: &Experiment,
+) -> Vec<(String, String)> {
+    let (drift, _) = folder_form(runs, params, experiment);
+    let prob = AuditProblem::new(runs, params, experiment, Form::primary(drift));
+    let names: Vec<String> = runs.iter().map(|(r, _)| r.name.clone()).collect();
+    fit::outliers(&prob, &names)
+        .1
+        .into_iter()
+        .filter(|o| o.kind == "moves_without_thrust")
+        .map(|o| (o.run, o.sentence))
+        .collect()
+}
+
 /// The two-state audit of every run with `effects`, pooled over `keep`.
 fn audit_with(
     prob: &AuditProblem,

@@ -42,7 +42,7 @@ pub fn delay_text(a: &RatioFit, step: f64) -> String {
 /// Pool the measured runs: the runs' summed sums are the units of a common
 /// fit, and of the jackknife over runs (None with fewer than 2 measured runs).
 pub fn pool(runs: &[RunThrust], opt: &ThrustOptions) -> Option<PooledThrust> {
-    let measured: Vec<&RunThrust> = runs.iter().filter(|r| r.ratio().is_some()).collect();
+    let measured: Vec<&RunThrust> = runs.iter().filter(|r| r.pooled()).collect();
     if measured.len() < 2 {
         return None;
     }
@@ -141,6 +141,17 @@ impl FolderThrust {
         }
     }
 
+    /// Leave out of the pool the runs another check set aside (run name,
+    /// reason), and pool again: they stay in the tables, flagged.
+    pub fn set_aside(&mut self, runs: &[(String, String)], opt: &ThrustOptions) {
+        for r in self.runs.iter_mut() {
+            if let Some((_, why)) = runs.iter().find(|(n, _)| *n == r.name) {
+                r.set_aside = Some(why.clone());
+            }
+        }
+        self.pooled = pool(&self.runs, opt);
+    }
+
     /// `thrust.json`.
     pub fn json(&self) -> serde_json::Value {
         let mut v = serde_json::to_value(self).unwrap_or(serde_json::Value::Null);
@@ -174,7 +185,11 @@ impl FolderThrust {
                     None => format!("{}: {}", r.status.text(), r.note),
                 },
             };
-            out.push(format!("{:<width$}  {line}", r.name));
+            let aside = r
+                .set_aside
+                .as_ref()
+                .map_or(String::new(), |w| format!("; set aside from the pool: {w}"));
+            out.push(format!("{:<width$}  {line}{aside}", r.name));
         }
         match &self.pooled {
             Some(p) => out.push(format!(
@@ -189,7 +204,7 @@ impl FolderThrust {
             )),
             None => out.push(format!(
                 "no pooled ratio: {} run(s) measured (at least 2 are pooled)",
-                self.runs.iter().filter(|r| r.ratio().is_some()).count()
+                self.runs.iter().filter(|r| r.pooled()).count()
             )),
         }
         out
@@ -233,7 +248,10 @@ impl FolderThrust {
                 s,
                 "| {} | {} | {} | {} | {} | {} ({}) | {} | {} | {} | {} | {} | {} | {} | {} |",
                 r.name,
-                r.status.text(),
+                match &r.set_aside {
+                    Some(_) => format!("{}, set aside from the pool", r.status.text()),
+                    None => r.status.text().to_string(),
+                },
                 ph,
                 fp,
                 r.rejected_poses,
@@ -257,6 +275,18 @@ impl FolderThrust {
             );
         }
         let _ = writeln!(s);
+        let aside: Vec<String> = self
+            .runs
+            .iter()
+            .filter_map(|r| r.set_aside.as_ref().map(|w| format!("{} ({w})", r.name)))
+            .collect();
+        if !aside.is_empty() {
+            let _ = writeln!(
+                s,
+                "**Set aside from the pool**, though listed above: {}.\n",
+                aside.join("; ")
+            );
+        }
         match &self.pooled {
             Some(p) => {
                 let _ = writeln!(

@@ -47,6 +47,13 @@ pub struct RunThrust {
     /// is a thrust that saturates (SPOT's single thruster gives 0.2196 N
     /// along x and 0.2825 N along y) rather than a constant ratio.
     pub force_p99_n: Option<[f64; 2]>,
+    /// Why the run is left out of the pooled ratio although it was measured:
+    /// the torque-free diagnosis sets it aside as an outlier (its base moves
+    /// with no thrust commanded, far beyond what the joint path can cause),
+    /// so its thrust ratio would describe whatever moved it, not the
+    /// thrusters (issue 20).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub set_aside: Option<String>,
     /// The series for the figure and CSV (not in the JSON).
     #[serde(skip)]
     pub series: Option<ThrustSeries>,
@@ -80,9 +87,15 @@ impl RunThrust {
             velocity_change: None,
             window_sensitivity: Vec::new(),
             force_p99_n: None,
+            set_aside: None,
             series: None,
             parts: Parts::default(),
         }
+    }
+
+    /// Measured and not set aside: a run of the pooled ratio.
+    pub fn pooled(&self) -> bool {
+        self.ratio().is_some() && self.set_aside.is_none()
     }
 
     /// The measured ratio, if any.
