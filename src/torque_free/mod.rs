@@ -135,10 +135,19 @@ pub fn moving_without_thrust(
     let (drift, _) = folder_form(runs, params, experiment);
     let prob = AuditProblem::new(runs, params, experiment, Form::primary(drift));
     let names: Vec<String> = runs.iter().map(|(r, _)| r.name.clone()).collect();
+    // Only runs whose quiet windows were audited and misfit far beyond the
+    // folder's: a run with no quiet window after its motion (thrust from
+    // the start) is not evidence of a base moving without thrust.
     fit::outliers(&prob, &names)
         .1
         .into_iter()
         .filter(|o| o.kind == "moves_without_thrust")
+        .filter(|o| {
+            names
+                .iter()
+                .position(|n| *n == o.run)
+                .is_some_and(|r| prob.camera_misfit(r).is_some())
+        })
         .map(|o| (o.run, o.sentence))
         .collect()
 }
