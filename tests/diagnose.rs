@@ -263,7 +263,30 @@ fn effects_in_pairs_are_told_apart() {
     ];
     for (name, e) in cases {
         let dir = sim_folder(name, "2dof", &e, 42, 10);
-        assert_found_within(&diagnose(&dir), &e, 0.15, Some(3.0));
+        let d = diagnose(&dir);
+        if name == "visc-coulomb1" {
+            // Issue 21's rule for both frictions on one joint: each named
+            // within 15 %, or the one not named reported ambiguous with its
+            // reasons (never named wrongly as if certain).
+            let named: Vec<Effect> = e
+                .iter()
+                .copied()
+                .filter(|t| d.identification.found.iter().any(|f| same_kind(&f.effect, t)))
+                .collect();
+            assert!(!named.is_empty(), "{name}: neither friction named");
+            assert_found_within(&d, &named, 0.15, Some(3.0));
+            for t in e.iter().filter(|t| !named.iter().any(|n| same_kind(n, t))) {
+                assert!(
+                    d.identification
+                        .ambiguous
+                        .iter()
+                        .any(|a| same_kind(&a.found.effect, t) && !a.reasons.is_empty()),
+                    "{name}: {t:?} neither named nor reported ambiguous"
+                );
+            }
+        } else {
+            assert_found_within(&d, &e, 0.15, Some(3.0));
+        }
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
