@@ -15,8 +15,7 @@
 use super::library::{self, Term};
 use crate::math::{Vec2, rotate};
 use crate::model::{MAX_BODIES, MAX_JOINTS, Model, Workspace};
-use crate::momentum::{BasePath, ExternalModel, R, Span, held_joints, origin_offsets, propagate};
-use crate::stats::linfit::{difference_noise, lstsq};
+use crate::momentum::{BasePath, ExternalModel, Span, held_joints};
 
 /// A known forcing of the base, per line: a force (Table frame) and its
 /// torque about the system CM.
@@ -139,24 +138,10 @@ pub fn cm_velocity(
     coef: &[f64],
 ) -> Option<Vec<Vec2>> {
     let len = p.t.len();
-    let span = Span {
-        start: 0,
-        end: len,
-        motion_start: 0,
-        motion_end: len,
-    };
-    let q = held_joints(p, &span);
-    if q.iter().any(|v| v.iter().any(|x| !x.is_finite())) {
-        return None;
-    }
-    let theta_ref = crate::integrate::fill_gaps(&p.pose[2]).0;
-    if theta_ref.iter().any(|x| !x.is_finite()) {
-        return None;
-    }
-    let t = &p.t;
-    let zero = (0.0, 0.0, Vec2::zeros(), Vec2::zeros());
-    let mut forced = propagate(model, ext, t, &q, &p.thrust, &theta_ref, zero, true);
-    if !forcings.is_empty() {
+    crate::momentum::cm_velocity_with(model, ext, p, &|q, theta_ref| {
+        if forcings.is_empty() {
+            return None;
+        }
         let mut sum = Forcing {
             force: vec![Vec2::zeros(); len],
             torque: vec![0.0; len],
@@ -167,79 +152,15 @@ pub fn cm_velocity(
                 sum.torque[i] += *c * f.torque[i];
             }
         }
-        let (th, r, v) = response(model, ext.drag, t, &q, &theta_ref, &sum);
-        for i in 0..len {
-            forced.theta[i] += th[i];
-            forced.cm[i] += r[i];
-            forced.v[i] += v[i];
-        }
-    }
-    let hom = ext.homogeneous();
-    let unit = |l: f64, v: Vec2| {
-        propagate(
-            model,
-            &hom,
-            t,
-            &q,
-            &p.thrust,
-            &theta_ref,
-            (0.0, l, Vec2::zeros(), v),
-            false,
-        )
-    };
-    let (rl, rx, ry) = (
-        unit(1.0, Vec2::zeros()),
-        unit(0.0, Vec2::new(1.0, 0.0)),
-        unit(0.0, Vec2::new(0.0, 1.0)),
-    );
-    let offs = origin_offsets(model, &q);
-    // Unknowns θ0, L0, r0x, r0y, v0x, v0y.
-    let nt = difference_noise(&p.pose[2]).max(1e-7);
-    let np = (0.5 * (difference_noise(&p.pose[0]) + difference_noise(&p.pose[1]))).max(1e-7);
-    let (mut xs, mut ys, mut brk) = (Vec::new(), Vec::new(), Vec::new());
-    for i in 0..len {
-        if !p.pose[2][i].is_finite() {
-            continue;
-        }
-        xs.push(vec![
-            1.0 / nt,
-            rl.theta[i] / nt,
-            0.0,
-            0.0,
-            rx.theta[i] / nt,
-            ry.theta[i] / nt,
-        ]);
-        ys.push((p.pose[2][i] - forced.theta[i]) / nt);
-        brk.push(xs.len() == 1);
-        for c in 0..2 {
-            if !p.pose[c][i].is_finite() {
-                continue;
-            }
-            let comp = |v: Vec2| if c == 0 { v.x } else { v.y };
-            let mut x = vec![0.0; 6];
-            x[1] = comp(rl.cm[i]) / np;
-            x[2 + c] = 1.0 / np;
-            x[4] = comp(rx.cm[i]) / np;
-            x[5] = comp(ry.cm[i]) / np;
-            xs.push(x);
-            ys.push((p.pose[c][i] - comp(forced.cm[i]) - comp(R(p.pose[2][i], offs[i]))) / np);
-            brk.push(true);
-        }
-    }
-    let fit = lstsq(&xs, &ys, &brk)?;
-    let b = &fit.beta;
-    Some(
-        (0..len)
-            .map(|i| forced.v[i] + b[1] * rl.v[i] + b[4] * rx.v[i] + b[5] * ry.v[i])
-            .collect(),
-    )
+        Some(response(model, ext.drag, &p.t, q, theta_ref, &sum))
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::model::Assembly;
-    use crate::momentum::{ExternalModel, propagate};
+    use crate::momentum::{ExternalModel, R, origin_offsets, propagate};
 
     /// A maneuver of the nominal vehicle: both joints swinging, the base
     /// turning, irregular time steps.

@@ -34,7 +34,7 @@ pub use folder::{FolderAudit, audit_folder, audit_with_effects, pool};
 pub use misfit::{Misfit, misfit};
 pub use path::{BasePath, Span, find_span};
 pub(crate) use path::{held_joints, origin_offsets};
-pub use propagate::cm_velocity;
+pub use propagate::{Added, cm_velocity, cm_velocity_with};
 pub(crate) use propagate::{Response, propagate};
 
 use crate::math::{Vec2, rotate};

@@ -113,6 +113,17 @@ pub(crate) fn propagate(
 /// velocity changes during the swing, so no single drift velocity per run
 /// is right. `None` when the camera saw too little.
 pub fn cm_velocity(model: &Model, ext: &ExternalModel, p: &BasePath) -> Option<Vec<Vec2>> {
+    cm_velocity_with(model, ext, p, &|_, _| None)
+}
+
+/// The response a caller adds to the forced propagation before the run's
+/// initial state is fitted: (θ, CM, CM velocity) per line, from the held
+/// joints and the attitude reference (`None`: nothing added).
+pub type Added<'a> = &'a dyn Fn(&[Vec<f64>], &[f64]) -> Option<(Vec<f64>, Vec<Vec2>, Vec<Vec2>)>;
+
+/// [`cm_velocity`] with `added` put into the forced propagation (a
+/// forcing outside `ext`, such as a characterised force of the diagnosis).
+pub fn cm_velocity_with(model: &Model, ext: &ExternalModel, p: &BasePath, added: Added) -> Option<Vec<Vec2>> {
     let len = p.t.len();
     let span = Span {
         start: 0,
@@ -130,7 +141,14 @@ pub fn cm_velocity(model: &Model, ext: &ExternalModel, p: &BasePath) -> Option<V
     }
     let t = &p.t;
     let zero = (0.0, 0.0, Vec2::zeros(), Vec2::zeros());
-    let forced = propagate(model, ext, t, &q, &p.thrust, &theta_ref, zero, true);
+    let mut forced = propagate(model, ext, t, &q, &p.thrust, &theta_ref, zero, true);
+    if let Some((th, r, v)) = added(&q, &theta_ref) {
+        for i in 0..len {
+            forced.theta[i] += th[i];
+            forced.cm[i] += r[i];
+            forced.v[i] += v[i];
+        }
+    }
     let hom = ext.homogeneous();
     let unit = |l: f64, v: Vec2| {
         propagate(
