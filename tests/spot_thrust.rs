@@ -129,3 +129,49 @@ fn a_table_slope_is_found() {
     }
     assert!(f.effects.iter().any(|e| e.id() == "table_slope"), "{}", show(&f));
 }
+
+/// One thruster (3, pushing +y) at 0.7: the per-thruster form is chosen
+/// and thruster 3 named within 15 %.
+#[test]
+fn one_weak_thruster_is_found() {
+    let f = fit(vec![Effect::ThrusterScale { thruster: 3, k: 0.7 }], 3, 4);
+    let k3: Vec<f64> = f
+        .effects
+        .iter()
+        .filter_map(|e| match *e {
+            Effect::ThrusterScale { thruster: 3, k } => Some(k),
+            _ => None,
+        })
+        .collect();
+    assert!(k3.len() == 1 && (k3[0] - 0.7).abs() < 0.105, "{}", show(&f));
+    assert!(
+        f.effects
+            .iter()
+            .all(|e| matches!(e, Effect::ThrusterScale { thruster: 3, .. })),
+        "{}",
+        show(&f)
+    );
+}
+
+/// A shared air supply (m = 0.15 beyond two valves): named within 15 %, or
+/// not named with the truth within 3σ of the estimate (four 75 s runs may
+/// not resolve it at 5σ), and never a false thruster scale beyond 15 %.
+#[test]
+fn a_valve_decay_is_found_or_honestly_unresolved() {
+    let f = fit(vec![Effect::ThrustValveDecay { m: 0.15, n0: 2.0 }], 3, 4);
+    let named = f.effects.iter().find_map(|e| match *e {
+        Effect::ThrustValveDecay { m, .. } => Some(m),
+        _ => None,
+    });
+    match named {
+        Some(m) => assert!((m - 0.15).abs() < 0.0225, "{}", show(&f)),
+        None => assert!((f.m - 0.15).abs() < 3.0 * f.m_sigma, "{}", show(&f)),
+    }
+    assert!(
+        f.effects.iter().all(
+            |e| !matches!(e, Effect::ThrusterScale { k, .. } | Effect::ThrustScale { k } if (k - 1.0).abs() > 0.15)
+        ),
+        "{}",
+        show(&f)
+    );
+}

@@ -30,6 +30,10 @@ use super::super::Recording;
 use super::super::columns::{AlignRule, ColumnMap, MIN_LINES_AFTER_ALIGN_WHEN_CUT, OnGap, Quantity, Repeated};
 use super::{RawRun, RecordingError, significant};
 
+/// Fewest lines of a log whose arm never powers on for it to be read as a
+/// thrusters-only log (one minute of SPOT's 20 Hz lines).
+pub const MIN_LINES_UNPOWERED: usize = 1200;
+
 /// Make the time base of `raw` and align it, as `map` says.
 pub(in crate::recording) fn finish(raw: RawRun, path: &Path, map: &ColumnMap) -> Result<Recording, RecordingError> {
     let RawRun {
@@ -238,9 +242,20 @@ fn align(rec: &mut Recording, line_no: &[usize], map: &ColumnMap, path: &Path) -
                 })
                 .collect();
             let on = (0..n).position(|i| rec.q.iter().zip(&zero).any(|(q, z)| q[i] != *z));
+            if on.is_none() && n >= MIN_LINES_UNPOWERED {
+                // A thrusters-only log (issue 18): the arm stays unpowered,
+                // so it is rigid; its angles read 0, not its pose.
+                rec.notes.push(format!(
+                    "the arm never powers on (the joint angles read exactly 0 on all {n} lines kept): aligned on the first stamp (line {}, t = {} s); the arm is taken as rigid, at the pose its zero readings give, so the system CM sits at a constant but unknown offset from that pose's in link 0",
+                    line_no[0],
+                    significant(rec.t[0])
+                ));
+                rec.align = 0;
+                return Ok(());
+            }
             let what = match on {
                 None => Some(format!(
-                    "the arm never powers on: the joint angles are exactly 0 on all {n} lines kept"
+                    "the arm never powers on: the joint angles are exactly 0 on all {n} lines kept, too few for a thrusters-only log ({MIN_LINES_UNPOWERED} lines)"
                 )),
                 Some(0) => Some(format!(
                     "the arm is on from the first line kept (line {}): the joint angles never read exactly 0, so the power-on is not in the run",

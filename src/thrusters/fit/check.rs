@@ -5,7 +5,7 @@
 //! was not fitted on takes the mean of its days' slopes.
 
 use super::joint::nominal_local;
-use super::select::{prepare_all, run_delay, run_ratio, window_rms};
+use super::select::{centre, prepare_all, run_ratio, window_rms};
 use super::series::{NP, design};
 use super::*;
 use crate::model::Model;
@@ -65,10 +65,9 @@ pub fn check(fit: &ThrustFit, runs: &[(Recording, Model)], params: &Params) -> O
     let decay = (fit.m > 0.0).then_some((fit.m, fit.n0));
     let mut rows: Vec<RunThrustCheck> = series
         .par_iter()
-        .map(|s| {
-            let n = s.s.len() as f64;
-            let r = [s.cm[0].iter().sum::<f64>() / n, s.cm[1].iter().sum::<f64>() / n];
-            let d = run_delay(s, &layout, r);
+        .map(|(s, d)| {
+            let d = *d;
+            let r = centre(s);
             let mut t1: [f64; NP] = th;
             t1[nt] = g[0] + g[2] * r[0] + g[3] * r[1];
             t1[nt + 1] = g[1] + g[4] * r[0] + g[5] * r[1];

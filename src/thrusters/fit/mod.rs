@@ -66,11 +66,13 @@ pub struct GroupScale {
     pub thrusters: Vec<u32>,
     /// Delivered / nominal.
     pub k: f64,
-    /// Honest σ: the jackknife over runs and the change of form together.
+    /// Honest σ: the jackknife over runs (scaled by Student's t for few
+    /// runs) and the change of form (10 s segments; delays one step later)
+    /// together.
     pub sigma: f64,
     /// The jackknife's part.
     pub sigma_jackknife: f64,
-    /// The change of form's part (|k(10 s segments) − k|).
+    /// The change of form's part (the larger |Δk| of the two changes).
     pub sigma_form: f64,
     /// (k − 1)/σ.
     pub z: f64,
@@ -121,6 +123,11 @@ pub struct RunRow {
     pub delay_s: f64,
     /// Lines whose command the eight thrusters cannot meet.
     pub saturated_lines: usize,
+    /// The camera's lag behind the encoders taken for the system CM (s):
+    /// the lag, of 0-0.6 s, that leaves the smoothest CM.
+    pub camera_lag_s: f64,
+    /// Poses left out as position-system glitches.
+    pub glitches: usize,
     /// RMS of observed − modelled system-CM acceleration (1 s quadratics),
     /// nominal model (m/s²).
     pub residual_before: f64,

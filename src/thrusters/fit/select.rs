@@ -43,12 +43,28 @@ pub(super) fn run_delay(run: &RunSeries, layout: &Layout, reference: [f64; 2]) -
     best.1
 }
 
-/// Prepare runs: the series and the reason of each run left out.
-pub(super) fn prepare_all(runs: &[(Recording, Model)], layout: &Layout) -> (Vec<RunSeries>, Vec<(String, String)>) {
+/// Prepare runs, each with its delay: the system CM with a first camera
+/// lag, the run's delay behind the command searched, and the CM again with
+/// the joints lagged by that delay (the pose's lag is the camera's). The
+/// series with their delays and the reason of each run left out.
+#[allow(clippy::type_complexity)]
+pub(super) fn prepare_all(
+    runs: &[(Recording, Model)],
+    layout: &Layout,
+) -> (Vec<(RunSeries, f64)>, Vec<(String, String)>) {
     let gap = crate::thrusters::measure::ThrustOptions::default().max_zero_gap;
-    let out: Vec<Result<RunSeries, (String, String)>> = runs
+    let out: Vec<Result<(RunSeries, f64), (String, String)>> = runs
         .par_iter()
-        .map(|(rec, model)| prepare(model, rec, layout, gap).map_err(|e| (rec.name.clone(), e)))
+        .map(|(rec, model)| {
+            let first =
+                prepare(model, rec, layout, gap, series::FIRST_CAMERA_LAG).map_err(|e| (rec.name.clone(), e))?;
+            let d = run_delay(&first, layout, centre(&first));
+            let lag = d.clamp(0.0, series::MAX_DELAY_S);
+            match prepare(model, rec, layout, gap, lag) {
+                Ok(s) => Ok((s, d)),
+                Err(_) => Ok((first, d)),
+            }
+        })
         .collect();
     let mut ok = Vec::new();
     let mut bad = Vec::new();
@@ -59,6 +75,12 @@ pub(super) fn prepare_all(runs: &[(Recording, Model)], layout: &Layout) -> (Vec<
         }
     }
     (ok, bad)
+}
+
+/// The mean CM of a run's samples.
+pub(super) fn centre(s: &RunSeries) -> [f64; 2] {
+    let n = s.s.len() as f64;
+    [s.cm[0].iter().sum::<f64>() / n, s.cm[1].iter().sum::<f64>() / n]
 }
 
 /// The days of the runs and each run's day.
@@ -179,6 +201,17 @@ pub(super) fn run_ratio(des: &Design, th: &[f64; NP], nt: usize) -> (f64, f64) {
     (k, jackknife_sigma(&ks).first().copied().unwrap_or(f64::NAN))
 }
 
+/// Student's t two-sided 95 % quantile for `dof` degrees of freedom.
+fn student_t95(dof: usize) -> f64 {
+    const T: [f64; 10] = [12.71, 4.30, 3.18, 2.78, 2.57, 2.45, 2.36, 2.31, 2.26, 2.23];
+    match dof {
+        0 => f64::INFINITY,
+        d if d <= 10 => T[d - 1],
+        d if d <= 30 => 2.23 - (d - 10) as f64 * (2.23 - 2.04) / 20.0,
+        _ => 1.96,
+    }
+}
+
 /// χ²/dof of values with σ about their weighted mean.
 fn chi2(v: &[(f64, f64)]) -> f64 {
     let v: Vec<(f64, f64)> = v.iter().cloned().filter(|(x, s)| x.is_finite() && *s > 0.0).collect();
@@ -198,7 +231,8 @@ pub fn diagnose(runs: &[(Recording, Model)], params: &Params) -> Option<ThrustFi
     }
     let layout = Layout::from_params(params).ok()?;
     let nt = layout.len();
-    let (series, skipped) = prepare_all(runs, &layout);
+    let (prepared, skipped) = prepare_all(runs, &layout);
+    let (series, delay): (Vec<RunSeries>, Vec<f64>) = prepared.into_iter().unzip();
     let mut fit = empty(skipped);
     if series.len() < 3 {
         fit.status = format!(
@@ -209,11 +243,6 @@ pub fn diagnose(runs: &[(Recording, Model)], params: &Params) -> Option<ThrustFi
     }
     let (days, day) = days_of(&series);
     let refs = references(&series, &day, days.len());
-    let delay: Vec<f64> = series
-        .par_iter()
-        .zip(&day)
-        .map(|(r, &d)| run_delay(r, &layout, refs[d]))
-        .collect();
     let normals: Vec<Vec<Normal>> = (0..M_GRID.len())
         .map(|mi| {
             series
@@ -343,12 +372,20 @@ fn finish(
         .collect();
     let alt_refs: Vec<(&Normal, usize)> = (0..nr).map(|r| (&alt[r], day[r])).collect();
     let th_alt = map.fit(&alt_refs, &|_| true).unwrap_or_else(|| f.th.clone());
+    // And the delays one grid step later (the delay is searched on a grid).
+    let alt_d: Vec<Normal> = series
+        .par_iter()
+        .enumerate()
+        .map(|(r, s)| design(s, layout, decay(mi), delay[r] + DELAY_STEP_S, SEGMENT_S, refs[day[r]]).total)
+        .collect();
+    let alt_d_refs: Vec<(&Normal, usize)> = (0..nr).map(|r| (&alt_d[r], day[r])).collect();
+    let th_alt_d = map.fit(&alt_d_refs, &|_| true).unwrap_or_else(|| f.th.clone());
+    // The jackknife over few runs: its σ scaled by Student's t over the
+    // normal quantile at 95 % for n − 1 degrees of freedom.
+    let t_factor = student_t95(nr.saturating_sub(1)) / 1.96;
     let sig = |i: usize| {
-        (
-            sj[i].hypot((th_alt[i] - f.th[i]).abs()),
-            sj[i],
-            (th_alt[i] - f.th[i]).abs(),
-        )
+        let form = (th_alt[i] - f.th[i]).abs().max((th_alt_d[i] - f.th[i]).abs());
+        ((sj[i] * t_factor).hypot(form), sj[i] * t_factor, form)
     };
     let m_loo: Vec<DVector<f64>> = f.loo.iter().map(|(m, _)| DVector::from_vec(vec![M_GRID[*m]])).collect();
     let step = M_GRID[1] - M_GRID[0];
@@ -433,6 +470,8 @@ fn finish(
                 day: s.day.clone(),
                 delay_s: delay[r],
                 saturated_lines: s.saturated,
+                camera_lag_s: s.camera_lag,
+                glitches: s.glitches,
                 residual_before: rb,
                 residual_after: ra,
                 residual_held_out: rh,
@@ -584,6 +623,8 @@ mod tests {
             theta,
             duty,
             saturated: 0,
+            camera_lag: 0.0,
+            glitches: 0,
             cm: [
                 s.iter().map(|&q| at(q).x).collect(),
                 s.iter().map(|&q| at(q).y).collect(),

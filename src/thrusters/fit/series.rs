@@ -44,6 +44,10 @@ pub struct RunSeries {
     pub duty: Vec<[f64; MAX_THRUSTERS]>,
     /// Lines whose command the thrusters cannot meet (saturated).
     pub saturated: usize,
+    /// The camera's lag behind the encoders used for the system CM (s).
+    pub camera_lag: f64,
+    /// Poses left out as position-system glitches.
+    pub glitches: usize,
     /// Fresh stamps used (s).
     pub s: Vec<f64>,
     /// System CM at those stamps, Table frame (m).
@@ -70,13 +74,21 @@ pub fn day_of(source: &std::path::Path) -> String {
 }
 
 /// The run's controlled phase for the model, or why it cannot be used.
-pub fn prepare(model: &Model, rec: &Recording, layout: &Layout, max_zero_gap: f64) -> Result<RunSeries, String> {
+/// `camera_lag`: how long the pose trails the encoders (s); the joint
+/// angles are taken that long before each stamp for the system CM.
+pub fn prepare(
+    model: &Model,
+    rec: &Recording,
+    layout: &Layout,
+    max_zero_gap: f64,
+    camera_lag: f64,
+) -> Result<RunSeries, String> {
     let w = rec.wrench.as_ref().ok_or("the log records no base wrench")?;
     let (first, last) = controlled_phase(w, &rec.t, max_zero_gap).ok_or("no line commands a thruster force")?;
-    let cm = system_cm(model, rec);
+    let cm0 = system_cm(model, rec);
     let theta = unwrap_angles(&rec.theta);
     let first = (first..=last)
-        .find(|&i| cm[0][i].is_finite())
+        .find(|&i| cm0[0][i].is_finite())
         .ok_or("no fresh pose with known joint angles in the controlled phase")?;
     let duration = rec.t[last] - rec.t[first];
     if !(duration >= MIN_PHASE_S) {
@@ -105,20 +117,28 @@ pub fn prepare(model: &Model, rec: &Recording, layout: &Layout, max_zero_gap: f6
         duty.push(a.duty);
     }
     let t0 = rec.t[first] + MAX_DELAY_S;
-    let mut s = Vec::new();
-    let mut xy = [Vec::new(), Vec::new()];
-    let mut last_s = f64::NEG_INFINITY;
-    for i in first..=last {
-        if rec.t[i] >= t0 && cm[0][i].is_finite() && cm[1][i].is_finite() && rec.t[i] > last_s {
-            s.push(rec.t[i]);
-            xy[0].push(cm[0][i]);
-            xy[1].push(cm[1][i]);
-            last_s = rec.t[i];
-        }
+    let lines: Vec<usize> = {
+        let mut last_s = f64::NEG_INFINITY;
+        (first..=last)
+            .filter(|&i| {
+                let ok = rec.t[i] >= t0 && cm0[0][i].is_finite() && cm0[1][i].is_finite() && rec.t[i] > last_s;
+                if ok {
+                    last_s = rec.t[i];
+                }
+                ok
+            })
+            .collect()
+    };
+    if lines.len() < 100 {
+        return Err(format!("only {} fresh poses in the controlled phase", lines.len()));
     }
-    if s.len() < 100 {
-        return Err(format!("only {} fresh poses in the controlled phase", s.len()));
-    }
+    let s_all: Vec<f64> = lines.iter().map(|&i| rec.t[i]).collect();
+    let cm = lagged_cm(model, rec, &lines, camera_lag);
+    let keep = glitch_free(&s_all, &cm);
+    let glitches = keep.iter().filter(|k| !**k).count();
+    let pick = |v: &[f64]| -> Vec<f64> { v.iter().zip(&keep).filter(|(_, k)| **k).map(|(x, _)| *x).collect() };
+    let s = pick(&s_all);
+    let xy = [pick(&cm[0]), pick(&cm[1])];
     Ok(RunSeries {
         name: rec.name.clone(),
         day: day_of(&rec.source),
@@ -129,10 +149,111 @@ pub fn prepare(model: &Model, rec: &Recording, layout: &Layout, max_zero_gap: f6
             .collect(),
         duty,
         saturated,
+        camera_lag,
+        glitches,
         s,
         cm: xy,
     })
 }
+
+/// The camera lag assumed before a run's own delay is known (s): the
+/// middle of SPOT's 0.25-0.40 s (issue 19).
+pub const FIRST_CAMERA_LAG: f64 = 0.3;
+
+/// The system CM at the stamps of `lines`, with the joint angles (held
+/// where NaN) interpolated `lag` s before each stamp.
+fn lagged_cm(model: &Model, rec: &Recording, lines: &[usize], lag: f64) -> [Vec<f64>; 2] {
+    let free = model.free_joints().to_vec();
+    let q = super::super::measure::held_joints_of(rec, &free);
+    let theta = unwrap_angles(&rec.theta);
+    let origin = model.base_origin();
+    let mut ws = crate::model::Workspace::new();
+    let mut qq = [0.0; crate::model::MAX_JOINTS];
+    let mut out = [Vec::with_capacity(lines.len()), Vec::with_capacity(lines.len())];
+    let mut k = 0usize;
+    for &i in lines {
+        let tq = rec.t[i] - lag;
+        while k + 1 < rec.len() && rec.t[k + 1] <= tq {
+            k += 1;
+        }
+        let k1 = (k + 1).min(rec.len() - 1);
+        let w = if rec.t[k1] > rec.t[k] {
+            ((tq - rec.t[k]) / (rec.t[k1] - rec.t[k])).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        for (j, v) in q.iter().enumerate() {
+            let (a, b) = (v[k], v[k1]);
+            qq[j] = if a.is_finite() && b.is_finite() {
+                a + w * (b - a)
+            } else {
+                v[i]
+            };
+        }
+        ws.set_configuration(model, &qq[..free.len()]);
+        let rho = rotate(theta[i], ws.position(model, &origin));
+        out[0].push(rec.base_x[i] - rho.x);
+        out[1].push(rec.base_y[i] - rho.y);
+    }
+    out
+}
+
+/// Poses more than [`GLITCH_SIGMAS`] robust σ from the quadratic through
+/// their ±0.5 s neighbours (themselves left out): position-system
+/// glitches, left out (false).
+pub fn glitch_free(s: &[f64], cm: &[Vec<f64>; 2]) -> Vec<bool> {
+    let n = s.len();
+    let mut res = vec![[f64::NAN; 2]; n];
+    let mut lo = 0usize;
+    for j in 0..n {
+        while s[lo] < s[j] - 0.5 {
+            lo += 1;
+        }
+        let mut hi = j;
+        while hi < n && s[hi] <= s[j] + 0.5 {
+            hi += 1;
+        }
+        let idx: Vec<usize> = (lo..hi).filter(|&k| k != j).collect();
+        if idx.len() < 6 {
+            continue;
+        }
+        let t: Vec<f64> = idx.iter().map(|&k| s[k]).collect();
+        let mut m = [[0.0; 3]; 3];
+        let mut b = [[0.0; 3]; 2];
+        for (r, &k) in idx.iter().enumerate() {
+            let tau = t[r] - s[j];
+            let p = [1.0, tau, tau * tau];
+            for a in 0..3 {
+                for c in 0..3 {
+                    m[a][c] += p[a] * p[c];
+                }
+                for ax in 0..2 {
+                    b[ax][a] += p[a] * cm[ax][k];
+                }
+            }
+        }
+        if let Some(inv) = crate::stats::normal::invert3(&m) {
+            for ax in 0..2 {
+                let fit0: f64 = (0..3).map(|c| inv[0][c] * b[ax][c]).sum();
+                res[j][ax] = cm[ax][j] - fit0;
+            }
+        }
+    }
+    let sig: [f64; 2] = [0, 1].map(|ax| {
+        let mut a: Vec<f64> = res.iter().map(|r| r[ax].abs()).filter(|x| x.is_finite()).collect();
+        if a.is_empty() {
+            return f64::INFINITY;
+        }
+        let mid = a.len() / 2;
+        (1.4826 * *a.select_nth_unstable_by(mid, f64::total_cmp).1).max(1e-5)
+    });
+    res.iter()
+        .map(|r| (0..2).all(|ax| !(r[ax].abs() > GLITCH_SIGMAS * sig[ax])))
+        .collect()
+}
+
+/// How far from its neighbours' quadratic a pose may lie (robust σ).
+pub const GLITCH_SIGMAS: f64 = 6.0;
 
 /// Normal equations of a least-squares problem in the local parameters.
 #[derive(Debug, Clone, Copy)]

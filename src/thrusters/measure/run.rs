@@ -148,6 +148,11 @@ pub(super) fn held_joints(rec: &Recording, free: &[usize]) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// [`held_joints`] for other rooms (the thrust model's lagged system CM).
+pub fn held_joints_of(rec: &Recording, free: &[usize]) -> Vec<Vec<f64>> {
+    held_joints(rec, free)
+}
+
 /// The system CM in the Table frame (m) on every line with a fresh pose
 /// (NaN elsewhere): r_cm = r₀ − R(θ)·ρ₀(q), ρ₀ the base origin relative to
 /// the system CM in link 0 components, with the free joints' angles held at
