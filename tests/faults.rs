@@ -330,7 +330,8 @@ fn the_shared_recordings_have_no_glitch() {
         ..Default::default()
     };
     let (runs, found) = glitches_of(&[shared.join("spot/logs")], &spot);
-    assert_eq!(runs, 24);
+    // 25: the unpowered 2023-03-26 11:07 ExpLog is read since issue 18.
+    assert_eq!(runs, 25);
     assert!(found.is_empty(), "{found:#?}");
 }
 

@@ -548,3 +548,34 @@ fn diagnose_on_a_spot_folder_fails_with_a_message_not_a_panic() {
         assert!(err.contains("current") || err.contains("torque"), "{err}");
     }
 }
+
+/// A thrusters-only log (issue 18): the shared 2023-03-26 11:07 `ExpLog`,
+/// whose arm stays unpowered (angles exactly 0 on its 2365 lines), is read,
+/// aligned on its first stamp with a note, not refused.
+/// `cargo test --test recording_spot -- --ignored` runs it where
+/// ../shared is (`SPACEARM_SHARED=/path/to/shared` when elsewhere).
+#[test]
+#[ignore = "needs ../shared"]
+fn a_log_whose_arm_never_powers_on_is_read_aligned_on_its_first_stamp() {
+    let shared = std::env::var_os("SPACEARM_SHARED").map_or_else(|| repo("../shared"), PathBuf::from);
+    let src = shared.join("spot/logs/ExperimentData_RED_2023_3_26_11_7/ExpLog");
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(tmp.path().join("S")).unwrap();
+    std::fs::copy(&src, tmp.path().join("S/ExpLog")).unwrap();
+    let got = read_runs(tmp.path(), &map()).unwrap();
+    assert!(
+        got.failures.is_empty(),
+        "{:?}",
+        got.failures.iter().map(|f| f.1.to_string()).collect::<Vec<_>>()
+    );
+    let r = &got.runs[0];
+    assert_eq!(r.align, 0);
+    assert!(
+        r.notes
+            .iter()
+            .any(|n| n.contains("never powers on") && n.contains("rigid")),
+        "{:?}",
+        r.notes
+    );
+    assert!(r.q[0].iter().all(|&q| q == 0.0));
+}

@@ -120,12 +120,8 @@ fn a_table_slope_is_found() {
     let d = &f.days[0];
     let r = d.reference;
     let want = [g[0] + g[2] * r[0] + g[3] * r[1], g[1] + g[4] * r[0] + g[5] * r[1]];
-    for ax in 0..2 {
-        assert!(
-            (d.at_reference[ax] - want[ax]).abs() < 0.15 * want[ax].abs(),
-            "{}",
-            show(&f)
-        );
+    for (got, want) in d.at_reference.iter().zip(want) {
+        assert!((got - want).abs() < 0.15 * want.abs(), "{}", show(&f));
     }
     assert!(f.effects.iter().any(|e| e.id() == "table_slope"), "{}", show(&f));
 }

@@ -91,7 +91,7 @@ pub fn prepare(
         .find(|&i| cm0[0][i].is_finite())
         .ok_or("no fresh pose with known joint angles in the controlled phase")?;
     let duration = rec.t[last] - rec.t[first];
-    if !(duration >= MIN_PHASE_S) {
+    if duration.is_nan() || duration < MIN_PHASE_S {
         return Err(format!(
             "the controlled phase lasts {duration:.1} s; the thrust model needs {MIN_PHASE_S} s (six segments of its multiple shooting)"
         ));
@@ -102,7 +102,7 @@ pub fn prepare(
         t_line.push(rec.t[last] + 0.05);
     }
     for k in 1..t_line.len() {
-        if !(t_line[k] >= t_line[k - 1]) {
+        if t_line[k].is_nan() || t_line[k] < t_line[k - 1] {
             t_line[k] = t_line[k - 1];
         }
     }
@@ -248,7 +248,7 @@ pub fn glitch_free(s: &[f64], cm: &[Vec<f64>; 2]) -> Vec<bool> {
         (1.4826 * *a.select_nth_unstable_by(mid, f64::total_cmp).1).max(1e-5)
     });
     res.iter()
-        .map(|r| (0..2).all(|ax| !(r[ax].abs() > GLITCH_SIGMAS * sig[ax])))
+        .map(|r| (0..2).all(|ax| r[ax].is_nan() || r[ax].abs() <= GLITCH_SIGMAS * sig[ax]))
         .collect()
 }
 
@@ -494,22 +494,22 @@ fn curvature_windows(run: &RunSeries, cols: &[[[f64; NP]; 2]]) -> Vec<Window> {
         while hi < s.len() && s[hi] <= c + 0.5 {
             hi += 1;
         }
-        if hi - lo >= 8 {
-            if let Some(w) = quad_weights(&s[lo..hi], c) {
-                let mut win = Window {
-                    obs: [0.0; 2],
-                    col: [[0.0; NP]; 2],
-                };
-                for (r, j) in (lo..hi).enumerate() {
-                    for ax in 0..2 {
-                        win.obs[ax] += w[r] * run.cm[ax][j];
-                        for p in 0..NP {
-                            win.col[ax][p] += w[r] * cols[j][ax][p];
-                        }
+        if hi - lo >= 8
+            && let Some(w) = quad_weights(&s[lo..hi], c)
+        {
+            let mut win = Window {
+                obs: [0.0; 2],
+                col: [[0.0; NP]; 2],
+            };
+            for (r, j) in (lo..hi).enumerate() {
+                for ax in 0..2 {
+                    win.obs[ax] += w[r] * run.cm[ax][j];
+                    for p in 0..NP {
+                        win.col[ax][p] += w[r] * cols[j][ax][p];
                     }
                 }
-                out.push(win);
             }
+            out.push(win);
         }
         c += 0.5;
     }
