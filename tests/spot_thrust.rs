@@ -171,3 +171,29 @@ fn a_valve_decay_is_found_or_honestly_unresolved() {
         show(&f)
     );
 }
+
+/// Euler's equation about the system CM, dL/dt = the thrusters' torque:
+/// the base's rotation under the delivered torque measures its inertia,
+/// but only as well as the delay of the pose behind the command is known
+/// (the lab's attitude loop is damped, its torque about −kd ω, so a delay δ
+/// reads as an inertia kd δ more). Clean runs read the vehicle file's
+/// 0.2022 within 2σ of the honest σ, a base 11 % heavier (0.2244) reads
+/// its truth within 2σ, and the same runs read the heavier base heavier by
+/// its 0.022 within 0.015 (the delay's error is common to both).
+#[test]
+fn the_attitude_under_the_torque_measures_the_base_inertia() {
+    let clean = fit(vec![], 3, 4);
+    let a = clean.base_inertia().expect("a usable measurement");
+    assert!((a.0 - 0.20215).abs() < 2.0 * a.1, "{a:?} {:?}", clean.attitude);
+    let heavy = fit(
+        vec![Effect::InertiaError {
+            link: 0,
+            inertia: 0.2244,
+        }],
+        3,
+        4,
+    );
+    let b = heavy.base_inertia().expect("a usable measurement");
+    assert!((b.0 - 0.2244).abs() < 2.0 * b.1, "{b:?} {:?}", heavy.attitude);
+    assert!(((b.0 - a.0) - 0.0222).abs() < 0.015, "{a:?} {b:?}");
+}

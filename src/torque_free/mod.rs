@@ -194,8 +194,15 @@ pub fn diagnose(
 ) -> TorqueFree {
     let names: Vec<String> = runs.iter().map(|(r, _)| r.name.clone()).collect();
     let (drift, tests) = folder_form(runs, &params, &experiment);
-    let prob = AuditProblem::new(runs, &params, &experiment, Form::primary(drift));
-    let alt = AuditProblem::new(runs, &params, &experiment, Form::alternate(drift));
+    // The thruster phase first: the base's rotation under the thrusters'
+    // torque measures its inertia, which the audit's candidates combine
+    // with the vehicle file's prior (issue 19: every phase, every prior).
+    let thrust = crate::thrusters::fit::diagnose(runs, &params);
+    let measured = thrust.as_ref().and_then(|t| t.base_inertia());
+    let mut prob = AuditProblem::new(runs, &params, &experiment, Form::primary(drift));
+    let mut alt = AuditProblem::new(runs, &params, &experiment, Form::alternate(drift));
+    prob.measured_base_inertia = measured;
+    alt.measured_base_inertia = measured;
     let mut selection = fit::select(&prob, &alt, &names);
     let keep: Vec<bool> = (0..runs.len()).map(|r| selection.fitted_runs.contains(&r)).collect();
     let nominal = audit_with(&prob, &[], &keep, drift, &tests);
@@ -246,7 +253,6 @@ pub fn diagnose(
                 .collect::<Option<Vec<f64>>>()?,
         )
     });
-    let thrust = crate::thrusters::fit::diagnose(runs, &params);
     TorqueFree {
         thrust,
         dir: dir.to_path_buf(),

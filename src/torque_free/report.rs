@@ -63,15 +63,16 @@ fn prior_text(f: &CandidateFit) -> String {
         .zip(&names)
         .map(|(c, n)| {
             format!(
-                "{n}: the runs say {}, the vehicle file {}, together {} (the runs and the file differ by {:.1}σ)",
+                "{n}: the runs' audit says {}, {} {}, together {} (they differ by {:.1}σ)",
                 value_pm(c.data, c.data_sigma),
+                c.source,
                 value_pm(c.prior, c.prior_sigma),
                 value_pm(c.combined, c.combined_sigma),
                 c.tension
             )
         })
         .collect();
-    format!(" [with the vehicle file's uncertainty: {}]", parts.join("; "))
+    format!(" [with a prior: {}]", parts.join("; "))
 }
 
 /// A candidate in a sentence; `jackknife` says whether its σ may be called

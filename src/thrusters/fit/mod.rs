@@ -24,9 +24,12 @@
 //! physical bounds, and the forms that predict held-out runs about as well
 //! named as rivals.
 //!
-//! The attitude channel (base inertia against the commanded torque) is not
-//! fitted yet: [`ThrustFit::base_inertia`] says so by returning None.
+//! The attitude channel ([`attitude`]): with the scales the CM fixes, the
+//! base's rotation under the thrusters' torque measures the base's inertia
+//! ([`ThrustFit::base_inertia`]), which the torque-free diagnosis combines
+//! with the vehicle file's prior.
 
+pub mod attitude;
 pub mod check;
 pub mod joint;
 pub mod output;
@@ -203,15 +206,17 @@ pub struct ThrustFit {
     pub effects: Vec<crate::effects::Effect>,
     /// What remains.
     pub leftover: Option<Leftover>,
+    /// The base's inertia from the attitude under the thrusters' torque.
+    pub attitude: Option<attitude::AttitudeFit>,
     /// The answer in sentences.
     pub findings: Vec<String>,
 }
 
 impl ThrustFit {
     /// The base inertia (kg m², σ) the attitude's response to the delivered
-    /// torque measures: not fitted yet (the attitude channel is unfinished),
-    /// so None.
+    /// torque measures, when it was measured and can be used
+    /// ([`attitude::AttitudeFit::usable`]).
     pub fn base_inertia(&self) -> Option<(f64, f64)> {
-        None
+        self.attitude.as_ref()?.usable()
     }
 }

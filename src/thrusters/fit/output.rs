@@ -132,6 +132,9 @@ pub fn findings(fit: &ThrustFit) -> Vec<String> {
     if let Some(l) = &fit.leftover {
         out.push(format!("Thrusters: {}.", l.sentence));
     }
+    if let Some(a) = &fit.attitude {
+        out.push(attitude::finding(a));
+    }
     for (run, why) in &fit.skipped {
         out.push(format!("Thrusters: run {run} not fitted: {why}."));
     }

@@ -341,6 +341,7 @@ fn empty(skipped: Vec<(String, String)>) -> ThrustFit {
         held_out: (0, 0),
         effects: Vec::new(),
         leftover: None,
+        attitude: None,
         findings: Vec::new(),
     }
 }
@@ -500,6 +501,8 @@ fn finish(
     fit.held_out = (rows.iter().filter(|r| r.held_out_improved).count(), nr);
     fit.runs = rows;
     fit.status = "fitted".into();
+    let k: Vec<f64> = (0..nt).map(|i| f.th[map.group[i]]).collect();
+    fit.attitude = Some(super::attitude::fit(series, layout, &k, decay(mi), delay, t_factor));
     name_effects(fit, layout);
     fit.leftover = Some(super::output::leftover(fit));
     fit.findings = super::output::findings(fit);
@@ -630,6 +633,9 @@ mod tests {
                 s.iter().map(|&q| at(q).y).collect(),
             ],
             s,
+            att: Vec::new(),
+            i0: 0.2,
+            nq: 0,
         }
     }
 

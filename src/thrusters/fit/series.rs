@@ -9,7 +9,7 @@ use super::super::allocation::{Layout, MAX_THRUSTERS};
 use super::super::measure::{controlled_phase, system_cm};
 use super::super::pwm::{Period, Valves};
 use crate::math::{Vec2, rotate, unwrap_angles};
-use crate::model::Model;
+use crate::model::{MAX_JOINTS, Model};
 use crate::recording::Recording;
 
 /// Slope parameters per day: (gx, gy, gxx, gxy, gyx, gyy) of `table_slope`,
@@ -52,6 +52,29 @@ pub struct RunSeries {
     pub s: Vec<f64>,
     /// System CM at those stamps, Table frame (m).
     pub cm: [Vec<f64>; 2],
+    /// The attitude channel at the same stamps ([`super::attitude`]).
+    pub att: Vec<AttSample>,
+    /// The vehicle file's base inertia (kg m²), in every `h00` of `att`.
+    pub i0: f64,
+    /// Joints of the model.
+    pub nq: usize,
+}
+
+/// The base's rotation at one fresh stamp, as the attitude channel needs it.
+#[derive(Debug, Clone, Copy)]
+pub struct AttSample {
+    /// PhaseSpace's attitude (rad, unwrapped).
+    pub theta: f64,
+    /// H⁺ of the base's rotation with itself at the lagged joints (kg m²).
+    pub h00: f64,
+    /// H⁺ of the base's rotation with each joint (kg m²).
+    pub h0q: [f64; MAX_JOINTS],
+    /// The lagged joint angles (rad).
+    pub q: [f64; MAX_JOINTS],
+    /// Each thruster's torque about the system CM per newton of its force
+    /// (m): its moment arm about the base CG plus the base CG's offset from
+    /// the system CM crossed with its direction.
+    pub arm: [f64; MAX_THRUSTERS],
 }
 
 /// The day of a run, for the table slope it shares: the date of a SPOT
@@ -133,12 +156,18 @@ pub fn prepare(
         return Err(format!("only {} fresh poses in the controlled phase", lines.len()));
     }
     let s_all: Vec<f64> = lines.iter().map(|&i| rec.t[i]).collect();
-    let cm = lagged_cm(model, rec, &lines, camera_lag);
+    let (cm, att_all) = lagged_states(model, rec, layout, &lines, camera_lag);
     let keep = glitch_free(&s_all, &cm);
     let glitches = keep.iter().filter(|k| !**k).count();
     let pick = |v: &[f64]| -> Vec<f64> { v.iter().zip(&keep).filter(|(_, k)| **k).map(|(x, _)| *x).collect() };
     let s = pick(&s_all);
     let xy = [pick(&cm[0]), pick(&cm[1])];
+    let att: Vec<AttSample> = att_all
+        .iter()
+        .zip(&keep)
+        .filter(|(_, k)| **k)
+        .map(|(a, _)| *a)
+        .collect();
     Ok(RunSeries {
         name: rec.name.clone(),
         day: day_of(&rec.source),
@@ -153,6 +182,9 @@ pub fn prepare(
         glitches,
         s,
         cm: xy,
+        att,
+        i0: model.inertia(0),
+        nq: model.free_joints().len(),
     })
 }
 
@@ -161,15 +193,24 @@ pub fn prepare(
 pub const FIRST_CAMERA_LAG: f64 = 0.3;
 
 /// The system CM at the stamps of `lines`, with the joint angles (held
-/// where NaN) interpolated `lag` s before each stamp.
-fn lagged_cm(model: &Model, rec: &Recording, lines: &[usize], lag: f64) -> [Vec<f64>; 2] {
+/// where NaN) interpolated `lag` s before each stamp, and the attitude
+/// channel's quantities at the same joints.
+fn lagged_states(
+    model: &Model,
+    rec: &Recording,
+    layout: &Layout,
+    lines: &[usize],
+    lag: f64,
+) -> ([Vec<f64>; 2], Vec<AttSample>) {
     let free = model.free_joints().to_vec();
     let q = super::super::measure::held_joints_of(rec, &free);
     let theta = unwrap_angles(&rec.theta);
     let origin = model.base_origin();
+    let base_cm = model.body_cm(0);
     let mut ws = crate::model::Workspace::new();
-    let mut qq = [0.0; crate::model::MAX_JOINTS];
+    let mut qq = [0.0; MAX_JOINTS];
     let mut out = [Vec::with_capacity(lines.len()), Vec::with_capacity(lines.len())];
+    let mut att = Vec::with_capacity(lines.len());
     let mut k = 0usize;
     for &i in lines {
         let tq = rec.t[i] - lag;
@@ -194,8 +235,23 @@ fn lagged_cm(model: &Model, rec: &Recording, lines: &[usize], lag: f64) -> [Vec<
         let rho = rotate(theta[i], ws.position(model, &origin));
         out[0].push(rec.base_x[i] - rho.x);
         out[1].push(rec.base_y[i] - rho.y);
+        let cg = ws.position(model, &base_cm);
+        let mut a = AttSample {
+            theta: theta[i],
+            h00: ws.h_rot(0, 0),
+            h0q: [0.0; MAX_JOINTS],
+            q: qq,
+            arm: [0.0; MAX_THRUSTERS],
+        };
+        for j in 0..free.len() {
+            a.h0q[j] = ws.h_rot(0, j + 1);
+        }
+        for t in 0..layout.len() {
+            a.arm[t] = layout.arm[t] + crate::math::cross(cg, layout.direction[t]);
+        }
+        att.push(a);
     }
-    out
+    (out, att)
 }
 
 /// Poses more than [`GLITCH_SIGMAS`] robust σ from the quadratic through
@@ -326,16 +382,15 @@ pub struct Design {
     pub windows: Vec<Window>,
 }
 
-/// Per-thruster delivered acceleration of the system CM at unit scale on
-/// each line (Table frame, m/s²), with valve decay (m, n0).
-fn line_accelerations(run: &RunSeries, layout: &Layout, decay: Option<(f64, f64)>) -> Vec<[[f64; 2]; MAX_THRUSTERS]> {
+/// Each thruster's mean force over each line's PWM period at unit scale
+/// (N), with valve decay (m, n0).
+pub fn line_forces(run: &RunSeries, layout: &Layout, decay: Option<(f64, f64)>) -> Vec<[f64; MAX_THRUSTERS]> {
     let mut v = Valves::nominal(0.2);
     v.decay = decay;
     let n = layout.len();
     run.duty
         .iter()
-        .zip(&run.theta)
-        .map(|(d, &th)| {
+        .map(|d| {
             let p = Period::new(d, n, &v);
             let mut f = [0.0; MAX_THRUSTERS];
             p.pieces(layout, &v, |t0, t1, fk| {
@@ -343,9 +398,23 @@ fn line_accelerations(run: &RunSeries, layout: &Layout, decay: Option<(f64, f64)
                     f[i] += fk[i] * (t1 - t0);
                 }
             });
+            f.iter_mut().for_each(|x| *x /= v.period);
+            f
+        })
+        .collect()
+}
+
+/// Per-thruster delivered acceleration of the system CM at unit scale on
+/// each line (Table frame, m/s²), with valve decay (m, n0).
+fn line_accelerations(run: &RunSeries, layout: &Layout, decay: Option<(f64, f64)>) -> Vec<[[f64; 2]; MAX_THRUSTERS]> {
+    let n = layout.len();
+    line_forces(run, layout, decay)
+        .iter()
+        .zip(&run.theta)
+        .map(|(f, &th)| {
             let mut out = [[0.0; 2]; MAX_THRUSTERS];
             for i in 0..n {
-                let a = rotate(th, layout.direction[i] * (f[i] / v.period / run.mass));
+                let a = rotate(th, layout.direction[i] * (f[i] / run.mass));
                 out[i] = [a.x, a.y];
             }
             out

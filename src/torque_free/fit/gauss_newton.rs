@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::effects::Effect;
+use crate::params::prior::Prior;
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -65,6 +66,9 @@ pub struct PriorCombination {
     pub combined_sigma: f64,
     /// |data − prior| in units of their combined σ.
     pub tension: f64,
+    /// Where the prior comes from: the vehicle file, the thruster phase's
+    /// attitude, or both (inverse-variance).
+    pub source: &'static str,
 }
 
 impl PriorCombination {
@@ -88,6 +92,7 @@ impl PriorCombination {
                 p.sigma
             },
             tension: (data - p.value).abs() / data_sigma.hypot(p.sigma),
+            source: "the vehicle file",
         }
     }
 }
@@ -99,6 +104,25 @@ pub fn priors_of(family: Family, p: &crate::params::Params) -> Option<Vec<crate:
         Family::Mass { link } => p.mass_prior(link).map(|x| vec![x]),
         Family::JointPosition { joint } => p.joint_position_prior(joint).map(|x| x.to_vec()),
         _ => None,
+    }
+}
+
+/// What the vehicle file's prior on the base's inertia and another phase's
+/// measurement of it say together (inverse-variance), and the source's name.
+pub fn with_measured(file: Option<Prior>, measured: Option<(f64, f64)>) -> Option<(Prior, &'static str)> {
+    match (file, measured) {
+        (f, None) => f.map(|p| (p, "the vehicle file")),
+        (None, Some((v, s))) => Some((Prior { value: v, sigma: s }, "the thruster phase's attitude")),
+        (Some(p), Some((v, s))) => {
+            let (wp, wm) = (p.sigma.powi(-2), s.powi(-2));
+            Some((
+                Prior {
+                    value: (wp * p.value + wm * v) / (wp + wm),
+                    sigma: (wp + wm).sqrt().recip(),
+                },
+                "the vehicle file and the thruster phase's attitude",
+            ))
+        }
     }
 }
 
@@ -290,9 +314,19 @@ pub fn fit_candidate(
     let fit = prob.chi2(runs, &e);
     let improved = held_out.iter().zip(chi2_base).filter(|(h, b)| h < b).count();
     let physical = family.physical(&value);
-    let prior = priors_of(family, prob.params).filter(|p| p.len() == k).map(|p| {
+    let (priors, source) = match family {
+        Family::Inertia { link: 0 } => match with_measured(prob.params.inertia_prior(0), prob.measured_base_inertia) {
+            Some((p, src)) => (Some(vec![p]), src),
+            None => (None, "the vehicle file"),
+        },
+        _ => (priors_of(family, prob.params), "the vehicle file"),
+    };
+    let prior = priors.filter(|p| p.len() == k).map(|p| {
         (0..k)
-            .map(|c| PriorCombination::of(value[c], sigma[c], p[c]))
+            .map(|c| PriorCombination {
+                source,
+                ..PriorCombination::of(value[c], sigma[c], p[c])
+            })
             .collect::<Vec<_>>()
     });
     let (value, sigma, z) = match &prior {

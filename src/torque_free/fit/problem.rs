@@ -31,6 +31,11 @@ pub struct AuditProblem<'a> {
     /// camera's noise (the misfit of real runs is the model's, not the
     /// camera's). `None` for a run with nothing to audit.
     pub weights: Vec<Option<(f64, f64)>>,
+    /// The base's inertia (kg m², σ) measured by another phase of the same
+    /// runs: the attitude under the thrusters' torque
+    /// ([`crate::thrusters::fit::ThrustFit::base_inertia`]). It joins the
+    /// vehicle file's prior on link 0's inertia, or stands for it.
+    pub measured_base_inertia: Option<(f64, f64)>,
 }
 
 /// The tracked point's offset (m, link 0, from the base CM) that a set of
@@ -60,6 +65,7 @@ impl<'a> AuditProblem<'a> {
             experiment,
             form,
             weights: vec![None; runs.len()],
+            measured_base_inertia: None,
         };
         p.weights = (0..runs.len())
             .into_par_iter()

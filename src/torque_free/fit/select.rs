@@ -321,13 +321,14 @@ fn against_the_bench(f: &CandidateFit) -> Option<String> {
         .max_by(|a, b| a.1.tension.total_cmp(&b.1.tension))?;
     (worst.tension > crate::stats::rules::MAX_PRIOR_TENSION).then(|| {
         format!(
-            "the runs put {} at {:.4} ± {:.4}, {:.1}σ from the vehicle file's {:.4} ± {:.4} (more than {:.0}σ)",
+            "the runs put {} at {:.4} ± {:.4}, {:.1}σ from what {} says, {:.4} ± {:.4} (more than {:.0}σ)",
             crate::effects::parameter_names(&f.family.effect(&f.value))
                 .get(c)
                 .map_or(f.term.as_str(), String::as_str),
             worst.data,
             worst.data_sigma,
             worst.tension,
+            worst.source,
             worst.prior,
             worst.prior_sigma,
             crate::stats::rules::MAX_PRIOR_TENSION
