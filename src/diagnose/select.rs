@@ -158,14 +158,39 @@ pub fn normals(runs: &[RunRows], sigma: &BTreeMap<NoiseKey, f64>, ncol: usize, h
             let mut g = DMatrix::zeros(ncol, ncol);
             let mut h = DVector::zeros(ncol);
             let mut c = 0.0;
+            // The rank-one updates in place, each element as w·xᵢ·xⱼ in the
+            // same order as g += (w x) xᵀ (no allocation per row). The
+            // noise level is looked up once per run of rows of one key.
+            let mut key = None;
+            let mut s = 1.0;
+            let mut nz: Vec<usize> = Vec::with_capacity(ncol);
             for row in &r.rows {
-                let s = sigma.get(&(row.group, row.t.1 < 0.0)).copied().unwrap_or(1.0);
+                let k = (row.group, row.t.1 < 0.0);
+                if key != Some(k) {
+                    s = sigma.get(&k).copied().unwrap_or(1.0);
+                    key = Some(k);
+                }
                 let w = 1.0 / (s * s + row_extra_variance(row, hint));
                 let y = row.y;
-                let x = DVector::from_column_slice(&row.x);
-                g += w * &x * x.transpose();
-                h += w * y * &x;
-                c += w * y * y;
+                let x = &row.x[..ncol];
+                // A zero column adds exactly nothing: only the row's
+                // non-zero columns are visited (the signatures are sparse:
+                // most candidates act on one joint or one coordinate).
+                nz.clear();
+                nz.extend((0..ncol).filter(|&i| x[i] != 0.0));
+                let gs = g.as_mut_slice();
+                for &j in &nz {
+                    let xj = x[j];
+                    let col = &mut gs[j * ncol..(j + 1) * ncol];
+                    for &i in &nz {
+                        col[i] += (w * x[i]) * xj;
+                    }
+                }
+                let wy = w * y;
+                for &i in &nz {
+                    h[i] += wy * x[i];
+                }
+                c += wy * y;
             }
             Normal {
                 g,
