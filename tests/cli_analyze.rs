@@ -211,60 +211,6 @@ fn empty_folder_is_a_clear_error() {
 }
 
 #[test]
-fn reproduce_writes_index_with_every_figure() {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("out");
-    spacearm()
-        .args(["reproduce", "--quiet", "--out"])
-        .arg(&out)
-        .assert()
-        .success();
-    let index = std::fs::read_to_string(out.join("index.html")).unwrap();
-    for n in [
-        "Figure 4.3",
-        "Figure 4.4",
-        "Figure 4.5",
-        "Figure 4.6",
-        "Figure 4.7",
-        "Figure 4.8",
-        "Figure 4.9",
-        "Figure 4.10",
-        "Figure 4.11",
-        "Figure 4.12",
-        "Figure 4.12(b)",
-        "Figure 4.13",
-        "Figure 4.14",
-        "Figure 4.15",
-        "Figure 4.16",
-        "Figure 4.17",
-        "Figure 4.18",
-        "Figure 4.19",
-        "Figure 4.20",
-        "Table 3.2",
-        "Table 3.3",
-        "Table 3.4",
-        "Table 3.5",
-        "Table 3.6",
-        "Table 4.1",
-        "table 4.2",
-    ] {
-        assert!(index.contains(n), "index.html lacks {n}");
-    }
-    // Every image the page shows exists.
-    for part in index.split("src=\"").skip(1) {
-        let src = &part[..part.find('"').unwrap()];
-        assert!(out.join(src).exists(), "{src} missing");
-    }
-    assert!(out.join("chapter3/params.json").exists());
-    // The folders inside are spacearm's too: a later command may replace them.
-    spacearm()
-        .args(["diagnose", "data/2dof", "--no-figures", "--quiet", "--out"])
-        .arg(out.join("diagnose"))
-        .assert()
-        .success();
-}
-
-#[test]
 fn help_has_examples() {
     for cmd in [
         "analyze",

@@ -36,6 +36,7 @@ fn contains(hay: &[u8], needle: &str) -> bool {
     hay.windows(needle.len()).any(|w| w == needle.as_bytes())
 }
 
+/// (One `reproduce` for the page's checks too: each costs seconds.)
 #[test]
 fn reproduce_from_another_folder_uses_the_built_in_data_and_names_no_build_path() {
     let w = tempfile::tempdir().unwrap();
@@ -60,6 +61,56 @@ fn reproduce_from_another_folder_uses_the_built_in_data_and_names_no_build_path(
         "the lead names the data"
     );
     assert!(index.contains("bundled:/data/2dof"));
+    // The page holds every figure and table of the thesis it reproduces,
+    // and every image it shows exists.
+    for n in [
+        "Figure 4.3",
+        "Figure 4.4",
+        "Figure 4.5",
+        "Figure 4.6",
+        "Figure 4.7",
+        "Figure 4.8",
+        "Figure 4.9",
+        "Figure 4.10",
+        "Figure 4.11",
+        "Figure 4.12",
+        "Figure 4.12(b)",
+        "Figure 4.13",
+        "Figure 4.14",
+        "Figure 4.15",
+        "Figure 4.16",
+        "Figure 4.17",
+        "Figure 4.18",
+        "Figure 4.19",
+        "Figure 4.20",
+        "Table 3.2",
+        "Table 3.3",
+        "Table 3.4",
+        "Table 3.5",
+        "Table 3.6",
+        "Table 4.1",
+        "table 4.2",
+    ] {
+        assert!(index.contains(n), "index.html lacks {n}");
+    }
+    let out = w.path().join("r");
+    for part in index.split("src=\"").skip(1) {
+        let src = &part[..part.find('"').unwrap()];
+        assert!(out.join(src).exists(), "{src} missing");
+    }
+    assert!(out.join("chapter3/params.json").exists());
+    // The folders inside are spacearm's too: a later command may replace them.
+    spacearm_in(w.path())
+        .args([
+            "diagnose",
+            "bundled:/data/2dof",
+            "--no-figures",
+            "--quiet",
+            "--out",
+            "r/diagnose",
+        ])
+        .assert()
+        .success();
 }
 
 #[test]

@@ -512,7 +512,8 @@ fn reproduce_with_one_bad_run_skips_it_and_says_so() {
     let tmp = tempfile::tempdir().unwrap();
     let data = tmp.path().join("data");
     for e in ["1dof", "2dof", "thruster"] {
-        let runs: Vec<String> = (1..=10).map(|k| format!("run{k:02}.txt")).collect();
+        // Four runs of each: a shorter reproduce, the same code.
+        let runs: Vec<String> = (1..=4).map(|k| format!("run{k:02}.txt")).collect();
         let runs: Vec<&str> = runs.iter().map(|s| s.as_str()).collect();
         folder(&data, e, &format!("data/{e}"), &runs);
         // Its `params = "../../params/abv.toml"` is overridden by reproduce's own.

@@ -228,11 +228,21 @@ fn hidden_leftovers(dir: &Path) -> Vec<String> {
 #[test]
 fn interrupted_reproduce_leaves_nothing_for_ever() {
     let w = tempfile::tempdir().unwrap();
+    // Four runs of each bundled folder: a shorter reproduce, the same code.
+    for e in ["1dof", "2dof", "thruster"] {
+        let d = w.path().join("data").join(e);
+        std::fs::create_dir_all(&d).unwrap();
+        for k in 1..=4 {
+            let r = format!("run{k:02}.txt");
+            std::fs::copy(repo(&format!("data/{e}")).join(&r), d.join(&r)).unwrap();
+        }
+        std::fs::copy(repo(&format!("data/{e}/experiment.toml")), d.join("experiment.toml")).unwrap();
+    }
     let bin = assert_cmd::cargo::cargo_bin("spacearm");
     let start = || {
         std::process::Command::new(&bin)
             .current_dir(w.path())
-            .args(["reproduce", "--out", "r", "-q"])
+            .args(["reproduce", "--data", "data", "--out", "r", "-q"])
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::null())
             .spawn()
@@ -258,7 +268,7 @@ fn interrupted_reproduce_leaves_nothing_for_ever() {
         "SIGKILL leaves the temporary folder"
     );
     spacearm(w.path())
-        .args(["reproduce", "--out", "r", "-q"])
+        .args(["reproduce", "--data", "data", "--out", "r", "-q"])
         .assert()
         .success();
     assert!(
