@@ -595,15 +595,29 @@ fn the_output_error_refinement_is_reported() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A drag of the independent simulator's size (0.8 N s/m, its samples use
+/// 0.6-0.8) differing between runs by ±40 % (1σ, issue 21): named once,
+/// the runs' mean within 15 %, a spread within 35 % of the runs' own
+/// standard deviation, `spread` and `per_run` in the JSON and the spread in
+/// the sentence; the same drag in every run claims none.
+#[test]
+fn a_drag_that_differs_between_runs_is_named_with_its_spread() {
+    drag_spread_case(0.8, 0.32, 0.15);
+}
+
 /// A drag that differs between runs by ±40 % (1σ, issue 21): named once,
 /// with the runs' mean within 15 %, said to vary with a spread within 35 %
 /// of the runs' own standard deviation, `spread` and `per_run` in the JSON
 /// and the spread in the sentence; the same drag in every run claims none.
 #[test]
-#[ignore = "issue 21 unfinished: a strong drag varying by 40 % between runs is still not named (found empty); the test states the target"]
-fn a_drag_that_differs_between_runs_is_named_with_its_spread() {
-    let truth = [Effect::PuckDrag { c: 3.0 }];
-    let spread = vec![spacearm::effects::Spread::from([("c".to_string(), 1.2)])];
+#[ignore = "issue 21 unfinished: a drag of 3 N s/m varying by 40 % between runs is fitted (3.51 ± 0.42, spread 1.01) but left unconfirmed: the momentum audit with effects takes the runs' mean for every run, and the joint-momentum and vision-CM checks fail at 1.2-2.1x their noise with each run's value; at 6.2 N s/m in every run the drag model's form floor (one CM velocity per run) holds it at 4.3 sigma"]
+fn a_strong_drag_that_differs_between_runs_is_named_with_its_spread() {
+    drag_spread_case(3.0, 1.2, 0.5);
+}
+
+fn drag_spread_case(c0: f64, s0: f64, min_sd: f64) {
+    let truth = [Effect::PuckDrag { c: c0 }];
+    let spread = vec![spacearm::effects::Spread::from([("c".to_string(), s0)])];
     let (dir, per_run) = sim_folder_spread("drag-spread", "2dof", &truth, &spread, 905, 6, false);
     let d = diagnose(&dir);
     let c: Vec<f64> = per_run
@@ -615,7 +629,7 @@ fn a_drag_that_differs_between_runs_is_named_with_its_spread() {
         .collect();
     let mean = c.iter().sum::<f64>() / c.len() as f64;
     let sd = (c.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (c.len() - 1) as f64).sqrt();
-    assert!(sd > 0.5, "the draw must differ between runs: {c:?}");
+    assert!(sd > min_sd, "the draw must differ between runs: {c:?}");
     let f = d
         .identification
         .found
