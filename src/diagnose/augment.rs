@@ -598,6 +598,14 @@ pub fn position_sse(params: &Params, effects: &[Effect], experiment: &Experiment
 /// Lines per short-horizon integration of [`segment_sse`] (~0.3 s).
 pub const SEGMENT_LINES: usize = 30;
 
+/// The integration's tolerances over the position evidence's 0.3-s
+/// segments: an error of 1e-6 of the state over a segment is a hundred
+/// times below the camera's noise (1e-4 m, 1e-4 rad), where the analysis's
+/// own 1e-8 (for §4.6's whole runs) costs 2.5 times the steps.
+pub const SEGMENT_RTOL: f64 = 1e-6;
+/// Its absolute part (m, rad, and their rates).
+pub const SEGMENT_ATOL: f64 = 1e-8;
+
 /// Short-horizon integrations (multiple shooting) of one run with the
 /// recorded torques and the effects in the model: from the recorded state
 /// at every [`SEGMENT_LINES`]-th line after line 101 (angles from the
@@ -612,7 +620,11 @@ pub fn segment_sse(params: &Params, effects: &[Effect], experiment: &Experiment,
     let rec1 = aug.recording(&model, rec);
     let iopt = IntegrateOptions::default();
     let p = prepare(&model, &experiment.thrusters, &rec1, &iopt).ok()?;
-    let tol = iopt.tolerances();
+    let tol = crate::sim::integrator::Tolerances {
+        rtol: SEGMENT_RTOL,
+        atol: SEGMENT_ATOL,
+        ..iopt.tolerances()
+    };
     let n = p.q.len();
     let d = n + 3;
     let len = p.t.len();
