@@ -610,7 +610,7 @@ fn a_drag_that_differs_between_runs_is_named_with_its_spread() {
 /// of the runs' own standard deviation, `spread` and `per_run` in the JSON
 /// and the spread in the sentence; the same drag in every run claims none.
 #[test]
-#[ignore = "issue 21 unfinished: a drag of 3 N s/m varying by 40 % between runs is fitted (3.51 ± 0.42, spread 1.01) but left unconfirmed: the momentum audit with effects takes the runs' mean for every run, and the joint-momentum and vision-CM checks fail at 1.2-2.1x their noise with each run's value; at 6.2 N s/m in every run the drag model's form floor (one CM velocity per run) holds it at 4.3 sigma"]
+#[ignore = "issue 21 unfinished: a drag of 3 N s/m varying by 40 % between runs is fitted (3.51 ± 0.42, spread 1.01) but left unconfirmed: the joint-momentum and vision-CM checks fail at 1.2-2.1x their noise with each run's value, the drag's rows taking the CM velocity propagated with the runs' mean c; at 6.2 N s/m in every run the drag model's form floor (one CM velocity per run) holds it at 4.3 sigma"]
 fn a_strong_drag_that_differs_between_runs_is_named_with_its_spread() {
     drag_spread_case(3.0, 1.2, 0.5);
 }

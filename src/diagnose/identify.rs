@@ -860,7 +860,42 @@ fn audit_with(
     found: &[Found],
 ) -> crate::momentum::FolderAudit {
     let named: Vec<Effect> = found.iter().map(|f| f.effect).collect();
-    let mut a = crate::momentum::audit_with_effects(runs, params, experiment, &named);
+    // An effect whose value differs between runs enters each run's audit
+    // with that run's value: the runs' mean in every run would fail the
+    // audit of the runs far from it (issue 21).
+    let varies = found.iter().any(|f| {
+        f.between_runs
+            .as_ref()
+            .is_some_and(|v| v.varies && v.per_run.len() == runs.len())
+    });
+    let mut a = if varies {
+        let effects_of = |r: usize| -> Vec<Effect> {
+            found
+                .iter()
+                .map(|f| {
+                    match f
+                        .between_runs
+                        .as_ref()
+                        .filter(|v| v.varies && v.per_run.len() == runs.len())
+                    {
+                        Some(v) => {
+                            let mut e = f.effect;
+                            for (j, name) in parameter_names(&f.effect).iter().enumerate() {
+                                if let Some(x) = v.per_run[r].get(j).and_then(|x| e.with_parameter(name, *x)) {
+                                    e = x;
+                                }
+                            }
+                            e
+                        }
+                        None => f.effect,
+                    }
+                })
+                .collect()
+        };
+        crate::momentum::audit_with_effects_per_run(runs, params, experiment, &effects_of)
+    } else {
+        crate::momentum::audit_with_effects(runs, params, experiment, &named)
+    };
     let mut spread = 0.0;
     for (k, f) in found.iter().enumerate() {
         if let Some(e) = step_effect(&f.effect, &f.uncertainty) {

@@ -71,6 +71,11 @@ pub fn audit_folder(
                 .unwrap_or_else(|| RunAudit::nothing(&p.name, "could not be audited".into(), None))
         })
         .collect();
+    from_runs(runs)
+}
+
+/// The folder's audit from its runs' audits: the audited ones pooled.
+pub fn from_runs(runs: Vec<RunAudit>) -> FolderAudit {
     let audited: Vec<&RunAudit> = runs.iter().filter(|r| r.audited()).collect();
     let (ratio, ratio_sigma) = pool(&audited.iter().map(|r| (r.ratio, r.ratio_sigma)).collect::<Vec<_>>());
     let (translation_ratio, translation_sigma) = pool(
@@ -87,6 +92,24 @@ pub fn audit_folder(
         translation_ratio,
         translation_sigma,
     }
+}
+
+/// The folder's audit with each run's own effects (an effect whose value
+/// differs between runs enters each run's audit with that run's value).
+pub fn audit_with_effects_per_run(
+    runs: &[(crate::recording::Recording, Model)],
+    params: &crate::params::Params,
+    experiment: &crate::recording::Experiment,
+    effects_of: &(dyn Fn(usize) -> Vec<crate::effects::Effect> + Sync),
+) -> FolderAudit {
+    let per: Vec<RunAudit> = (0..runs.len())
+        .into_par_iter()
+        .map(|r| {
+            let mut a = audit_with_effects(&runs[r..=r], params, experiment, &effects_of(r));
+            a.runs.remove(0)
+        })
+        .collect();
+    from_runs(per)
 }
 
 /// The folder's audit with effects in the model: the external ones (drag,

@@ -30,7 +30,7 @@ mod path;
 mod propagate;
 
 pub use audit::{AuditStatus, Fitted, Lines, MIN_ROTATION, PROPAGATION_PRECISION, QUIET_EXCESS, RunAudit, audit_run};
-pub use folder::{FolderAudit, audit_folder, audit_with_effects, pool};
+pub use folder::{FolderAudit, audit_folder, audit_with_effects, audit_with_effects_per_run, from_runs, pool};
 pub use misfit::{Misfit, misfit};
 pub use path::{BasePath, Span, find_span};
 pub(crate) use path::{held_joints, origin_offsets};
