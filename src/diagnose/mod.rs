@@ -22,22 +22,15 @@
 //!    integrating the augmented model against the recorded positions,
 //!    adopted only if it predicts held-out runs clearly better.
 
-pub mod augment;
 pub use crate::stats::linfit;
-pub mod between_runs;
+// The stages, in the pipeline's order; a stage uses only the stages above
+// it (tests/house.rs checks it).
+pub mod augment;
 pub mod candidates;
 pub mod characterise;
 pub mod checks;
 pub mod evidence;
-pub mod external;
-pub mod forcing;
-pub mod friction;
 pub mod identify;
-pub mod library;
-pub mod locate;
-pub mod mixed;
-pub mod noise;
-pub mod numeric;
 pub mod refine;
 pub mod report;
 pub mod rows;
@@ -47,10 +40,13 @@ use crate::effects::Effect;
 use crate::model::Model;
 use crate::recording::Recording;
 use crate::signal::{Differencing, Stencil};
+use augment::locate;
 pub use checks::Check;
-pub use identify::{Ambiguous, Found, Hypothesis, Identification, Inputs, identify};
+pub use evidence::{Ambiguous, Found};
+pub use identify::{Identification, Inputs, identify};
 use rows::RunSignals;
 use select::Thresholds;
+pub use select::hypothesis::Hypothesis;
 use serde::Serialize;
 
 /// Longest encoder delay tried (lines).
@@ -512,7 +508,7 @@ fn diagnose_read(
     // has nothing to explain, and is reported, not named.
     if !id.found.is_empty() && checks.iter().all(|c| c.pass) && located.is_empty() {
         for f in std::mem::take(&mut id.found) {
-            id.ambiguous.push(identify::Ambiguous {
+            id.ambiguous.push(evidence::Ambiguous {
                 found: f,
                 reasons: vec![NO_MISMATCH.into()],
                 alternatives: Vec::new(),

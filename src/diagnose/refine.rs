@@ -1,6 +1,6 @@
 //! Output-error refinement of the effects found.
 //!
-//! The selection ([`super::select`]) fits the effects' parameters in
+//! The selection ([`crate::diagnose::select`]) fits the effects' parameters in
 //! equation form (momentum balances over windows, the integrated
 //! accelerometer, the vision CM): linear, fast, and without differentiated
 //! angles. Here the effects that act on the motion (joint friction, puck
@@ -21,9 +21,9 @@
 //! positions count alike. Uncertainties are s²(JᵀJ)⁻¹, inflated by
 //! (1+ρ)/(1−ρ) for the lag-1 autocorrelation ρ of the residuals.
 
-use super::augment::Augmented;
-use super::{Found, parameter_names, term_index};
 use crate::analysis::run_model;
+use crate::diagnose::augment::Augmented;
+use crate::diagnose::{Found, parameter_names, term_index};
 use crate::effects::Effect;
 use crate::integrate::fit::{covariance, levenberg_marquardt_until};
 use crate::integrate::{IntegrateOptions, prepare};

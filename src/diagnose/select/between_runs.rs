@@ -17,7 +17,7 @@
 //! mean is the random-effects one, 1/√Σ 1/(v_r + f² + τ²), which includes
 //! the spread.
 
-use super::select::{self, Fit, Normal};
+use crate::diagnose::select::{self, Fit, Normal};
 use serde::Serialize;
 use std::collections::BTreeMap;
 

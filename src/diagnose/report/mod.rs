@@ -1,7 +1,7 @@
 //! What a diagnosis says: sentences that name the physics, the
 //! machine-readable JSON in the conventions' vocabulary, and Markdown.
 
-use super::{Diagnosis, Found, parameter_names};
+use crate::diagnose::{Diagnosis, Found, parameter_names};
 use crate::effects::Effect;
 use serde_json::{Value, json};
 use std::fmt::Write as _;
@@ -260,7 +260,7 @@ pub fn findings(d: &Diagnosis) -> Vec<String> {
         let nothing_to_explain = id
             .ambiguous
             .iter()
-            .any(|a| a.reasons.iter().any(|r| r == super::NO_MISMATCH));
+            .any(|a| a.reasons.iter().any(|r| r == crate::diagnose::NO_MISMATCH));
         if nothing_to_explain {
             v.push("No effect named: the nominal model passes every physics check and leaves no chapter-4 residual above its sensors' noise, so there is no mismatch for an effect to explain (the fit's best effects are listed below, not named).".into());
         } else if failing.is_empty() && d.unexplained.is_empty() {
@@ -312,7 +312,7 @@ pub fn findings(d: &Diagnosis) -> Vec<String> {
             u.sentence
         ));
         if let Some(m) = id.beside() {
-            for t in super::mixed::told_apart_from(m, u, &free) {
+            for t in crate::diagnose::characterise::mixed::told_apart_from(m, u, &free) {
                 v.push(format!("Told apart: {}", t.sentence));
             }
         }
@@ -366,7 +366,7 @@ pub fn audit_sentence(a: &crate::momentum::FolderAudit) -> Option<String> {
         a.ratio_sigma,
         a.translation_ratio,
         a.translation_sigma,
-        if ((a.ratio - 1.0) / a.ratio_sigma).abs() > super::checks::AUDIT_Z {
+        if ((a.ratio - 1.0) / a.ratio_sigma).abs() > crate::diagnose::checks::AUDIT_Z {
             ": the mismatch exceeds the noise"
         } else {
             ": within the noise"
@@ -500,7 +500,8 @@ pub fn json(d: &Diagnosis) -> Value {
             // conventions.md: an effect whose parameter differs from run to
             // run is named with its mean, its spread and each run's value.
             if let Some(v) = f.between_runs.as_ref().filter(|v| v.varies) {
-                let (spread, per_run) = super::between_runs::by_name(v, &d.runs, &parameter_names(&f.effect));
+                let (spread, per_run) =
+                    crate::diagnose::select::between_runs::by_name(v, &d.runs, &parameter_names(&f.effect));
                 obj.insert("spread".into(), json!(spread));
                 obj.insert("per_run".into(), json!(per_run));
             }
@@ -516,10 +517,10 @@ pub fn json(d: &Diagnosis) -> Value {
         .outside
         .iter()
         .map(|u| {
-            let told: Vec<&super::mixed::ToldApart> = d
+            let told: Vec<&crate::diagnose::characterise::mixed::ToldApart> = d
                 .identification
                 .beside()
-                .map(|m| super::mixed::told_apart_from(m, u, &free))
+                .map(|m| crate::diagnose::characterise::mixed::told_apart_from(m, u, &free))
                 .unwrap_or_default();
             json!({
                 "kind": "outside_vocabulary",
@@ -653,7 +654,7 @@ fn explains(f: &Found, d: &Diagnosis) -> String {
 }
 
 /// The output-error refinement: both estimates and the held-out verdict.
-fn refinement_section(s: &mut String, r: &super::refine::Refinement) {
+fn refinement_section(s: &mut String, r: &crate::diagnose::refine::Refinement) {
     let _ = writeln!(
         s,
         "## Output-error refinement
@@ -690,12 +691,12 @@ fn refinement_section(s: &mut String, r: &super::refine::Refinement) {
         "\nHeld-out output error (two folds, each channel in units of its RMS at the equation-error estimate): {:.3} with the equation-error estimates, {:.3} with the output-error fits; {verdict} (adoption needs below {:.0} % of the former).\n",
         r.held_out_equation,
         r.held_out_output,
-        100.0 * super::refine::ADOPT
+        100.0 * crate::diagnose::refine::ADOPT
     );
 }
 
 /// One markdown bullet for a span of mismatch.
-fn span_line(u: &super::locate::Span) -> String {
+fn span_line(u: &crate::diagnose::augment::locate::Span) -> String {
     format!(
         "- {}: t = {:.1}–{:.1} s, residual {} {} = {:.1}× the noise level {}; correlates with {}.",
         u.label,
@@ -709,7 +710,7 @@ fn span_line(u: &super::locate::Span) -> String {
     )
 }
 
-fn correlates(u: &super::locate::Span) -> String {
+fn correlates(u: &crate::diagnose::augment::locate::Span) -> String {
     u.correlates
         .iter()
         .map(|(n, c)| format!("{n} ({c:+.2})"))
@@ -717,7 +718,7 @@ fn correlates(u: &super::locate::Span) -> String {
         .join(", ")
 }
 
-fn checks_table(s: &mut String, checks: &[super::Check]) {
+fn checks_table(s: &mut String, checks: &[crate::diagnose::Check]) {
     let _ = writeln!(
         s,
         "| check | residual moving | its noise | at rest | its noise | ratio | limit | verdict |\n|---|---:|---:|---:|---:|---:|---:|---|"
@@ -872,7 +873,7 @@ pub fn markdown(d: &Diagnosis) -> String {
                 u.depends_on.join(", ")
             );
             if let Some(m) = id.beside() {
-                for t in super::mixed::told_apart_from(m, u, &free) {
+                for t in crate::diagnose::characterise::mixed::told_apart_from(m, u, &free) {
                     let _ = writeln!(s, "  - Told apart: {}", t.sentence);
                 }
             }
@@ -1018,7 +1019,7 @@ pub fn markdown(d: &Diagnosis) -> String {
         th.min_delta_chi2,
         th.min_z,
         100.0 * th.min_cv_gain,
-        super::MAX_DELAY
+        crate::diagnose::MAX_DELAY
     );
     for st in &id.hypothesis.log {
         let c = &id.candidates[st.candidate];

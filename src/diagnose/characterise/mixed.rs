@@ -2,7 +2,7 @@
 //!
 //! Real recordings nearly always hold something the vocabulary has no word
 //! for, and one unnamed force must not hide the known ones. When the
-//! adequacy checks fail after the selection and [`super::characterise`]
+//! adequacy checks fail after the selection and [`crate::diagnose::characterise`]
 //! has found what acts (library terms on their coordinates), the
 //! vocabulary's effects are fitted *together with* that characterised
 //! force, and each is judged again against this richer alternative by the
@@ -18,7 +18,7 @@
 //!   fit without it;
 //! * an external effect (drag, tilt, thrust scale) survives the exact
 //!   output-error refit of its companions with the characterised force in
-//!   the propagation ([`super::forcing`], [`super::external`]);
+//!   the propagation ([`crate::diagnose::select::forcing`], [`crate::diagnose::select::external`]);
 //! * and the joint model passes every physics check of the rows.
 //!
 //! An effect that holds up is named; the force stays unexplained, with its
@@ -27,17 +27,18 @@
 //! the joint fit, and what each explains (the χ² that dropping it, the
 //! other refitted, adds to each row group).
 
-use super::candidates::{Candidate, Kind};
-use super::characterise::{self, FittedTerm, Unexplained};
-use super::checks::{Check, group_checks};
-use super::evidence::{self, Evidence, PositionEvidence};
-use super::external::{ExtParam, ExternalProblem, vetoes};
-use super::forcing::{self, Forcing};
-use super::identify::{Ambiguous, Found, Hypothesis};
-use super::library::Term;
-use super::parameter_names;
-use super::rows::{Group, RowForm, RunRows, RunSignals};
-use super::select::{self, NoiseKey, Thresholds};
+use crate::diagnose::candidates::{Candidate, Kind};
+use crate::diagnose::characterise::{self, FittedTerm, Unexplained};
+use crate::diagnose::checks::{Check, group_checks};
+use crate::diagnose::evidence::{self, Evidence, PositionEvidence};
+use crate::diagnose::evidence::{Ambiguous, Found};
+use crate::diagnose::parameter_names;
+use crate::diagnose::rows::library::Term;
+use crate::diagnose::rows::{Group, RowForm, RunRows, RunSignals};
+use crate::diagnose::select::external::{ExtParam, ExternalProblem, vetoes};
+use crate::diagnose::select::forcing::{self, Forcing};
+use crate::diagnose::select::hypothesis::Hypothesis;
+use crate::diagnose::select::{self, NoiseKey, Thresholds};
 use crate::math::Vec2;
 use crate::model::Model;
 use crate::momentum::{BasePath, ExternalModel};
@@ -231,8 +232,8 @@ pub fn explain(s: &Setup, best: &Hypothesis, signals: &[RunSignals], outside: &[
         );
         let gain = (h0.log_var_per_row - h.log_var_per_row) * n_rows as f64;
         let (cv0, cv1) = (
-            super::identify::held_out_score(&h0, s.cands) * n_rows as f64,
-            super::identify::held_out_score(&h, s.cands) * n_rows as f64,
+            crate::diagnose::select::forward::held_out_score(&h0, s.cands) * n_rows as f64,
+            crate::diagnose::select::forward::held_out_score(&h, s.cands) * n_rows as f64,
         );
         let effect = if h.delay > 0 {
             crate::effects::Effect::EncoderDelay {
@@ -244,7 +245,7 @@ pub fn explain(s: &Setup, best: &Hypothesis, signals: &[RunSignals], outside: &[
         };
         let unc = match (h.clip, h.delay) {
             (Some(c), 0) => {
-                let lsb = super::adc_step(&s.runs[0].0.current[free[0] - 1]);
+                let lsb = crate::diagnose::adc_step(&s.runs[0].0.current[free[0] - 1]);
                 BTreeMap::from([("i_max".to_string(), (c.i_max - c.threshold).max(0.5 * lsb) / 3.0)])
             }
             _ => BTreeMap::new(),
@@ -437,7 +438,7 @@ pub fn explain(s: &Setup, best: &Hypothesis, signals: &[RunSignals], outside: &[
 
 /// Rows with the library's columns of `terms` appended.
 fn extend(rows: &[RunRows], sigs: &[RunSignals], models: &[&Model], terms: &[Term], f: &RowForm) -> Vec<RunRows> {
-    characterise::extended(rows, sigs, models, terms, f.ramp)
+    crate::diagnose::rows::library::extended(rows, sigs, models, terms, f.ramp)
 }
 
 /// Each run's CM velocity as the joint model implies it.
@@ -539,8 +540,8 @@ fn joint_selection(
     let every: Vec<usize> = (0..ncol).collect();
     let (s_force, h_force) = levels(forced);
     let (s_every, h_every) = levels(&every);
-    let a = super::identify::select_from(cands, &rows, th, s_every, h_every, forced);
-    let b = super::identify::select_from(cands, &rows, th, s_force, h_force, forced);
+    let a = crate::diagnose::select::forward::select_from(cands, &rows, th, s_every, h_every, forced);
+    let b = crate::diagnose::select::forward::select_from(cands, &rows, th, s_force, h_force, forced);
     let n_rows: usize = rows.iter().map(|r| r.rows.len()).sum();
     let score = |h: &Hypothesis| h.log_var_per_row * n_rows as f64 + h.fit.beta.len() as f64 * (n_rows as f64).ln();
     let possible = |h: &Hypothesis| {
@@ -559,7 +560,7 @@ fn joint_selection(
     };
     best.delay = from.delay;
     best.clip = from.clip;
-    let mut best = super::friction::complete(cands, &rows, th, best);
+    let mut best = crate::diagnose::select::friction::complete(cands, &rows, th, best);
     best.rows = rows;
     best
 }
@@ -788,7 +789,7 @@ fn told_apart(
 }
 
 /// The part of the force outside the vocabulary a library term belongs to,
-/// as the report groups them ([`super::characterise`]): the base's terms
+/// as the report groups them ([`crate::diagnose::characterise`]): the base's terms
 /// together, each joint's, the accelerometer's.
 pub fn part_of(t: Term, free: &[usize]) -> String {
     match t {

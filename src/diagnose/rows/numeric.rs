@@ -7,8 +7,8 @@
 //! and the change it makes is the linearisation's error, which the
 //! evidence reports.
 
-use super::candidates::{Candidate, Kind};
-use super::rows::{RowForm, RunRows, RunSignals};
+use crate::diagnose::candidates::{Candidate, Kind};
+use crate::diagnose::rows::{RowForm, RunRows, RunSignals};
 use crate::model::Model;
 use crate::params::Params;
 use crate::recording::{Experiment, Recording};
@@ -75,17 +75,17 @@ pub fn fill(
     }
     for (&ci, (d, models)) in &steps.steps {
         let stepped = match cands[ci].kind {
-            Kind::Mass(_) => super::rows::build(&models[run], thrusters, s, cands, form),
+            Kind::Mass(_) => crate::diagnose::rows::build(&models[run], thrusters, s, cands, form),
             Kind::JointOffset(k) => {
                 let mut s2 = s.clone();
                 for q in s2.q[k].iter_mut() {
                     *q += d;
                 }
-                super::rows::build(model, thrusters, &s2, cands, form)
+                crate::diagnose::rows::build(model, thrusters, &s2, cands, form)
             }
             _ => continue,
         };
-        let mut by: BTreeMap<(super::rows::Group, u64, u64), f64> = BTreeMap::new();
+        let mut by: BTreeMap<(crate::diagnose::rows::Group, u64, u64), f64> = BTreeMap::new();
         for r in &stepped.rows {
             by.insert((r.group, r.t.0.to_bits(), r.t.1.to_bits()), r.y);
         }

@@ -12,7 +12,7 @@
 //! the camera's CM per line with the run's initial state projected out),
 //! so the regression is the rows' own least squares.
 
-use super::rows::{Group, Row, RunRows, RunSignals, Window};
+use crate::diagnose::rows::{Group, Row, RunRows, RunSignals, Window};
 use crate::math::{Vec2, cross, rotate};
 use crate::model::{MAX_JOINTS, Model, Workspace};
 use serde::Serialize;
@@ -309,4 +309,27 @@ fn project(rows: &[Row], cols: &mut [Vec<f64>]) {
             }
         }
     }
+}
+
+/// The rows with the library's columns appended after the candidates'.
+pub(crate) fn extended(
+    rows: &[RunRows],
+    signals: &[RunSignals],
+    models: &[&Model],
+    terms: &[Term],
+    ramp: usize,
+) -> Vec<RunRows> {
+    use rayon::prelude::*;
+    rows.par_iter()
+        .zip(signals.par_iter())
+        .zip(models.par_iter())
+        .map(|((r, s), m)| {
+            let cols = columns(m, s, r, terms, ramp);
+            let mut r2 = r.clone();
+            for (row, c) in r2.rows.iter_mut().zip(cols) {
+                row.x.extend(c);
+            }
+            r2
+        })
+        .collect()
 }

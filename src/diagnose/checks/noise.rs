@@ -12,7 +12,7 @@
 //! tilt, a thrust error) fails its check even though it is present before
 //! the maneuver as much as during it.
 
-use super::rows::RunSignals;
+use crate::diagnose::rows::RunSignals;
 use crate::rng::Rng;
 use crate::stats::linfit::local_line_noise;
 use serde::Serialize;

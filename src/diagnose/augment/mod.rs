@@ -6,8 +6,10 @@
 //! the alternate analysis run with it, so the fit can be compared before and
 //! after on runs the parameters were not fitted on.
 
-use super::Clip;
+pub mod locate;
+
 use crate::analysis::{AnalysisOptions, analyze_run, analyze_run_with, run_model};
+use crate::diagnose::Clip;
 use crate::effects::Effect;
 use crate::integrate::{IntegrateOptions, Prepared, TorqueLaw, Trajectory, integrate_run_with, prepare};
 use crate::math::{Vec2, rotate};
@@ -148,7 +150,7 @@ impl Augmented {
             r.thrust.iter_mut().for_each(|f| *f *= self.thrust_scale);
         }
         if let Some(c) = self.clip_for(model, &r) {
-            let sig = super::signals(model, &r, 0, Some(c));
+            let sig = crate::diagnose::signals(model, &r, 0, Some(c));
             for (k, &j) in model.free_joints().iter().enumerate() {
                 r.current[j - 1] = sig.current[k].clone();
             }
@@ -162,7 +164,7 @@ impl Augmented {
             let lsb = model
                 .free_joints()
                 .iter()
-                .map(|&j| super::adc_step(&rec.current[j - 1]))
+                .map(|&j| crate::diagnose::adc_step(&rec.current[j - 1]))
                 .fold(0.0f64, f64::max);
             Clip {
                 i_max: c.i_max,
@@ -408,7 +410,7 @@ fn low_speed_rates(model: &Model, rec: &Recording) -> Vec<Vec<f64>> {
     model
         .free_joints()
         .iter()
-        .map(|&j| super::rows::local_slope(&t, &rec.q[j - 1], LOW_SPEED_HALF_WINDOW))
+        .map(|&j| crate::diagnose::rows::local_slope(&t, &rec.q[j - 1], LOW_SPEED_HALF_WINDOW))
         .collect()
 }
 
@@ -465,7 +467,7 @@ pub fn compare_run(
     // those lines out, with the differencing stencil and filter around them.
     let unknown_torque = match aug.clip_for(&model1, rec) {
         Some(c) => {
-            let imputed = super::signals(&model1, rec, aug.delay, Some(c)).imputed;
+            let imputed = crate::diagnose::signals(&model1, rec, aug.delay, Some(c)).imputed;
             mask_lines(&mut augmented, &imputed, UNKNOWN_TORQUE_MARGIN)
         }
         None => 0,
@@ -617,12 +619,15 @@ pub fn segment_sse(params: &Params, effects: &[Effect], experiment: &Experiment,
     let d = n + 3;
     let len = p.t.len();
     let first = p.align.min(len.saturating_sub(1)) + 5;
-    let slopes: Vec<Vec<f64>> = p.q.iter().map(|q| super::rows::local_slope(&p.t, q, 3)).collect();
+    let slopes: Vec<Vec<f64>> =
+        p.q.iter()
+            .map(|q| crate::diagnose::rows::local_slope(&p.t, q, 3))
+            .collect();
     let (bx, _) = crate::integrate::fill_gaps(&p.base[0]);
     let (by, _) = crate::integrate::fill_gaps(&p.base[1]);
     let (bt, _) = crate::integrate::fill_gaps(&p.base[2]);
-    let vx = super::rows::local_slope(&p.t, &bx, 10);
-    let vy = super::rows::local_slope(&p.t, &by, 10);
+    let vx = crate::diagnose::rows::local_slope(&p.t, &bx, 10);
+    let vy = crate::diagnose::rows::local_slope(&p.t, &by, 10);
     let gyro: Vec<f64> = rec1
         .gyro_rate
         .iter()

@@ -1,13 +1,15 @@
 //! The physics checks, in absolute terms: every row group's residual
-//! against the noise its sensors put into it ([`super::noise`]), before the
+//! against the noise its sensors put into it ([`crate::diagnose::checks::noise`]), before the
 //! maneuver and during it, separately. A check that compared the residual
 //! in motion with the residual at rest would pass an effect that acts all
 //! the time (a tether, a tilt, a wrong thrust), because it is present in
 //! both; against the sensors' noise it cannot hide.
 
-use super::noise::SensorNoise;
-use super::rows::{Group, RunRows, RunSignals};
-use super::select::{NoiseKey, row_residual};
+pub mod noise;
+
+use crate::diagnose::checks::noise::SensorNoise;
+use crate::diagnose::rows::{Group, RunRows, RunSignals};
+use crate::diagnose::select::{NoiseKey, row_residual};
 use crate::rng::Rng;
 use serde::Serialize;
 use std::collections::BTreeMap;

@@ -19,10 +19,10 @@
 //!   model-form floor of the estimate, so that an estimate biased by the
 //!   companion left out is never named as if certain.
 
-use super::candidates::{Candidate, Kind};
-use super::identify::Hypothesis;
-use super::rows::RunRows;
-use super::select::{self, Normal, Thresholds};
+use crate::diagnose::candidates::{Candidate, Kind};
+use crate::diagnose::rows::RunRows;
+use crate::diagnose::select::hypothesis::Hypothesis;
+use crate::diagnose::select::{self, Normal, Thresholds};
 
 /// The candidate index of free joint `k`'s other friction part, for a
 /// friction candidate `ci`; `None` for any other candidate.

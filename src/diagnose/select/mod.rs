@@ -1,10 +1,17 @@
 //! Choosing effects by evidence: weighted least squares on the rows of
-//! [`super::rows`], forward selection by the drop in χ² with an information
+//! [`crate::diagnose::rows`], forward selection by the drop in χ² with an information
 //! criterion, physical sign constraints, significance, and leave-one-run-out
 //! cross-validation (fit on the other runs, score on the held-out one).
 
-use super::candidates::Candidate;
-use super::rows::{Group, RunRows};
+pub mod between_runs;
+pub mod external;
+pub mod forcing;
+pub mod forward;
+pub mod friction;
+pub mod hypothesis;
+
+use crate::diagnose::candidates::Candidate;
+use crate::diagnose::rows::{Group, RunRows};
 use nalgebra::{DMatrix, DVector};
 use std::collections::BTreeMap;
 
@@ -54,7 +61,7 @@ impl Default for Thresholds {
 /// a profiled bound costs nothing, so it rewards any co-scaling of masses,
 /// inertias and torque constants that makes f look larger; the adequacy
 /// checks profile it out, [`row_residual`].)
-pub fn row_extra_variance(row: &super::rows::Row, hint: &[f64]) -> f64 {
+pub fn row_extra_variance(row: &crate::diagnose::rows::Row, hint: &[f64]) -> f64 {
     let b = row_unknown_bound(row, hint);
     row.extra_var + b * b / 3.0
 }
@@ -62,7 +69,7 @@ pub fn row_extra_variance(row: &super::rows::Row, hint: &[f64]) -> f64 {
 /// The bound of a row's unknown part: Coulomb friction inside its
 /// low-speed band lies anywhere within ±f·w (w the band's share of the
 /// row's test function), with f from `hint`. Zero where nothing is unknown.
-pub fn row_unknown_bound(row: &super::rows::Row, hint: &[f64]) -> f64 {
+pub fn row_unknown_bound(row: &crate::diagnose::rows::Row, hint: &[f64]) -> f64 {
     row.unknown
         .iter()
         .map(|&(c, w)| hint.get(c).copied().unwrap_or(0.0).abs() * w)
@@ -77,7 +84,7 @@ pub fn row_unknown_bound(row: &super::rows::Row, hint: &[f64]) -> f64 {
 /// box-constrained unknown, not a variance: a creeping joint's friction
 /// sits at the edge of its band in every row, which no variance of a
 /// uniform unknown describes).
-pub fn row_unknown_shift(row: &super::rows::Row, hint: &[f64]) -> f64 {
+pub fn row_unknown_shift(row: &crate::diagnose::rows::Row, hint: &[f64]) -> f64 {
     let b = row_unknown_bound(row, hint);
     if b <= 0.0 {
         return 0.0;
@@ -87,7 +94,7 @@ pub fn row_unknown_shift(row: &super::rows::Row, hint: &[f64]) -> f64 {
 }
 
 /// A row's residual under `beta`, with its unknown part profiled out.
-pub fn row_residual(row: &super::rows::Row, beta: &[f64]) -> f64 {
+pub fn row_residual(row: &crate::diagnose::rows::Row, beta: &[f64]) -> f64 {
     row.y - row.x.iter().zip(beta).map(|(a, b)| a * b).sum::<f64>() - row_unknown_shift(row, beta)
 }
 

@@ -15,7 +15,7 @@
 //! effects, and the veto against an effect that only absorbs another's
 //! model error (a tilt beside strong drag).
 
-use super::forcing::{self, Forcing};
+use crate::diagnose::select::forcing::{self, Forcing};
 use crate::math::Vec2;
 use crate::model::Model;
 use crate::momentum::{BasePath, ExternalModel, R, Span, held_joints, origin_offsets, propagate};

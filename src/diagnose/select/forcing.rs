@@ -1,10 +1,10 @@
 //! A characterised force in the exact propagation of the base.
 //!
-//! The exact refit of the external effects ([`super::external`]) propagates
+//! The exact refit of the external effects ([`crate::diagnose::select::external`]) propagates
 //! the base along each run's recorded joints ([`crate::momentum`]): it is
 //! linear in the run's initial state and in any forcing that does not
 //! depend on the propagated state. The library's forces on the base
-//! ([`super::library`]) are such forcings when they are evaluated on the
+//! ([`crate::diagnose::rows::library`]) are such forcings when they are evaluated on the
 //! recorded pose: a force constant in the Table frame or in link 0, a
 //! torque constant or turning with the attitude, and a spring's −k r₀ with
 //! r₀ the camera's base position. So a force outside the vocabulary,
@@ -12,7 +12,7 @@
 //! of its columns one more global unknown, and a vocabulary effect is
 //! vetoed or kept against that richer alternative.
 
-use super::library::{self, Term};
+use crate::diagnose::rows::library::{self, Term};
 use crate::math::{Vec2, rotate};
 use crate::model::{MAX_BODIES, MAX_JOINTS, Model, Workspace};
 use crate::momentum::{BasePath, ExternalModel, Span, held_joints};

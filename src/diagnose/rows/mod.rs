@@ -18,7 +18,10 @@
 //! physics of the vocabulary (conventions.md), so the fit is a weighted
 //! linear least-squares problem.
 
-use super::candidates::{Candidate, Kind};
+pub mod library;
+pub mod numeric;
+
+use crate::diagnose::candidates::{Candidate, Kind};
 use crate::math::{Vec2, perp, rotate};
 use crate::model::{BodyPoint, MAX_BODIES, Model, Workspace};
 
@@ -193,7 +196,7 @@ pub struct Row {
     pub extra_var: f64,
     /// Parts of the row known only to within ±β_col·w: the Coulomb friction
     /// inside the low-speed band, (column, w); see
-    /// [`super::select::row_unknown_bound`].
+    /// [`crate::diagnose::select::row_unknown_bound`].
     pub unknown: Vec<(usize, f64)>,
 }
 

@@ -7,7 +7,7 @@
 //!    The drag's regressors use the CM velocity that the model with the
 //!    current estimates of the external forces implies, so the selection is
 //!    repeated until those estimates settle.
-//! 2. **Evidence** ([`super::evidence`]): each chosen effect's uncertainty
+//! 2. **Evidence** ([`crate::diagnose::evidence`]): each chosen effect's uncertainty
 //!    from a jackknife over runs as well as from the fit, a model-form floor
 //!    from refits under other forms of the rows, the exact output-error
 //!    refit of the external effects, and the held-out runs' positions.
@@ -15,321 +15,25 @@
 //!    honest uncertainty, exceeds its model-form floor, survives the exact
 //!    refit of its companions and improves the held-out runs' positions.
 //!    Otherwise it is reported as ambiguous, with the alternatives.
-//! 4. **Adequacy** ([`super::checks`]): with the named effects every physics
+//! 4. **Adequacy** ([`crate::diagnose::checks`]): with the named effects every physics
 //!    check is back at its sensors' noise, or nothing is named and the
 //!    mismatch is reported as outside the vocabulary.
 
-use super::candidates::{Candidate, Kind, linear_candidates};
-use super::checks::{Check, group_checks, predicted_noise};
-use super::evidence::{self, Evidence, Gate};
-use super::noise::SensorNoise;
-use super::rows::{self, RowForm, RunRows, RunSignals};
-use super::select::{self, Fit, NoiseKey, Thresholds};
-use super::{Clip, MAX_DELAY, adc_step, detect_clip, parameter_names, signals, term_name};
+use crate::diagnose::candidates::{Candidate, Kind, linear_candidates};
+use crate::diagnose::checks::noise::SensorNoise;
+use crate::diagnose::checks::{Check, group_checks, predicted_noise};
+use crate::diagnose::evidence::{self, Evidence, Gate};
+use crate::diagnose::evidence::{Ambiguous, Found};
+use crate::diagnose::rows::{self, RowForm, RunRows, RunSignals};
+use crate::diagnose::select::forward::{held_out_score, select_linear};
+use crate::diagnose::select::hypothesis::{Hypothesis, full_beta};
+use crate::diagnose::select::{self, NoiseKey, Thresholds};
+use crate::diagnose::{Clip, MAX_DELAY, adc_step, detect_clip, parameter_names, signals, term_name};
 use crate::effects::Effect;
 use crate::model::Model;
 use crate::momentum::{BasePath, ExternalModel};
 use crate::recording::Recording;
-use serde::Serialize;
 use std::collections::BTreeMap;
-
-/// One hypothesis about the non-linear effects, with its fit.
-#[derive(Debug, Clone)]
-pub struct Hypothesis {
-    /// Encoder delay undone (lines).
-    pub delay: usize,
-    /// Clip undone.
-    pub clip: Option<Clip>,
-    /// Rows of each run.
-    pub rows: Vec<RunRows>,
-    /// Chosen linear candidates.
-    pub chosen: Vec<usize>,
-    /// The final fit.
-    pub fit: Fit,
-    /// Noise levels.
-    pub sigma: BTreeMap<NoiseKey, f64>,
-    /// Selection log.
-    pub log: Vec<select::Step>,
-    /// Σ over noise keys of n ln σ² per row, σ the RMS residual of the fit:
-    /// −2 ln L per row up to a constant, for comparing hypotheses whose
-    /// noise levels differ (a misread delay inflates every moving level).
-    pub log_var_per_row: f64,
-    /// Every column's estimate (zero where not chosen).
-    pub beta_full: Vec<f64>,
-    /// Columns beyond the candidates' fitted in every fit (the library's
-    /// terms of a force outside the vocabulary, [`super::mixed`]); empty
-    /// for the vocabulary alone.
-    pub forced: Vec<usize>,
-}
-
-impl Hypothesis {
-    /// The fit's columns: the chosen candidates', then the forced ones.
-    pub fn cols(&self, cands: &[Candidate]) -> Vec<usize> {
-        let mut c = select::columns(cands, &self.chosen);
-        c.extend(self.forced.iter().copied());
-        c
-    }
-
-    /// The normals of the rows with this hypothesis's noise levels.
-    pub fn normals(&self, ncol: usize) -> Vec<select::Normal> {
-        select::normals(&self.rows, &self.sigma, ncol, &self.beta_full)
-    }
-}
-
-fn full_beta(ncol: usize, cols: &[usize], beta: &[f64]) -> Vec<f64> {
-    let mut b = vec![0.0; ncol];
-    for (i, &c) in cols.iter().enumerate() {
-        b[c] = beta[i];
-    }
-    b
-}
-
-/// Run the linear selection with noise re-estimation, from two starting
-/// noise levels, and keep the likelier outcome (fewer parameters when
-/// equal, by the information criterion).
-///
-/// The selection and the noise levels feed each other: an effect left in
-/// the residual inflates its group's level and hides itself, and a wrong
-/// early choice can make itself look right by inflating the levels where
-/// it misfits. So it starts once from the levels the data show with every
-/// candidate fitted (strong simultaneous effects cannot hide each other)
-/// and once from the nominal model's levels (where near-degenerate
-/// combinations of candidates, such as torque constants and inertias
-/// scaled together, cannot set the scale).
-///
-/// With `probe_friction`, a third start fits each Coulomb friction alone first (see
-/// below); the whole alternatives (an encoder delay, a clip) are selected
-/// without it, which only makes them harder to adopt.
-pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds, probe_friction: bool) -> Hypothesis {
-    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
-    let all: Vec<usize> = (0..rows.len()).collect();
-    let zero = vec![0.0; ncol];
-    let nominal_sigma = select::noise_levels(&rows, &zero);
-    let mut full_sigma = nominal_sigma.clone();
-    let mut hint = zero.clone();
-    let every: Vec<usize> = (0..ncol).collect();
-    for _ in 0..2 {
-        let normals = select::normals(&rows, &full_sigma, ncol, &hint);
-        if let Some(f) = select::fit(&normals, &every, &all) {
-            full_sigma = select::noise_levels(&rows, &f.beta);
-            hint = f.beta.clone();
-        }
-    }
-    let n_rows: usize = rows.iter().map(|r| r.rows.len()).sum();
-    let score = |h: &Hypothesis| h.log_var_per_row * n_rows as f64 + h.fit.beta.len() as f64 * (n_rows as f64).ln();
-    let a = select_from(cands, &rows, th, full_sigma, hint, &[]);
-    // A third start for the friction that hides in its own band: each
-    // Coulomb candidate's f fitted alone from the nominal model and refitted
-    // until it settles, the rows inside the band weighed as unknown within
-    // ±f and the noise levels read from the rows clear of it. From the
-    // nominal start, a creeping joint's friction at the edge of its band
-    // reads as noise (it inflates the level of every momentum row of that
-    // joint) and keeps f from entering.
-    let mut probe = zero.clone();
-    for (i, c) in cands.iter().enumerate() {
-        if !probe_friction || !matches!(c.kind, super::candidates::Kind::JointCoulomb(_)) {
-            continue;
-        }
-        let col = select::columns(cands, &[i])[0];
-        let mut h = zero.clone();
-        let mut sigma = nominal_sigma.clone();
-        for _ in 0..6 {
-            let normals = select::normals(&rows, &sigma, ncol, &h);
-            let Some(f) = select::fit(&normals, &[col], &all) else {
-                break;
-            };
-            let f = f.beta[0].max(0.0);
-            let settled = (f - h[col]).abs() <= 1e-3 * f.max(1e-9);
-            h[col] = f;
-            sigma = select::noise_levels(&rows, &h);
-            if settled {
-                break;
-            }
-        }
-        probe[col] = h[col];
-    }
-    // (only where the friction alone raises the likelihood as much as an
-    // effect must to enter: elsewhere the start cannot add it, and it costs
-    // a whole selection)
-    let probe_gain =
-        (select::log_variance_per_row(&rows, &zero) - select::log_variance_per_row(&rows, &probe)) * n_rows as f64;
-    let c = (probe_friction && probe.iter().any(|b| *b > 0.0) && probe_gain > th.min_delta_chi2).then(|| {
-        select_from(
-            cands,
-            &rows,
-            th,
-            select::noise_levels(&rows, &probe),
-            probe.clone(),
-            &[],
-        )
-    });
-    let b = select_from(cands, &rows, th, nominal_sigma, zero, &[]);
-    // A start whose final fit puts a mass, an inertia or a torque constant
-    // at or below zero, or a friction or drag below zero, is the trivial
-    // model every row fits (all of the vehicle's inertia and drive scaled
-    // to nothing), not physics: it cannot win.
-    let possible = |h: &Hypothesis| {
-        let mut pos = 0;
-        h.chosen.iter().all(|&i| {
-            let k = cands[i].columns();
-            let ok = cands[i].admissible(&h.fit.beta[pos..pos + k]);
-            pos += k;
-            ok
-        })
-    };
-    let mut best = if !possible(&a) || (possible(&b) && score(&b) < score(&a)) {
-        b
-    } else {
-        a
-    };
-    // The probe only lets friction in: it is taken when it adds a Coulomb
-    // candidate to what the other starts chose and nothing else (from the
-    // probe's noise levels, a co-scaling of masses, inertias and torque
-    // constants can look likelier, and it has no business there).
-    let is_coulomb = |i: &usize| matches!(cands[*i].kind, super::candidates::Kind::JointCoulomb(_));
-    if let Some(c) = c
-        && possible(&c)
-        && (score(&c) < score(&best) || !possible(&best))
-        && c.chosen.iter().all(|i| best.chosen.contains(i) || is_coulomb(i))
-        && c.chosen.iter().any(|i| is_coulomb(i) && !best.chosen.contains(i))
-    {
-        best = c;
-    }
-    // The friction law of each joint completed where only one part was
-    // chosen, judged by the likelihood with each fit's own noise levels.
-    let mut best = super::friction::complete(cands, &rows, th, best);
-    best.rows = rows;
-    best
-}
-
-/// The selection from one start (noise levels `sigma`, the unknown parts
-/// weighed at `hint`), with the columns `forced` (beyond the candidates')
-/// in every fit, repeated with the noise levels re-estimated until the
-/// chosen set settles.
-pub(crate) fn select_from(
-    cands: &[Candidate],
-    rows: &[RunRows],
-    th: &Thresholds,
-    mut sigma: BTreeMap<NoiseKey, f64>,
-    mut hint: Vec<f64>,
-    forced: &[usize],
-) -> Hypothesis {
-    let ncol = hint.len();
-    let cols_of = |c: &[usize]| -> Vec<usize> {
-        let mut v = select::columns(cands, c);
-        v.extend(forced.iter().copied());
-        v
-    };
-    let all: Vec<usize> = (0..rows.len()).collect();
-    let mut chosen: Vec<usize> = Vec::new();
-    let mut log = Vec::new();
-    for _ in 0..8 {
-        let normals = select::normals(rows, &sigma, ncol, &hint);
-        let (c, l) = select::forward_with(cands, &normals, th, forced);
-        let cols = cols_of(&c);
-        let f = select::fit(&normals, &cols, &all).expect("fit");
-        let beta_full = full_beta(ncol, &cols, &f.beta);
-        let new_sigma = select::noise_levels(rows, &beta_full);
-        let stable = c == chosen;
-        chosen = c;
-        log = l;
-        sigma = new_sigma;
-        hint = beta_full;
-        if stable {
-            break;
-        }
-    }
-    let normals = select::normals(rows, &sigma, ncol, &hint);
-    let cols = cols_of(&chosen);
-    let fit = select::fit(&normals, &cols, &all).expect("fit");
-    let beta_full = full_beta(ncol, &cols, &fit.beta);
-    let log_var_per_row = select::log_variance_per_row(rows, &beta_full);
-    Hypothesis {
-        delay: 0,
-        clip: None,
-        rows: Vec::new(),
-        chosen,
-        fit,
-        sigma,
-        log,
-        log_var_per_row,
-        beta_full,
-        forced: forced.to_vec(),
-    }
-}
-
-/// Leave-one-run-out predictive score of a hypothesis, per row: for each
-/// run, the chosen effects fitted on the others, then the held-out run's
-/// Σ [(r/σ)² + ln σ²] (−2 ln L of a Gaussian up to a constant, each
-/// hypothesis with its own noise levels, so that hypotheses whose rows
-/// differ, as an encoder delay's or a clip's do, can be compared).
-pub(crate) fn held_out_score(h: &Hypothesis, cands: &[Candidate]) -> f64 {
-    let normals = h.normals(h.beta_full.len());
-    let cols = h.cols(cands);
-    let runs = h.rows.len();
-    let (mut total, mut n) = (0.0, 0usize);
-    for r in 0..runs {
-        let others: Vec<usize> = (0..runs).filter(|&x| x != r).collect();
-        let Some(fit) = select::fit(&normals, &cols, &others) else {
-            return f64::INFINITY;
-        };
-        let nr = &normals[r];
-        let mut chi2 = nr.c;
-        for (i, &ci) in cols.iter().enumerate() {
-            chi2 -= 2.0 * fit.beta[i] * nr.h[ci];
-            for (j, &cj) in cols.iter().enumerate() {
-                chi2 += fit.beta[i] * nr.g[(ci, cj)] * fit.beta[j];
-            }
-        }
-        let log_var: f64 = h.rows[r]
-            .rows
-            .iter()
-            .map(|row| {
-                let s = h.sigma.get(&(row.group, row.t.1 < 0.0)).copied().unwrap_or(1.0);
-                (s * s + select::row_extra_variance(row, &h.beta_full)).max(1e-300).ln()
-            })
-            .sum();
-        total += chi2 + log_var;
-        n += h.rows[r].rows.len();
-    }
-    total / n.max(1) as f64
-}
-
-/// A named effect with its estimate.
-#[derive(Debug, Clone, Serialize)]
-pub struct Found {
-    /// The effect in the vocabulary.
-    pub effect: Effect,
-    /// One-sigma uncertainties, by parameter name: the honest ones
-    /// (jackknife over runs or fit, whichever is larger, and the model-form
-    /// floor, in quadrature).
-    pub uncertainty: BTreeMap<String, f64>,
-    /// Significance with that uncertainty (σ); NaN for the whole
-    /// alternatives (delay, clip), which are chosen by likelihood.
-    pub z: f64,
-    /// Drop in χ² when it entered.
-    pub delta_chi2: f64,
-    /// Held-out χ² before and after it entered.
-    pub cv: (f64, f64),
-    /// Description.
-    pub label: String,
-    /// The evidence behind it.
-    pub evidence: Evidence,
-    /// One value for all runs against a value per run
-    /// ([`super::between_runs`]); `None` for the whole alternatives.
-    pub between_runs: Option<super::between_runs::Variation>,
-}
-
-/// An effect the selection chose but the gate did not name.
-#[derive(Debug, Clone, Serialize)]
-pub struct Ambiguous {
-    /// The effect as fitted.
-    pub found: Found,
-    /// Why it is not named.
-    pub reasons: Vec<String>,
-    /// What else could explain the same residual.
-    pub alternatives: Vec<String>,
-}
 
 /// The result of the identification.
 #[derive(Debug, Clone)]
@@ -373,11 +77,11 @@ pub struct Identification {
     /// What the vocabulary cannot name, characterised by the library of
     /// state functions (empty when every check holds, or when no term of
     /// the library earns its place).
-    pub outside: Vec<super::characterise::Unexplained>,
+    pub outside: Vec<crate::diagnose::characterise::Unexplained>,
     /// The vocabulary fitted beside that force and judged again
-    /// ([`super::mixed`]): when it names effects, they are `found` and the
+    /// ([`crate::diagnose::characterise::mixed`]): when it names effects, they are `found` and the
     /// force's terms in `outside` are refitted beside them.
-    pub mixed: Option<super::mixed::Mixed>,
+    pub mixed: Option<crate::diagnose::characterise::mixed::Mixed>,
 }
 
 impl Identification {
@@ -394,7 +98,7 @@ impl Identification {
 
     /// The joint explanation when it names effects beside a force outside
     /// the vocabulary.
-    pub fn beside(&self) -> Option<&super::mixed::Mixed> {
+    pub fn beside(&self) -> Option<&crate::diagnose::characterise::mixed::Mixed> {
         self.mixed.as_ref().filter(|m| !m.found.is_empty())
     }
 
@@ -471,7 +175,7 @@ pub fn identify(inp: &Inputs) -> Identification {
     let link_mass: Vec<f64> = params.file.links.iter().map(|l| l.mass).collect();
     let thrust_present = !thrusters.is_empty() && runs.iter().any(|(r, _)| r.thrust.iter().any(|f| *f != 0.0));
     let cands = linear_candidates(model0, &link_inertia, &link_mass, thrust_present);
-    let steps = super::numeric::Steps::new(&cands, runs, params, inp.experiment);
+    let steps = crate::diagnose::rows::numeric::Steps::new(&cands, runs, params, inp.experiment);
     let ncol: usize = cands.iter().map(|c| c.columns()).sum();
     let paths: Vec<BasePath> = runs
         .iter()
@@ -499,7 +203,7 @@ pub fn identify(inp: &Inputs) -> Identification {
             .enumerate()
             .map(|(k, (s, (_, m)))| {
                 let mut r = rows::build(m, thrusters, s, &cands, form);
-                super::numeric::fill(&mut r, k, m, thrusters, s, &cands, form, &steps);
+                crate::diagnose::rows::numeric::fill(&mut r, k, m, thrusters, s, &cands, form, &steps);
                 r
             })
             .collect()
@@ -719,11 +423,11 @@ pub fn identify(inp: &Inputs) -> Identification {
     // The momentum audit: the base's rotation and translation along the
     // recorded joint path against conservation, nominal and with the effects.
     let audit = crate::momentum::audit_with_effects(runs, params, inp.experiment, &[]);
-    if let Some(c) = super::checks::audit_check(&audit, false) {
+    if let Some(c) = crate::diagnose::checks::audit_check(&audit, false) {
         nominal_checks.insert(0, c);
     }
     let audit_after = audit_with(runs, params, inp.experiment, &found);
-    if let Some(c) = super::checks::audit_check(&audit_after, true) {
+    if let Some(c) = crate::diagnose::checks::audit_check(&audit_after, true) {
         adequacy.insert(0, c);
     }
     let adequate = adequacy.iter().all(|c| c.pass);
@@ -736,7 +440,7 @@ pub fn identify(inp: &Inputs) -> Identification {
         Vec::new()
     } else {
         let models: Vec<&Model> = runs.iter().map(|(_, m)| m).collect();
-        let mut v = super::characterise::characterise(
+        let mut v = crate::diagnose::characterise::characterise(
             &best,
             &cands,
             &sigs,
@@ -762,7 +466,7 @@ pub fn identify(inp: &Inputs) -> Identification {
     let mixed = if outside.is_empty() || std::env::var("SPACEARM_NO_MIXED").is_ok() {
         None
     } else {
-        let setup = super::mixed::Setup {
+        let setup = crate::diagnose::characterise::mixed::Setup {
             runs,
             params,
             experiment: inp.experiment,
@@ -776,7 +480,7 @@ pub fn identify(inp: &Inputs) -> Identification {
             any_thrust,
             v_cm: &v_cm,
         };
-        super::mixed::explain(&setup, &best, &sigs, &outside)
+        crate::diagnose::characterise::mixed::explain(&setup, &best, &sigs, &outside)
     };
     let (mut found, mut unconfirmed, mut outside, mut audit_after) = (found, unconfirmed, outside, audit_after);
     if let Some(m) = mixed.as_ref().filter(|m| !m.found.is_empty()) {
@@ -877,7 +581,7 @@ fn audit_with(
 }
 
 /// Each named linear effect tested for a value per run
-/// ([`super::between_runs`]); where one varies, its parameters become the
+/// ([`crate::diagnose::select::between_runs`]); where one varies, its parameters become the
 /// runs' mean, its σ the mean's with the spread included (never below the
 /// honest σ), and the per-run column values of the fit are returned.
 fn vary_between_runs(
@@ -897,17 +601,17 @@ fn vary_between_runs(
                 as Box<dyn Fn(&[f64]) -> Vec<f64>>
         })
         .collect();
-    let effects: Vec<super::between_runs::Columns> = named_ci
+    let effects: Vec<crate::diagnose::select::between_runs::Columns> = named_ci
         .iter()
         .zip(found.iter())
         .zip(&maps)
-        .map(|((&ci, f), m)| super::between_runs::Columns {
+        .map(|((&ci, f), m)| crate::diagnose::select::between_runs::Columns {
             split: select::columns(cands, &[ci]),
             floor: f.evidence.floor.clone(),
             params: m.as_ref(),
         })
         .collect();
-    let (tests, betas) = super::between_runs::judge(&normals, &cols, &h.beta_full, &effects);
+    let (tests, betas) = crate::diagnose::select::between_runs::judge(&normals, &cols, &h.beta_full, &effects);
     for (f, t) in found.iter_mut().zip(tests) {
         if let Some(v) = t.as_ref().filter(|v| v.varies) {
             for (j, name) in parameter_names(&f.effect).iter().enumerate() {
@@ -926,7 +630,7 @@ fn vary_between_runs(
 /// The gate's named effects, and its ambiguous ones less those held back
 /// only by their honest σ when that σ is wide because the value differs
 /// between runs: such an effect is named when the runs need values of
-/// their own ([`super::between_runs::test`]) and every run shows it at
+/// their own ([`crate::diagnose::select::between_runs::test`]) and every run shows it at
 /// ≥ 5σ of its own σ (the floor included), with one sign.
 fn present_in_every_run(
     h: &Hypothesis,
@@ -951,8 +655,10 @@ fn present_in_every_run(
         let every_run = only_sigma
             && ci.is_some_and(|ci| {
                 let floor = ev.get(&ci).map(|e| e.floor.clone()).unwrap_or_default();
-                super::between_runs::test(&normals, &cols, &select::columns(cands, &[ci]), &floor)
-                    .is_some_and(|v| v.varies && super::between_runs::every_run_shows(&v, evidence::MIN_Z_HONEST))
+                crate::diagnose::select::between_runs::test(&normals, &cols, &select::columns(cands, &[ci]), &floor)
+                    .is_some_and(|v| {
+                        v.varies && crate::diagnose::select::between_runs::every_run_shows(&v, evidence::MIN_Z_HONEST)
+                    })
             });
         match ci.filter(|_| every_run) {
             Some(ci) => named.push(ci),
@@ -964,7 +670,7 @@ fn present_in_every_run(
 
 /// A force on the base acts on the attitude too when the angular momentum
 /// check fails with the vocabulary alone.
-fn add_theta(v: &mut [super::characterise::Unexplained], theta_fails: bool) {
+fn add_theta(v: &mut [crate::diagnose::characterise::Unexplained], theta_fails: bool) {
     for u in v.iter_mut() {
         if u.acts_on.iter().any(|a| a == "x_cm") && theta_fails && !u.acts_on.iter().any(|a| a == "theta") {
             u.acts_on.push("theta".into());
@@ -976,7 +682,7 @@ fn add_theta(v: &mut [super::characterise::Unexplained], theta_fails: bool) {
 /// force's (named `outside: <term>.<k>`).
 fn mixed_correlation(
     cands: &[Candidate],
-    m: &super::mixed::Mixed,
+    m: &crate::diagnose::characterise::mixed::Mixed,
     params: &crate::params::Params,
     free: &[usize],
 ) -> (Vec<Vec<f64>>, Vec<String>) {

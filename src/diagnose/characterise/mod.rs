@@ -2,7 +2,7 @@
 //!
 //! When a physics check still fails with the vocabulary's effects fitted,
 //! the residual is regressed on the library of state functions
-//! ([`super::library`]) by forward selection, with the vocabulary's chosen
+//! ([`crate::diagnose::rows::library`]) by forward selection, with the vocabulary's chosen
 //! effects refitted alongside: a term enters only if its χ² drop beats the
 //! information criterion by the selection's margin, it is significant with
 //! the jackknife over runs, and it predicts runs held out of its fit
@@ -11,12 +11,14 @@
 //! a fixed anchor to a base point, a constant force, a joint spring), its
 //! form in a sentence. Nothing here is ever reported as a named effect.
 
-use super::candidates::Candidate;
-use super::checks::{Check, group_checks};
-use super::identify::Hypothesis;
-use super::library::{self, Term};
-use super::rows::{Group, RunRows, RunSignals};
-use super::select::{self, NoiseKey, Thresholds};
+pub mod mixed;
+
+use crate::diagnose::candidates::Candidate;
+use crate::diagnose::checks::{Check, group_checks};
+use crate::diagnose::rows::library::{self, Term};
+use crate::diagnose::rows::{Group, RunSignals};
+use crate::diagnose::select::hypothesis::Hypothesis;
+use crate::diagnose::select::{self, NoiseKey, Thresholds};
 use crate::model::Model;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -51,29 +53,6 @@ pub struct FittedTerm {
     pub z: f64,
 }
 
-/// The rows with the library's columns appended after the candidates'.
-pub(crate) fn extended(
-    rows: &[RunRows],
-    signals: &[RunSignals],
-    models: &[&Model],
-    terms: &[Term],
-    ramp: usize,
-) -> Vec<RunRows> {
-    use rayon::prelude::*;
-    rows.par_iter()
-        .zip(signals.par_iter())
-        .zip(models.par_iter())
-        .map(|((r, s), m)| {
-            let cols = library::columns(m, s, r, terms, ramp);
-            let mut r2 = r.clone();
-            for (row, c) in r2.rows.iter_mut().zip(cols) {
-                row.x.extend(c);
-            }
-            r2
-        })
-        .collect()
-}
-
 /// The jackknife-over-runs σ of a fit's parameters.
 fn jackknife(normals: &[select::Normal], cols: &[usize]) -> Vec<f64> {
     let n = normals.len();
@@ -103,7 +82,7 @@ pub struct Search<'a> {
     /// terms may complete.
     pub preset: &'a [Term],
     /// A term describes a force beside which the vocabulary is judged
-    /// again ([`super::mixed`]), not a finding of its own: it enters by its
+    /// again ([`crate::diagnose::characterise::mixed`]), not a finding of its own: it enters by its
     /// χ² drop, formal significance and held-out runs, without the
     /// jackknife over runs (a tether's stiffness is read from where six
     /// runs happen to sit; a richer alternative only makes the vocabulary's
@@ -131,7 +110,7 @@ pub fn characterise(
     let free: Vec<usize> = models[0].free_joints().to_vec();
     let terms = library::library(free.len());
     let ncand: usize = cands.iter().map(|c| c.columns()).sum();
-    let rows = extended(&h.rows, signals, models, &terms, ramp);
+    let rows = library::extended(&h.rows, signals, models, &terms, ramp);
     let nlib: usize = terms.iter().map(|t| t.columns()).sum();
     let ncol = ncand + nlib;
     let mut hint = h.beta_full.clone();
@@ -225,7 +204,7 @@ pub fn characterise(
         let cv1 = select::cv_chi2(nm, &cols);
         if d < th.min_delta_chi2 + penalty
             || z_formal < th.min_z
-            || (z_jack < super::evidence::MIN_Z_HONEST && !search.describe)
+            || (z_jack < crate::stats::rules::MIN_Z_HONEST && !search.describe)
             || cv1 >= cv0
         {
             break;

@@ -12,7 +12,7 @@
 //! * it exceeds its floor (the report states the floor: "tilts below
 //!   0.3 mrad are not told from the drag model's error on these maneuvers");
 //! * an external effect (drag, tilt) survives the exact output-error refit
-//!   of its companions ([`super::external`]): dropping it and refitting the
+//!   of its companions ([`crate::diagnose::select::external`]): dropping it and refitting the
 //!   others by propagating the base must make the held-out runs' attitude
 //!   and positions worse;
 //! * a joint or inertia effect improves the held-out runs' integrated
@@ -20,17 +20,20 @@
 //!
 //! Otherwise it is ambiguous, and the report says so, with the alternatives.
 
-use super::candidates::{Candidate, Kind};
-use super::external::{ExtParam, ExternalProblem, vetoes};
-use super::identify::{Ambiguous, Found, Hypothesis};
-use super::rows::{RowForm, RunRows, RunSignals};
-use super::select::{self, Thresholds};
-use super::{Clip, parameter_names};
+pub mod found;
+
+use crate::diagnose::candidates::{Candidate, Kind};
+use crate::diagnose::rows::{RowForm, RunRows, RunSignals};
+use crate::diagnose::select::external::{ExtParam, ExternalProblem, vetoes};
+use crate::diagnose::select::hypothesis::Hypothesis;
+use crate::diagnose::select::{self, Thresholds};
+use crate::diagnose::{Clip, parameter_names};
 use crate::effects::Effect;
 use crate::math::Vec2;
 use crate::model::Model;
 use crate::momentum::BasePath;
 use crate::recording::{Experiment, Recording};
+pub use found::{Ambiguous, Found};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -267,7 +270,9 @@ pub fn evidence_for(ctx: &Context, forms: &[(String, RowForm)]) -> BTreeMap<usiz
         }
         // The friction law: a friction estimate without its companion
         // moves when the companion is fitted beside it.
-        if let Some((d, name)) = super::friction::law_floor(cands, &cols, &normals, ci, fit.beta[pos[0]], stat[0]) {
+        if let Some((d, name)) =
+            crate::diagnose::select::friction::law_floor(cands, &cols, &normals, ci, fit.beta[pos[0]], stat[0])
+        {
             floor[0] = floor[0].max(d);
             if d > worst {
                 cause = name;
@@ -322,7 +327,7 @@ pub struct Gate {
 }
 
 /// The primary position channel of a joint or inertia effect: index into
-/// [`super::augment::position_sse`]'s output (0–2 base, 3.. free joints).
+/// [`crate::diagnose::augment::position_sse`]'s output (0–2 base, 3.. free joints).
 fn position_channel(c: &Candidate) -> Option<usize> {
     match c.kind {
         Kind::JointViscous(k) | Kind::JointCoulomb(k) | Kind::TorqueConstant(k) => Some(3 + k),
@@ -445,7 +450,7 @@ pub fn gate(ctx: &Context) -> Gate {
                 let mut with_all = effects.clone();
                 with_all.extend(extra.iter().copied());
                 let rec = &ctx.runs[r].0;
-                let base = super::augment::segment_sse(ctx.params, &with_all, ctx.experiment, rec)?;
+                let base = crate::diagnose::augment::segment_sse(ctx.params, &with_all, ctx.experiment, rec)?;
                 let mut without = Vec::new();
                 for &ci in &joint {
                     let k = h.chosen.iter().position(|&c| c == ci).expect("chosen");
@@ -456,7 +461,12 @@ pub fn gate(ctx: &Context) -> Gate {
                         .map(|(_, e)| *e)
                         .collect();
                     e.extend(extra.iter().copied());
-                    without.push(super::augment::segment_sse(ctx.params, &e, ctx.experiment, rec)?);
+                    without.push(crate::diagnose::augment::segment_sse(
+                        ctx.params,
+                        &e,
+                        ctx.experiment,
+                        rec,
+                    )?);
                 }
                 Some((base, without))
             })
@@ -653,7 +663,7 @@ pub fn whole_effects(h: &Hypothesis) -> Vec<Effect> {
 /// the replacing term's name. Tested for the tilt, the thrust scale and
 /// the link masses, whose signatures a force on the base can imitate.
 fn challenge(ctx: &Context) -> BTreeMap<usize, String> {
-    use super::library::Term;
+    use crate::diagnose::rows::library::Term;
     let h = ctx.hypothesis;
     let cands = ctx.cands;
     let mut out = BTreeMap::new();
@@ -669,7 +679,7 @@ fn challenge(ctx: &Context) -> BTreeMap<usize, String> {
     let models: Vec<&Model> = ctx.runs.iter().map(|(_, m)| m).collect();
     let free = models[0].free_joints().to_vec();
     let terms = [Term::TableForce, Term::BodyForce, Term::Spring, Term::BaseTorque];
-    let rows = super::characterise::extended(&h.rows, ctx.signals, &models, &terms, RowForm::default().ramp);
+    let rows = crate::diagnose::rows::library::extended(&h.rows, ctx.signals, &models, &terms, RowForm::default().ramp);
     let ncand: usize = cands.iter().map(|c| c.columns()).sum();
     let nlib: usize = terms.iter().map(|t| t.columns()).sum();
     let mut hint = h.beta_full.clone();
