@@ -5,9 +5,9 @@
 //! Run: `cargo bench --bench simulate`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use spacearm::ode::Tolerances;
 use spacearm::params::Params;
 use spacearm::recording::{ColumnMap, list_runs, read_paths, read_run};
-use spacearm::sim::integrator::Tolerances;
 use spacearm::sim::scenario::Scenario;
 use spacearm::sim::{SimConfig, simulate_run};
 use std::hint::black_box;

@@ -40,6 +40,7 @@ pub mod io;
 pub mod math;
 pub mod model;
 pub mod momentum;
+pub mod ode;
 pub mod params;
 pub mod plot;
 pub mod recording;

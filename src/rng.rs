@@ -82,6 +82,12 @@ impl Rng {
     }
 }
 
+/// The seed of run `index` (0-based).
+pub fn run_seed(seed: u64, index: usize) -> u64 {
+    let mut r = Rng::derive(seed, index as u64 + 1);
+    r.next_u64()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

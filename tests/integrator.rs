@@ -6,8 +6,8 @@
 
 mod support;
 
+use spacearm::ode::{Tolerances, integrate, integrate_dense};
 use spacearm::params::Params;
-use spacearm::sim::integrator::{Tolerances, integrate, integrate_dense};
 use spacearm::sim::scenario::Scenario;
 use spacearm::sim::{SimConfig, simulate_run};
 use support::repo;

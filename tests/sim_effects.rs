@@ -8,9 +8,9 @@ mod support;
 
 use spacearm::effects::Effect;
 use spacearm::math::rotate;
+use spacearm::ode::Tolerances;
 use spacearm::params::Params;
 use spacearm::recording::Recording;
-use spacearm::sim::integrator::Tolerances;
 use spacearm::sim::plant::{COULOMB_SMOOTHING, Instant};
 use spacearm::sim::scenario::Scenario;
 use spacearm::sim::{SimConfig, SimRun, simulate_run};

@@ -10,10 +10,10 @@ mod support;
 
 use spacearm::effects::Effect;
 use spacearm::model::Workspace;
+use spacearm::ode::{Tolerances, integrate};
 use spacearm::params::Params;
 use spacearm::recording::Recording;
 use spacearm::sim::extras::Extra;
-use spacearm::sim::integrator::{Tolerances, integrate};
 use spacearm::sim::scenario::Scenario;
 use spacearm::sim::{SimConfig, SimRun, simulate_run};
 use support::dual::{Dual, Scalar};

@@ -8,8 +8,8 @@ mod support;
 
 use spacearm::effects::Effect;
 use spacearm::model::Workspace;
+use spacearm::ode::{Tolerances, integrate};
 use spacearm::params::Params;
-use spacearm::sim::integrator::{Tolerances, integrate};
 use spacearm::sim::scenario::Scenario;
 use spacearm::sim::{SimConfig, simulate_run};
 use support::lagrange::Direct;

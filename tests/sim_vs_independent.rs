@@ -9,10 +9,10 @@ mod support;
 
 use spacearm::math::Vec2;
 use spacearm::model::{Assembly, Model, Workspace};
+use spacearm::ode::Tolerances;
 use spacearm::params::Params;
 use spacearm::recording::{ColumnMap, Recording, read_run};
 use spacearm::signal::{Differencing, Stencil};
-use spacearm::sim::integrator::Tolerances;
 use spacearm::sim::scenario::Scenario;
 use spacearm::sim::{SimConfig, simulate_run};
 use support::repo;

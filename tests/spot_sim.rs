@@ -7,9 +7,9 @@ mod support;
 
 use spacearm::effects::Effect;
 use spacearm::math::{Vec2, rotate};
+use spacearm::ode::{Tolerances, integrate};
 use spacearm::params::Params;
 use spacearm::recording::{ColumnMap, read_run_in};
-use spacearm::sim::integrator::{Tolerances, integrate};
 use spacearm::sim::spot::plant::Drive;
 use spacearm::sim::spot::scenario::{SpotForms, SpotScenario};
 use spacearm::sim::spot::writer::Layout;

@@ -5,8 +5,8 @@
 mod support;
 
 use spacearm::effects::Effect;
+use spacearm::ode::Tolerances;
 use spacearm::params::Params;
-use spacearm::sim::integrator::Tolerances;
 use spacearm::sim::spot::scenario::{SpotForms, SpotScenario};
 use spacearm::sim::spot::writer::Layout;
 use spacearm::sim::spot::{self, SpotConfig};

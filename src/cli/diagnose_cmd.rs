@@ -83,7 +83,11 @@ pub fn write_outputs(
         (serde_json::to_string_pretty(&json)? + "\n").as_bytes(),
     )?;
     atomic_write(&dest.join("report.md"), md.as_bytes())?;
-    let figs = if figures { plot::diagnose::figures(d) } else { vec![] };
+    let figs = if figures {
+        spacearm::diagnose::report::figures::figures(d)
+    } else {
+        vec![]
+    };
     for f in &figs {
         plot::render(&f.figure, dest, formats)?;
     }

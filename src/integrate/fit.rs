@@ -11,7 +11,7 @@
 
 use super::{PdLaw, Prepared, TorqueLaw, integrate_run};
 use crate::model::Model;
-use crate::sim::integrator::Tolerances;
+use crate::ode::Tolerances;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 

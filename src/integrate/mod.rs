@@ -22,8 +22,8 @@ pub mod output;
 
 use crate::math::{Vec2, rotate, unwrap_angles};
 use crate::model::{MAX_DOF, MAX_JOINTS, Model, Workspace};
+use crate::ode::{IntegrationError, Stats, Tolerances, integrate_from};
 use crate::recording::Recording;
-use crate::sim::integrator::{IntegrationError, Stats, Tolerances, integrate_from};
 use serde::Serialize;
 
 /// Which torques drive the joints.

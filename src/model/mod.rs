@@ -78,9 +78,9 @@ pub use workspace::{Accel, Workspace};
 use crate::math::{Vec2, cross, v2};
 use crate::params::Params;
 
-/// Most bodies (base + links) a model may have. Fixed so that per-sample
-/// evaluation uses stack arrays only.
-pub const MAX_BODIES: usize = 8;
+/// Most bodies (base + links) a model may have (defined with the vehicle
+/// file, which refuses more: `params` sits below `model`).
+pub use crate::params::MAX_BODIES;
 /// Most free joints.
 pub const MAX_JOINTS: usize = MAX_BODIES - 1;
 /// Most generalized coordinates: x, y, θ and the joints.

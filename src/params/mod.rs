@@ -22,6 +22,10 @@ pub mod prior;
 mod schema;
 mod validate;
 
+/// Most bodies (base + links) a vehicle may have. Fixed so that the model's
+/// per-sample evaluation uses stack arrays only (`model` re-exports it).
+pub const MAX_BODIES: usize = 8;
+
 pub use schema::{BodySpec, ImuSpec, JointSpec, LinkSpec, ParamsFile, PointSpec, ThrusterSpec};
 
 use std::path::{Path, PathBuf};

@@ -155,11 +155,11 @@ pub(super) fn validate(f: &ParamsFile, path: &Path) -> Result<(), ParamsError> {
             "expected at least two bodies: the base (link 0) and one moving link",
         ));
     }
-    if n_links > crate::model::MAX_BODIES {
+    if n_links > super::MAX_BODIES {
         return Err(c.err(
             "link".into(),
             format!("{n_links} links"),
-            &format!("spacearm supports at most {} bodies", crate::model::MAX_BODIES),
+            &format!("spacearm supports at most {} bodies", super::MAX_BODIES),
         ));
     }
     for (i, l) in f.links.iter().enumerate() {

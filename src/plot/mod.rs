@@ -3,12 +3,13 @@
 //! is a stack of panels; it is rendered to PNG and SVG by the same code.
 //!
 //! One file per figure family: [`chapter4`] (the observed-vs-calculated
-//! figures 4.3–4.14) and, as later analyses land, their own files.
+//! figures 4.3–4.14) and, as later analyses land, their own files. A
+//! diagnosis draws its own figures with these panels
+//! (`diagnose::report::figures`): `plot` knows no diagnosis.
 
 pub mod alternate;
 pub mod audit;
 pub mod chapter4;
-pub mod diagnose;
 pub mod sweep;
 pub mod text;
 pub mod thrust;

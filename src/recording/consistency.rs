@@ -1,13 +1,18 @@
 //! The experiment against its runs: the experiment inferred from the runs
 //! when nothing says it ([`infer_kind`]), the warnings a few runs give
 //! against an experiment ([`Experiment::check_sample`]) and the check of
-//! each run ([`Experiment::check_run`]).
+//! each run ([`Experiment::check_run`]), and [`resolve`], which reads a
+//! folder's experiment with them. It sits above `experiment.rs` (the types
+//! and the file), which does not use it.
 
 use std::path::{Path, PathBuf};
 
 use super::Recording;
 use super::columns::ColumnMap;
-use super::experiment::{Experiment, ExperimentKind};
+use super::experiment::{
+    Described, EXPERIMENT_TOML, Experiment, ExperimentError, ExperimentKind, ExperimentOverrides, parse_file,
+    resolve_parsed,
+};
 
 /// A run that does not fit its experiment (see [`Experiment::check_run`]).
 /// The messages leave the run's file out: the folder readers put it first.
@@ -288,4 +293,50 @@ impl Experiment {
         }
         Ok(())
     }
+}
+
+/// Resolve the experiment of the run folder `dir`: read `dir/experiment.toml`
+/// if there is one, start from the preset of the experiment kind (flag, else
+/// file, else inferred from the runs by [`infer_kind`] when neither says
+/// anything of the experiment), apply the file's keys, then the overrides. Paths in
+/// the file are relative to the file; paths in the overrides and
+/// `default_params` are used as given. The parameter file is not read.
+/// A few runs are read (see [`INFER_RUNS`]) to infer the experiment and to
+/// check it against them ([`Experiment::warnings`]).
+pub fn resolve(
+    dir: &Path,
+    overrides: &ExperimentOverrides,
+    default_params: &Path,
+) -> Result<Experiment, ExperimentError> {
+    let file_path = dir.join(EXPERIMENT_TOML);
+    let file = if crate::bundled::is_file(&file_path) {
+        crate::io::register_input(&file_path);
+        let text = crate::bundled::read_to_string(&file_path).map_err(|source| ExperimentError::Io {
+            path: file_path.clone(),
+            source,
+        })?;
+        Some(parse_file(&text, &file_path)?)
+    } else {
+        None
+    };
+    let said = |f: &Described| f.says_anything();
+    let given = overrides.experiment.is_some()
+        || overrides.thrusters.is_some()
+        || overrides.locks.is_some()
+        || file.as_ref().is_some_and(said);
+    let mut e = resolve_parsed(file.as_ref(), dir, &file_path, overrides, default_params)?;
+    let sample = sample_runs(dir, &e.columns);
+    if !given && let Some((kind, why)) = infer_from(&sample) {
+        if kind != e.kind {
+            let o = ExperimentOverrides {
+                experiment: Some(kind),
+                ..overrides.clone()
+            };
+            e = resolve_parsed(file.as_ref(), dir, &file_path, &o, default_params)?;
+        }
+        e.inferred = Some(why);
+    }
+    let more = e.check_sample(&sample);
+    e.warnings.extend(more);
+    Ok(e)
 }

@@ -36,7 +36,6 @@ use serde::Deserialize;
 
 use super::Recording;
 use super::columns::{ColumnMap, ColumnMapError};
-pub use super::consistency::{INFER_RUNS, MOVING_JOINT_RAD, STILL_JOINT_RAD, infer_kind};
 
 /// File name of an experiment description inside a run folder.
 pub const EXPERIMENT_TOML: &str = "experiment.toml";
@@ -250,55 +249,9 @@ struct LockFile {
     brace: Option<String>,
 }
 
-/// Resolve the experiment of the run folder `dir`: read `dir/experiment.toml`
-/// if there is one, start from the preset of the experiment kind (flag, else
-/// file, else inferred from the runs by [`infer_kind`] when neither says
-/// anything of the experiment), apply the file's keys, then the overrides. Paths in
-/// the file are relative to the file; paths in the overrides and
-/// `default_params` are used as given. The parameter file is not read.
-/// A few runs are read (see [`INFER_RUNS`]) to infer the experiment and to
-/// check it against them ([`Experiment::warnings`]).
-pub fn resolve(
-    dir: &Path,
-    overrides: &ExperimentOverrides,
-    default_params: &Path,
-) -> Result<Experiment, ExperimentError> {
-    let file_path = dir.join(EXPERIMENT_TOML);
-    let file = if crate::bundled::is_file(&file_path) {
-        crate::io::register_input(&file_path);
-        let text = crate::bundled::read_to_string(&file_path).map_err(|source| ExperimentError::Io {
-            path: file_path.clone(),
-            source,
-        })?;
-        Some(parse_file(&text, &file_path)?)
-    } else {
-        None
-    };
-    let said = |f: &Described| f.kind.is_some() || f.thrusters.is_some() || f.locks.is_some();
-    let given = overrides.experiment.is_some()
-        || overrides.thrusters.is_some()
-        || overrides.locks.is_some()
-        || file.as_ref().is_some_and(said);
-    let mut e = resolve_parsed(file.as_ref(), dir, &file_path, overrides, default_params)?;
-    let sample = super::consistency::sample_runs(dir, &e.columns);
-    if !given && let Some((kind, why)) = super::consistency::infer_from(&sample) {
-        if kind != e.kind {
-            let o = ExperimentOverrides {
-                experiment: Some(kind),
-                ..overrides.clone()
-            };
-            e = resolve_parsed(file.as_ref(), dir, &file_path, &o, default_params)?;
-        }
-        e.inferred = Some(why);
-    }
-    let more = e.check_sample(&sample);
-    e.warnings.extend(more);
-    Ok(e)
-}
-
 /// The typed content of an `experiment.toml` after checking its values.
 #[derive(Debug)]
-struct Described {
+pub(super) struct Described {
     kind: Option<ExperimentKind>,
     params: Option<PathBuf>,
     thrusters: Option<Vec<u32>>,
@@ -306,7 +259,15 @@ struct Described {
     locks: Option<Vec<LockSpec>>,
 }
 
-fn parse_file(text: &str, path: &Path) -> Result<Described, ExperimentError> {
+impl Described {
+    /// Whether the file says anything of the experiment (its kind, its
+    /// thrusters or its locks); otherwise the kind is inferred from the runs.
+    pub(super) fn says_anything(&self) -> bool {
+        self.kind.is_some() || self.thrusters.is_some() || self.locks.is_some()
+    }
+}
+
+pub(super) fn parse_file(text: &str, path: &Path) -> Result<Described, ExperimentError> {
     let f: ExperimentFile = toml::from_str(text).map_err(|e| ExperimentError::Syntax {
         path: path.to_path_buf(),
         message: e.to_string().trim_end().to_string(),
@@ -432,7 +393,7 @@ fn check_thrusters<E>(ids: &[u32], err: impl Fn(usize, String, &str) -> E) -> Re
     Ok(())
 }
 
-fn resolve_parsed(
+pub(super) fn resolve_parsed(
     file: Option<&Described>,
     dir: &Path,
     file_path: &Path,

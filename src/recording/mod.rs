@@ -33,8 +33,8 @@ pub mod units;
 pub mod writer;
 
 pub use columns::{AlignRule, Column, ColumnMap, ColumnMapError, CommandKind, Delimiter, Frame, Quantity};
-pub use consistency::RunMismatch;
-pub use experiment::{Experiment, ExperimentError, ExperimentKind, ExperimentOverrides, LockAngle, LockSpec, resolve};
+pub use consistency::{RunMismatch, resolve};
+pub use experiment::{Experiment, ExperimentError, ExperimentKind, ExperimentOverrides, LockAngle, LockSpec};
 pub use folder::{
     FolderError, FolderRuns, check_run_failures, list_runs, list_runs_for, read_paths, read_run_in, read_runs,
     run_error, run_name_in,

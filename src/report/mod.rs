@@ -8,7 +8,6 @@ pub mod chapter4;
 pub mod diagnose;
 pub mod findings;
 pub mod reconcile;
-pub mod sweep;
 pub mod thrust;
 
 use std::fmt::Write as _;

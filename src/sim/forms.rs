@@ -24,7 +24,7 @@
 //! ```
 
 use super::plant::COULOMB_SMOOTHING;
-use super::scenario::Sensors;
+use super::settings::Sensors;
 use crate::model::{Model, Workspace};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -308,7 +308,7 @@ impl Forms {
                     f.armature_resistance.unwrap_or(ARMATURE_RESISTANCE)
                 )
             }
-            _ => super::truth::CONTROLLER.to_string(),
+            _ => CONTROLLER.to_string(),
         }
     }
 }
@@ -351,6 +351,10 @@ pub fn attitude_swing(model: &Model, q_from: &[f64], q_to: &[f64]) -> f64 {
     }
     swing
 }
+
+/// The controller description written into truth files (today's drive;
+/// [`Forms::controller_text`] describes the others).
+pub const CONTROLLER: &str = "PD position control in the motor controller: current = clip((kp*(q_cmd - q) - kd*qd)/k_tau_nominal, +-current_limit), then the DC motor voltage limit current in [-i_stall*(1 + qd/w0), i_stall*(1 - qd/w0)]; torque = k_tau_true * current; command steps from q_start to q_end at line 101";
 
 #[cfg(test)]
 mod tests {

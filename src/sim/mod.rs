@@ -15,11 +15,11 @@
 
 pub mod extras;
 pub mod forms;
-pub mod integrator;
 pub mod output;
 pub mod plant;
 pub mod scenario;
 pub mod sensors;
+pub mod settings;
 pub mod spot;
 mod truth;
 
@@ -28,6 +28,7 @@ pub use truth::{RunTruth, Truth};
 use crate::effects::Effect;
 use crate::math::{Vec2, v2};
 use crate::model::{Assembly, Lock, Model, Workspace};
+use crate::ode::{self, Stats, Tolerances};
 use crate::params::Params;
 use crate::params::PointSpec;
 use crate::recording::{COMMAND_LINE, Recording};
@@ -35,7 +36,6 @@ use crate::rng::Rng;
 use anyhow::Context;
 use extras::Extra;
 use forms::{AttitudeRule, ControllerForm, PuckLayout};
-use integrator::{Stats, Tolerances};
 use plant::{DriveSim, Instant, MotorLimit, Plant};
 use scenario::{Maneuver, Scenario};
 use sensors::{JointSource, SensorEffects, stream};
@@ -90,11 +90,7 @@ impl SimConfig {
     }
 }
 
-/// The seed of run `index` (0-based).
-pub fn run_seed(seed: u64, index: usize) -> u64 {
-    let mut r = Rng::derive(seed, index as u64 + 1);
-    r.next_u64()
-}
+pub use crate::rng::run_seed;
 
 fn spread(r: &mut Rng, centre: f64, half: f64) -> f64 {
     centre + r.range(-half, half)
@@ -333,7 +329,7 @@ pub fn simulate_run(cfg: &SimConfig, index: usize) -> anyhow::Result<SimRun> {
             .filter(|&i| if seg == 0 { t[i] < t_cmd } else { t[i] >= t_cmd })
             .collect();
         let at: Vec<f64> = idx.iter().map(|&i| t[i]).collect();
-        let st = integrator::integrate_dense(
+        let st = ode::integrate_dense(
             |_, y, dy| plant.rhs(&mut ws, y, cmd, dy),
             t0,
             &mut y,

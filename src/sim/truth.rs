@@ -96,7 +96,3 @@ pub struct Truth {
     /// Who made it.
     pub note: String,
 }
-
-/// The controller description written into truth files (today's drive;
-/// [`Forms::controller_text`] describes the others).
-pub const CONTROLLER: &str = "PD position control in the motor controller: current = clip((kp*(q_cmd - q) - kd*qd)/k_tau_nominal, +-current_limit), then the DC motor voltage limit current in [-i_stall*(1 + qd/w0), i_stall*(1 - qd/w0)]; torque = k_tau_true * current; command steps from q_start to q_end at line 101";

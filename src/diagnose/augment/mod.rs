@@ -14,9 +14,9 @@ use crate::effects::Effect;
 use crate::integrate::{IntegrateOptions, Prepared, TorqueLaw, Trajectory, integrate_run_with, prepare};
 use crate::math::{Vec2, rotate};
 use crate::model::{GenForce, Model, Workspace};
+use crate::ode::{IntegrationError, Tolerances};
 use crate::params::Params;
 use crate::recording::{Experiment, Recording};
-use crate::sim::integrator::{IntegrationError, Tolerances};
 use serde::Serialize;
 
 /// The effects as corrections.

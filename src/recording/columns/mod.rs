@@ -132,6 +132,19 @@ mod file;
 mod options;
 mod validate;
 
+/// The `[limits]` keys of a column map that change the bounds.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GlitchLimits {
+    /// `max_joint_rate` (rad/s), every joint.
+    pub max_joint_rate: Option<f64>,
+    /// `max_cm_acceleration` (m/s²).
+    pub max_cm_acceleration: Option<f64>,
+    /// `max_base_rate` (rad/s).
+    pub max_base_rate: Option<f64>,
+    /// `spike_sigmas`: the noise margin (`inf` switches the checks off).
+    pub spike_sigmas: Option<f64>,
+}
+
 #[cfg(test)]
 mod tests;
 
@@ -284,7 +297,7 @@ pub struct ColumnMap {
     /// The time-step rule (`[limits]`).
     steps: StepLimits,
     /// The glitch checks' bounds (`[limits]`, see [`crate::recording::glitch`]).
-    glitch: crate::recording::glitch::GlitchLimits,
+    glitch: GlitchLimits,
     /// `[runs]`.
     runs: Option<RunPattern>,
     /// `[time]`.
@@ -428,7 +441,7 @@ impl ColumnMap {
     }
 
     /// The bounds the glitch checks take from the map (`[limits]`).
-    pub fn glitch_limits(&self) -> crate::recording::glitch::GlitchLimits {
+    pub fn glitch_limits(&self) -> GlitchLimits {
         self.glitch
     }
 

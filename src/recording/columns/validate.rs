@@ -217,7 +217,7 @@ pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, Colum
             )?;
         }
     }
-    let mut glitch = crate::recording::glitch::GlitchLimits::default();
+    let mut glitch = super::GlitchLimits::default();
     if let Some(l) = &f.limits {
         for (k, v, slot, what) in [
             (

@@ -86,18 +86,7 @@ pub const CURRENT_SENSOR_MARGIN: f64 = 1.5;
 /// reverses at about 0.9 m/s²); no air-bearing vehicle is pushed at 1 g.
 pub const MAX_BUMP: f64 = 1.0;
 
-/// The `[limits]` keys of a column map that change the bounds.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct GlitchLimits {
-    /// `max_joint_rate` (rad/s), every joint.
-    pub max_joint_rate: Option<f64>,
-    /// `max_cm_acceleration` (m/s²).
-    pub max_cm_acceleration: Option<f64>,
-    /// `max_base_rate` (rad/s).
-    pub max_base_rate: Option<f64>,
-    /// `spike_sigmas`: the noise margin (`inf` switches the checks off).
-    pub spike_sigmas: Option<f64>,
-}
+pub use super::columns::GlitchLimits;
 
 /// One physically impossible stretch of a channel.
 #[derive(Debug, Clone, PartialEq, Serialize)]

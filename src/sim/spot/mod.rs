@@ -25,10 +25,10 @@ pub mod writer;
 use crate::effects::{Effect, Spread};
 use crate::math::{Vec2, rotate, v2};
 use crate::model::{Assembly, MAX_JOINTS, Model, Workspace};
+use crate::ode::{self, Stats, Tolerances};
 use crate::params::Params;
 use crate::rng::Rng;
 use crate::sim::extras::Extra;
-use crate::sim::integrator::{self, Stats, Tolerances};
 use crate::thrusters::allocation::{Layout as ThrusterLayout, MAX_THRUSTERS};
 use crate::thrusters::pwm::{Period, Valves};
 use anyhow::{Context, bail};
@@ -269,13 +269,13 @@ fn advance(
     tol: &Tolerances,
     frames: &mut Frames,
     stats: &mut Stats,
-) -> Result<(), integrator::IntegrationError> {
+) -> Result<(), ode::IntegrationError> {
     if t1 <= t0 {
         return Ok(());
     }
-    let mut buf = [0.0; integrator::MAX_STATE];
+    let mut buf = [0.0; ode::MAX_STATE];
     let n = y.len();
-    let (st, next_h) = integrator::integrate_from(
+    let (st, next_h) = ode::integrate_from(
         |_, yy, dy| plant.rhs(ws, yy, drive, dy),
         t0,
         y,
@@ -443,7 +443,7 @@ pub fn simulate_run(cfg: &SpotConfig, index: usize) -> anyhow::Result<SpotRun> {
     let mut t_cur = t_on;
     let mut h = None;
     let mut stats = Stats::default();
-    let fail = |e: integrator::IntegrationError| anyhow::anyhow!("run {}: integration failed: {e}", index + 1);
+    let fail = |e: ode::IntegrationError| anyhow::anyhow!("run {}: integration failed: {e}", index + 1);
     for k in tl.k_on..tl.len() {
         let t_k = tl.t[k];
         loop {

@@ -17,6 +17,7 @@
 
 mod figures;
 mod format;
+mod html;
 mod markdown;
 mod results_csv;
 mod summary;
@@ -64,7 +65,7 @@ pub fn write_all(
         w("summary.md", markdown(&summary).as_bytes())?;
         w(
             "summary.html",
-            crate::report::render(&crate::report::sweep::page(&summary, formats.contains(&Format::Png))).as_bytes(),
+            crate::report::render(&html::page(&summary, formats.contains(&Format::Png))).as_bytes(),
         )?;
         w("summary.json", serde_json::to_string_pretty(&summary)?.as_bytes())?;
         Ok(())

@@ -2,9 +2,9 @@
 //! recording (solid blue), the nominal model (dashed red) and the model
 //! with the effects found (solid green), all held-out runs overlaid.
 
-use super::chapter4::Numbered;
-use super::{Figure, Panel, Series, Style};
 use crate::diagnose::Diagnosis;
+use crate::plot::chapter4::Numbered;
+use crate::plot::{Figure, Panel, Series, Style};
 
 fn legend() -> Vec<(Style, String)> {
     vec![

@@ -3,8 +3,8 @@
 //! optimum, the Monte Carlo sensitivities with the tornado chart, the best
 //! variants overall and the best variant against the nominal.
 
-use super::{Block, Page, Section};
-use crate::sweep::output::{FigureRef, SCORE_DEFINITION, Summary, grid_channel_table, lead, mc_table, ranked_table};
+use super::{FigureRef, SCORE_DEFINITION, Summary, grid_channel_table, lead, mc_table, ranked_table};
+use crate::report::{Block, Page, Section};
 
 fn figure(f: &FigureRef, png: bool) -> Block {
     let (src, links) = if png {
