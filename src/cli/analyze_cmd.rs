@@ -225,9 +225,7 @@ pub fn print_summary(fa: &FolderAnalysis, dest: &Path) {
     for id in ids {
         let rows: Vec<_> = fa.stats.iter().filter(|s| s.channel == id).collect();
         let med = |f: &dyn Fn(&&spacearm::analysis::stats::ChannelStats) -> f64| {
-            let mut v: Vec<f64> = rows.iter().map(f).filter(|x| x.is_finite()).collect();
-            v.sort_by(|a, b| a.total_cmp(b));
-            if v.is_empty() { f64::NAN } else { v[v.len() / 2] }
+            spacearm::stats::robust::upper_median(rows.iter().map(f).collect())
         };
         println!(
             "  {:<10} {:>12} {:>12} {:>12} {:>8} {:>8}  [{}] (medians over runs)",

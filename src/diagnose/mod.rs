@@ -140,15 +140,12 @@ pub fn signals(model: &Model, rec: &Recording, delay: usize, clip: Option<Clip>)
 }
 
 /// The smallest non-zero step between readings (the ADC resolution).
+/// A step counts above 1e-9 A (currents are logged with 1e-4 A or coarser
+/// resolution); 0 when there is none.
 pub(crate) fn adc_step(v: &[f64]) -> f64 {
-    let mut s = f64::INFINITY;
-    for w in v.windows(2) {
-        let d = (w[1] - w[0]).abs();
-        if d > 1e-9 && d < s {
-            s = d;
-        }
-    }
-    if s.is_finite() { s } else { 0.0 }
+    crate::stats::robust::smallest_step(v, false, |d, _| d > 1e-9)
+        .0
+        .unwrap_or(0.0)
 }
 
 /// ADC counts of the band searched for a clipped plateau.
@@ -193,10 +190,7 @@ pub fn detect_clip(model: &Model, recs: &[&Recording]) -> Option<Clip> {
     if runs_with * 2 < recs.len().max(1) || levels.is_empty() {
         return None; // a plateau in a few runs only is not a property of the sensor
     }
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(|a, b| a.total_cmp(b));
-        v[v.len() / 2]
-    };
+    let median = |v: &mut Vec<f64>| crate::stats::robust::upper_median_in_place(v);
     let i_max = median(&mut levels);
     let sd = median(&mut spreads);
     let lsb = median(&mut lsbs);

@@ -78,14 +78,8 @@ pub fn summary_csv(f: &FolderIntegration) -> anyhow::Result<Vec<u8>> {
     Ok(w.into_inner()?)
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.retain(|x| x.is_finite());
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
-}
+/// The upper median of the finite values (NaN when none).
+use crate::stats::robust::upper_median as median;
 
 /// Median joint RMS error of a choice over the runs (rad).
 pub fn median_joint_error(f: &FolderIntegration, choice: Choice) -> f64 {

@@ -44,15 +44,13 @@ pub fn pool(v: &[(f64, f64)]) -> (f64, f64) {
     if v.len() < 3 {
         return (m, s);
     }
-    let n = v.len() as f64;
     let loo: Vec<f64> = (0..v.len())
         .map(|k| {
             let w: Vec<(f64, f64)> = v.iter().enumerate().filter(|(i, _)| *i != k).map(|(_, x)| *x).collect();
             mean(&w).0
         })
         .collect();
-    let lm = loo.iter().sum::<f64>() / n;
-    let jack = ((n - 1.0) / n * loo.iter().map(|x| (x - lm).powi(2)).sum::<f64>()).sqrt();
+    let jack = crate::stats::robust::jackknife_sigma(&loo);
     (m, s.max(jack))
 }
 

@@ -37,15 +37,11 @@ pub struct Span {
 }
 
 /// The smallest non-zero step of a series (an encoder's resolution).
+/// A step counts above 1e-9 rad; 1e-3 rad when there is none.
 fn resolution(v: &[f64]) -> f64 {
-    let mut s = f64::INFINITY;
-    for w in v.windows(2) {
-        let d = (w[1] - w[0]).abs();
-        if d.is_finite() && d > 1e-9 && d < s {
-            s = d;
-        }
-    }
-    if s.is_finite() { s } else { 1e-3 }
+    crate::stats::robust::smallest_step(v, false, |d, _| d.is_finite() && d > 1e-9)
+        .0
+        .unwrap_or(1e-3)
 }
 
 /// The free-floating span with the most arm motion, and the lines of the

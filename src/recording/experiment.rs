@@ -517,19 +517,7 @@ pub(super) fn resolve_parsed(
 }
 
 /// Median of the finite values of `v` (NaN when there are none).
-pub fn median(v: &[f64]) -> f64 {
-    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    if s.is_empty() {
-        return f64::NAN;
-    }
-    s.sort_unstable_by(f64::total_cmp);
-    let m = s.len() / 2;
-    if s.len() % 2 == 1 {
-        s[m]
-    } else {
-        0.5 * (s[m - 1] + s[m])
-    }
-}
+pub use crate::stats::robust::median;
 
 impl Experiment {
     /// Load the vehicle parameters and check that this experiment fits

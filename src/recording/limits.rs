@@ -100,8 +100,7 @@ impl StepLimits {
                 d > self.max_step || d > self.max_ratio * median
             })
         };
-        let mid = steps.len() / 2;
-        let median = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
+        let median = crate::stats::robust::upper_median_in_place(&mut steps);
         first_bad(median).map(|k| StepViolation {
             index: k + 1,
             previous: t[k],

@@ -6,14 +6,7 @@ use crate::analysis::folder::FolderAnalysis;
 use crate::analysis::stats::ChannelStats;
 use crate::plot::chapter4::Numbered;
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.retain(|x| x.is_finite());
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
-}
+use crate::stats::robust::upper_median as median;
 
 fn cell(v: f64, p: usize) -> String {
     if v.is_finite() {

@@ -23,14 +23,7 @@ use rayon::prelude::*;
 
 /// The median as §4.6's verdict takes it (the upper one of an even count),
 /// so that the numbers quoted here are the numbers printed there.
-pub fn median(mut v: Vec<f64>) -> f64 {
-    v.retain(|x| x.is_finite());
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
-}
+pub use crate::stats::robust::upper_median as median;
 
 /// A torque-scale fit over a folder: medians over its runs.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -102,9 +102,8 @@ pub fn difference_noise(v: &[f64]) -> f64 {
     if d.is_empty() {
         return f64::NAN;
     }
-    d.sort_by(|a, b| a.total_cmp(b));
-    let med = d[d.len() / 2];
-    med / (0.6745 * std::f64::consts::SQRT_2)
+    let med = super::robust::upper_median_in_place(&mut d);
+    med / (super::robust::NORMAL_Q3 * std::f64::consts::SQRT_2)
 }
 
 /// The scatter of a series about a smooth local fit: the RMS residual of a

@@ -614,33 +614,12 @@ fn veto(s: &Setup, h: &Hypothesis, forcings: &[Vec<Forcing>], ev: &mut BTreeMap<
     }
 }
 
-/// The jackknife-over-runs σ of the joint fit's columns.
-fn jackknife(normals: &[select::Normal], cols: &[usize]) -> Vec<f64> {
-    let n = normals.len();
-    let loo: Vec<Vec<f64>> = (0..n)
-        .filter_map(|r| {
-            let others: Vec<usize> = (0..n).filter(|&x| x != r).collect();
-            select::fit(normals, cols, &others).map(|f| f.beta)
-        })
-        .collect();
-    if loo.len() < 3 {
-        return vec![0.0; cols.len()];
-    }
-    let m = loo.len() as f64;
-    (0..cols.len())
-        .map(|i| {
-            let mean = loo.iter().map(|b| b[i]).sum::<f64>() / m;
-            ((m - 1.0) / m * loo.iter().map(|b| (b[i] - mean).powi(2)).sum::<f64>()).sqrt()
-        })
-        .collect()
-}
-
 /// The force outside the vocabulary as refitted beside the effects.
 fn refit_outside(h: &Hypothesis, terms: &[Term], free: &[usize], ncand: usize, checks: Vec<Check>) -> Vec<Unexplained> {
     let ncol = h.beta_full.len();
     let normals = h.normals(ncol);
     let cols: Vec<usize> = h.fit.cols.clone();
-    let jack = jackknife(&normals, &cols);
+    let jack = select::jackknife(&normals, &cols);
     let mut fitted = Vec::new();
     let mut off = ncand;
     for t in terms {

@@ -53,28 +53,6 @@ pub struct FittedTerm {
     pub z: f64,
 }
 
-/// The jackknife-over-runs σ of a fit's parameters.
-fn jackknife(normals: &[select::Normal], cols: &[usize]) -> Vec<f64> {
-    let n = normals.len();
-    let all: Vec<usize> = (0..n).collect();
-    let loo: Vec<Vec<f64>> = (0..n)
-        .filter_map(|r| {
-            let others: Vec<usize> = all.iter().copied().filter(|&x| x != r).collect();
-            select::fit(normals, cols, &others).map(|f| f.beta)
-        })
-        .collect();
-    if loo.len() < 3 {
-        return vec![0.0; cols.len()];
-    }
-    let m = loo.len() as f64;
-    (0..cols.len())
-        .map(|i| {
-            let mean = loo.iter().map(|b| b[i]).sum::<f64>() / m;
-            ((m - 1.0) / m * loo.iter().map(|b| (b[i] - mean).powi(2)).sum::<f64>()).sqrt()
-        })
-        .collect()
-}
-
 /// How the library is searched.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Search<'a> {
@@ -190,7 +168,7 @@ pub fn characterise(
         let f = select::fit(nm, &cols, &all).expect("fit");
         let pos: Vec<usize> = (cols.len() - terms[k].columns()..cols.len()).collect();
         let z_formal = select::z_of(&f, &pos);
-        let jack = jackknife(nm, &cols);
+        let jack = select::jackknife(nm, &cols);
         let z_jack = {
             let v: f64 = pos
                 .iter()
@@ -219,7 +197,7 @@ pub fn characterise(
     }
     let cols = cols_of(&chosen);
     let f = select::fit(&normals, &cols, &all).expect("fit");
-    let jack = jackknife(&normals, &cols);
+    let jack = select::jackknife(&normals, &cols);
     let beta_full = full_of(&cols, &f.beta);
     let checks_after = group_checks(&rows, &[&beta_full], noise, &free, any_thrust, true);
     let mut fitted = Vec::new();

@@ -37,15 +37,11 @@ pub struct SensorNoise {
 }
 
 /// The smallest non-zero step between readings.
+/// A step counts above 1e-12 (in the reading's unit); 0 when there is none.
 pub fn resolution(v: &[f64]) -> f64 {
-    let mut s = f64::INFINITY;
-    for w in v.windows(2) {
-        let d = (w[1] - w[0]).abs();
-        if d.is_finite() && d > 1e-12 && d < s {
-            s = d;
-        }
-    }
-    if s.is_finite() { s } else { 0.0 }
+    crate::stats::robust::smallest_step(v, false, |d, _| d.is_finite() && d > 1e-12)
+        .0
+        .unwrap_or(0.0)
 }
 
 /// Lines per local line fit.
@@ -130,9 +126,8 @@ pub fn local_quadratic_noise(v: &[f64]) -> f64 {
     if r.len() < 10 {
         return 0.0;
     }
-    r.sort_by(|a, b| a.total_cmp(b));
-    let med = r[r.len() / 2];
-    med / 0.6745 / (1.0f64 - 1.0 / 3.0).sqrt()
+    let med = crate::stats::robust::upper_median_in_place(&mut r);
+    med / crate::stats::robust::NORMAL_Q3 / (1.0f64 - 1.0 / 3.0).sqrt()
 }
 
 #[cfg(test)]

@@ -402,6 +402,29 @@ pub fn forward_with(
     (chosen, log)
 }
 
+/// The jackknife-over-runs σ of a fit's parameters at `cols`: the fit
+/// repeated with each run left out ([`crate::stats::robust::jackknife_sigma`]);
+/// zeros when fewer than [`MIN_JACKKNIFE_FITS`] of those fits exist.
+pub fn jackknife(normals: &[Normal], cols: &[usize]) -> Vec<f64> {
+    let n = normals.len();
+    let loo: Vec<Vec<f64>> = (0..n)
+        .filter_map(|r| {
+            let others: Vec<usize> = (0..n).filter(|&x| x != r).collect();
+            fit(normals, cols, &others).map(|f| f.beta)
+        })
+        .collect();
+    if loo.len() < MIN_JACKKNIFE_FITS {
+        return vec![0.0; cols.len()];
+    }
+    (0..cols.len())
+        .map(|i| crate::stats::robust::jackknife_sigma(&loo.iter().map(|b| b[i]).collect::<Vec<_>>()))
+        .collect()
+}
+
+/// Fewest leave-one-run-out fits a jackknife σ is taken from (with two, the
+/// σ rests on one difference).
+pub const MIN_JACKKNIFE_FITS: usize = 3;
+
 #[cfg(test)]
 mod tests {
     use super::*;

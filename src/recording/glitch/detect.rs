@@ -70,33 +70,19 @@ pub(super) fn robust_sigma(mut x: Vec<f64>) -> f64 {
     if x.is_empty() {
         return 0.0;
     }
-    let mid = x.len() / 2;
-    let m = *x.select_nth_unstable_by(mid, f64::total_cmp).1;
-    1.4826 * m
+    crate::stats::robust::MAD_TO_SIGMA * crate::stats::robust::upper_median_in_place(&mut x)
 }
 
 /// Twice the smallest non-zero step between consecutive finite readings
 /// (a quantised channel's resolution), or 0.
 pub(super) fn resolution_floor(v: &[f64]) -> f64 {
-    let mut s = f64::INFINITY;
-    let mut steps = 0;
-    let mut prev: Option<f64> = None;
-    for &x in v.iter().filter(|x| x.is_finite()) {
-        if let Some(p) = prev {
-            let d = (x - p).abs();
-            if d > 1e-12 * x.abs().max(1e-9) {
-                steps += 1;
-                s = s.min(d);
-            }
-        }
-        prev = Some(x);
-    }
+    // A step counts above 1e-12 of the reading (rounding, not resolution).
+    let (s, steps) = crate::stats::robust::smallest_step(v, true, |d, x| d > 1e-12 * x.abs().max(1e-9));
     // A record that hardly changes (a locked joint) shows no resolution:
     // its few steps may be the glitch itself.
-    if s.is_finite() && steps >= MIN_RESOLUTION_STEPS {
-        2.0 * s
-    } else {
-        0.0
+    match s {
+        Some(s) if steps >= MIN_RESOLUTION_STEPS => 2.0 * s,
+        _ => 0.0,
     }
 }
 

@@ -181,8 +181,7 @@ pub(in crate::recording) fn finish(raw: RawRun, path: &Path, map: &ColumnMap) ->
 /// the median step between distinct stamps.
 fn spread(t: &mut [f64], starts: &[usize]) {
     let mut steps: Vec<f64> = starts.windows(2).map(|w| t[w[1]] - t[w[0]]).collect();
-    let mid = steps.len() / 2;
-    let median = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
+    let median = crate::stats::robust::upper_median_in_place(&mut steps);
     let n = t.len();
     for (g, &a) in starts.iter().enumerate() {
         let b = starts.get(g + 1).copied().unwrap_or(n);
