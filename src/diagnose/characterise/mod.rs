@@ -125,7 +125,10 @@ pub fn characterise(
     // explains it.
     let most = chosen.len() + 4;
     while chosen.len() < most {
-        let base = select::fit(&normals, &cols_of(&chosen), &all).expect("fit");
+        // A singular fit of the terms chosen so far ends the search there.
+        let Some(base) = select::fit(&normals, &cols_of(&chosen), &all) else {
+            break;
+        };
         let lv0 = if search.describe {
             select::log_variance_per_row(&rows, &full_of(&base.cols, &base.beta))
         } else {
@@ -157,7 +160,9 @@ pub fn characterise(
         let cols = cols_of(&set);
         // (describing: the normals at the levels of the fit with the term)
         let trial = if search.describe {
-            let f = select::fit(&normals, &cols, &all).expect("fit");
+            let Some(f) = select::fit(&normals, &cols, &all) else {
+                break;
+            };
             let b = full_of(&cols, &f.beta);
             Some(select::normals(&rows, &select::noise_levels(&rows, &b), ncol, &b))
         } else {
@@ -165,7 +170,9 @@ pub fn characterise(
         };
         let nm = trial.as_ref().unwrap_or(&normals);
         let cv0 = select::cv_chi2(nm, &cols_of(&chosen));
-        let f = select::fit(nm, &cols, &all).expect("fit");
+        let Some(f) = select::fit(nm, &cols, &all) else {
+            break;
+        };
         let pos: Vec<usize> = (cols.len() - terms[k].columns()..cols.len()).collect();
         let z_formal = select::z_of(&f, &pos);
         let jack = select::jackknife(nm, &cols);
@@ -196,7 +203,11 @@ pub fn characterise(
         return Vec::new();
     }
     let cols = cols_of(&chosen);
-    let f = select::fit(&normals, &cols, &all).expect("fit");
+    // Every term was fitted with these normals when it was chosen; a
+    // singular final fit (rounding) names nothing rather than panic.
+    let Some(f) = select::fit(&normals, &cols, &all) else {
+        return Vec::new();
+    };
     let jack = select::jackknife(&normals, &cols);
     let beta_full = full_of(&cols, &f.beta);
     let checks_after = group_checks(&rows, &[&beta_full], noise, &free, any_thrust, true);

@@ -276,7 +276,7 @@ pub fn identify(inp: &Inputs) -> Identification {
     // ones beside them (they are real structure of the rows, only not told
     // apart from their alternatives), but without those a force outside
     // the vocabulary explains as well (that force is characterised instead).
-    let kept: Vec<usize> = best
+    let mut kept: Vec<usize> = best
         .chosen
         .iter()
         .copied()
@@ -284,8 +284,17 @@ pub fn identify(inp: &Inputs) -> Identification {
         .collect();
     let normals = best.normals(ncol);
     let all: Vec<usize> = (0..runs.len()).collect();
-    let cols = select::columns(&cands, &kept);
-    let fit = select::fit(&normals, &cols, &all).expect("fit");
+    let mut cols = select::columns(&cands, &kept);
+    // A subset of a fitted set: singular only through rounding, and then
+    // nothing is kept.
+    let fit = match select::fit(&normals, &cols, &all) {
+        Some(f) => f,
+        None => {
+            kept.clear();
+            cols.clear();
+            select::fit(&normals, &[], &all).expect("a fit of no columns always exists")
+        }
+    };
     best.beta_full = full_beta(ncol, &cols, &fit.beta);
     best.fit = fit;
     best.chosen = kept;
@@ -519,7 +528,7 @@ pub fn identify(inp: &Inputs) -> Identification {
             clip: None,
             rows: base.rows.clone(),
             chosen: vec![],
-            fit: select::fit(&normals, &[], &all).expect("empty fit"),
+            fit: select::fit(&normals, &[], &all).expect("a fit of no columns always exists"),
             sigma: base.sigma.clone(),
             log: vec![],
             log_var_per_row: 0.0,

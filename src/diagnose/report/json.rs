@@ -209,3 +209,26 @@ pub fn json(d: &Diagnosis) -> Value {
         },
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// What a failing check or a residual channel acts on, in the thesis's
+    /// coordinates u = (x_cm, y_cm, θ, q): known for each group.
+    #[test]
+    fn a_residual_acts_on_its_coordinates() {
+        let free = [1, 2];
+        assert_eq!(acts_on_of_check("joint 2 momentum", &free), vec!["q2"]);
+        assert_eq!(acts_on_of_check("angular momentum", &free), vec!["theta"]);
+        assert_eq!(acts_on_of_check("momentum audit (rotation)", &free), vec!["theta"]);
+        assert_eq!(acts_on_of_check("accelerometer x", &free), vec!["x_cm", "y_cm"]);
+        assert_eq!(acts_on_of_check("vision CM y", &free), vec!["x_cm", "y_cm"]);
+        // The camera's attitude against the gyro is a sensor: no coordinate.
+        assert!(acts_on_of_check("attitude: vision against the integrated gyro", &free).is_empty());
+        assert_eq!(acts_on_of_channel("q1_dd"), vec!["q1"]);
+        assert_eq!(acts_on_of_channel("theta_dd"), vec!["theta"]);
+        assert_eq!(acts_on_of_channel("cm_y"), vec!["x_cm", "y_cm"]);
+        assert!(acts_on_of_channel("gyro").is_empty());
+    }
+}

@@ -151,7 +151,11 @@ pub(crate) fn select_from(
         let normals = select::normals(rows, &sigma, ncol, &hint);
         let (c, l) = select::forward_with(cands, &normals, th, forced);
         let cols = cols_of(&c);
-        let f = select::fit(&normals, &cols, &all).expect("fit");
+        // A chosen set whose fit is singular at the new noise levels keeps
+        // the previous round's choice.
+        let Some(f) = select::fit(&normals, &cols, &all) else {
+            break;
+        };
         let beta_full = full_beta(ncol, &cols, &f.beta);
         let new_sigma = select::noise_levels(rows, &beta_full);
         let stable = c == chosen;
@@ -164,8 +168,22 @@ pub(crate) fn select_from(
         }
     }
     let normals = select::normals(rows, &sigma, ncol, &hint);
-    let cols = cols_of(&chosen);
-    let fit = select::fit(&normals, &cols, &all).expect("fit");
+    let mut cols = cols_of(&chosen);
+    // Singular at the final noise levels: nothing chosen (the columns
+    // forced in every fit are kept when they alone can be fitted).
+    let fit = match select::fit(&normals, &cols, &all) {
+        Some(f) => f,
+        None => {
+            chosen.clear();
+            cols = forced.to_vec();
+            select::fit(&normals, &cols, &all)
+                .or_else(|| {
+                    cols.clear();
+                    select::fit(&normals, &[], &all)
+                })
+                .expect("a fit of no columns always exists")
+        }
+    };
     let beta_full = full_beta(ncol, &cols, &fit.beta);
     let log_var_per_row = select::log_variance_per_row(rows, &beta_full);
     Hypothesis {

@@ -252,7 +252,7 @@ mod tests {
             clip: None,
             rows: Vec::new(),
             chosen: vec![],
-            fit: select::fit(&normals, &[], &all).expect("empty fit"),
+            fit: select::fit(&normals, &[], &all).expect("a fit of no columns always exists"),
             sigma,
             log: vec![],
             log_var_per_row: select::log_variance_per_row(rows, &zero),

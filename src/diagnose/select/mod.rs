@@ -347,7 +347,11 @@ pub fn forward_with(
     let mut chosen: Vec<usize> = Vec::new();
     let mut log = Vec::new();
     loop {
-        let base = fit(normals, &with(columns(cands, &chosen)), &all).expect("empty fit");
+        // The chosen set was fitted on these normals when it grew; only the
+        // forced columns alone (the first round) can be singular here.
+        let Some(base) = fit(normals, &with(columns(cands, &chosen)), &all) else {
+            break;
+        };
         let mut best: Option<(usize, f64, f64)> = None;
         for i in 0..cands.len() {
             if chosen.contains(&i) {
@@ -441,6 +445,79 @@ mod tests {
             extra_var: 0.0,
             unknown,
         }
+    }
+
+    /// The normals of rows y = 2 x₀ − 3 x₁ + e (weights 1) of one run.
+    fn normals_of(rows: &[(f64, f64, f64)]) -> Normal {
+        let mut g = DMatrix::zeros(2, 2);
+        let mut h = DVector::zeros(2);
+        let mut c = 0.0;
+        for &(x0, x1, e) in rows {
+            let x = [x0, x1];
+            let y = 2.0 * x0 - 3.0 * x1 + e;
+            for i in 0..2 {
+                h[i] += x[i] * y;
+                for j in 0..2 {
+                    g[(i, j)] += x[i] * x[j];
+                }
+            }
+            c += y * y;
+        }
+        Normal { g, h, c, n: rows.len() }
+    }
+
+    /// Least squares on a constructed regression: exact data give the
+    /// coefficients and χ² = 0; one known perturbation gives the textbook
+    /// solution; a column set that cannot be told apart is no fit (None).
+    #[test]
+    fn a_constructed_regression_is_fitted_exactly() {
+        let exact = normals_of(&[(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (1.0, 1.0, 0.0)]);
+        let f = fit(std::slice::from_ref(&exact), &[0, 1], &[0]).unwrap();
+        assert!(
+            (f.beta[0] - 2.0).abs() < 1e-12 && (f.beta[1] + 3.0).abs() < 1e-12,
+            "{:?}",
+            f.beta
+        );
+        assert!(f.chi2.abs() < 1e-10 && (f.chi2_null - 14.0).abs() < 1e-12);
+        // y = 1 at x = (1, 0), (2, 0), (3, 0) on column 0 alone: β = Σxy/Σx² = 6/14.
+        let one = normals_of(&[(1.0, 0.0, -1.0), (2.0, 0.0, -3.0), (3.0, 0.0, -5.0)]);
+        let f = fit(std::slice::from_ref(&one), &[0], &[0]).unwrap();
+        assert!((f.beta[0] - 6.0 / 14.0).abs() < 1e-12);
+        assert!((f.cov[(0, 0)] - 1.0 / 14.0).abs() < 1e-12);
+        // Two identical columns: singular, so no fit rather than a guess.
+        let same = normals_of(&[(1.0, 1.0, 0.0)]);
+        assert!(fit(std::slice::from_ref(&same), &[0, 1], &[0]).is_none());
+    }
+
+    /// The jackknife over runs of a constructed set: run k's rows give the
+    /// slope 2 + d_k exactly, so the leave-one-out slopes are known and
+    /// their jackknife σ is the one computed from them by hand.
+    #[test]
+    fn the_jackknife_over_runs_has_the_known_spread() {
+        let d = [0.1, -0.2, 0.05, 0.3];
+        let normals: Vec<Normal> = d
+            .iter()
+            .map(|dk| normals_of(&[(1.0, 0.0, *dk), (2.0, 0.0, 2.0 * dk)]))
+            .collect();
+        // Each run has Σx² = 5, so a fit on the others averages their slopes.
+        let loo: Vec<f64> = (0..4)
+            .map(|k| {
+                2.0 + d
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| *i != k)
+                    .map(|(_, v)| v)
+                    .sum::<f64>()
+                    / 3.0
+            })
+            .collect();
+        let m = 4.0;
+        let mean = loo.iter().sum::<f64>() / m;
+        let by_hand = ((m - 1.0) / m * loo.iter().map(|x| (x - mean).powi(2)).sum::<f64>()).sqrt();
+        let jack = jackknife(&normals, &[0]);
+        assert!((jack[0] - by_hand).abs() < 1e-12, "{} vs {by_hand}", jack[0]);
+        // Fewer than three leave-one-out fits: no jackknife.
+        assert_eq!(jackknife(&normals[..2], &[0]), vec![0.0]);
     }
 
     /// Friction inside its band is anywhere within ±f·w: a residual within

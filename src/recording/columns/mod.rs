@@ -128,6 +128,7 @@
 //! `params/columns/data-txt.toml` is the same layout written as a file, and
 //! `params/columns/spot-red.toml` reads Carleton's SPOT logs.
 
+mod column;
 mod file;
 mod options;
 mod validate;
