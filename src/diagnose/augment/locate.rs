@@ -69,6 +69,11 @@ fn corr(a: &[f64], b: &[f64]) -> f64 {
     }
 }
 
+/// The largest smallest-step taken for an encoder's resolution (rad): a
+/// coarser step is motion between lines, not quantisation (ABV's encoders
+/// resolve about 1e-3 rad; a design bound, not a measured one).
+const MAX_ENCODER_STEP: f64 = 0.05;
+
 /// Noise that the quiet span cannot show, per channel: what re-quantising
 /// the encoders (a fresh ±½-count error, the size of their quantisation)
 /// changes in the analysed channel during the maneuver. At rest the encoders
@@ -88,16 +93,11 @@ pub fn quantization_noise(
     let mut r2 = rec.clone();
     let mut rng = crate::rng::Rng::new(0x5eed);
     for q in r2.q.iter_mut() {
-        let mut step = f64::INFINITY;
-        for w in q.windows(2) {
-            let d = (w[1] - w[0]).abs();
-            if d > 1e-9 && d < step {
-                step = d;
-            }
-        }
-        if !step.is_finite() || step > 0.05 {
+        // A step counts above 1e-9 rad (the same floor as the ADC's).
+        let step = crate::stats::robust::smallest_step(q, false, |d, _| d > 1e-9).0;
+        let Some(step) = step.filter(|s| *s <= MAX_ENCODER_STEP) else {
             continue; // noise-free or not quantised
-        }
+        };
         for v in q.iter_mut() {
             *v += step * (rng.uniform() - 0.5);
         }

@@ -119,6 +119,10 @@ pub struct Setup<'a> {
     pub v_cm: &'a [Option<Vec<Vec2>>],
 }
 
+/// Most rounds of growing the force's terms beside the vocabulary (a bound
+/// on the loop, not a measured value).
+const MAX_GROW_ROUNDS: usize = 3;
+
 /// Least correlation reported as "the two overlap".
 const OVERLAP: f64 = 0.5;
 
@@ -200,7 +204,7 @@ pub fn explain(s: &Setup, best: &Hypothesis, signals: &[RunSignals], outside: &[
                 grown.push(t.term);
             }
         }
-        if grown == terms || rounds >= 3 {
+        if grown == terms || rounds >= MAX_GROW_ROUNDS {
             break h;
         }
         terms = grown;

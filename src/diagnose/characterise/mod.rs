@@ -53,6 +53,10 @@ pub struct FittedTerm {
     pub z: f64,
 }
 
+/// Most library terms one search adds (a bound on the description of a
+/// force outside the vocabulary, not a measured value).
+const MAX_TERMS_ADDED: usize = 4;
+
 /// How the library is searched.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Search<'a> {
@@ -123,7 +127,7 @@ pub fn characterise(
     // with each fit's own noise levels, as the friction's companion is: the
     // levels the force's misfit inflates would hide the very term that
     // explains it.
-    let most = chosen.len() + 4;
+    let most = chosen.len() + MAX_TERMS_ADDED;
     while chosen.len() < most {
         // A singular fit of the terms chosen so far ends the search there.
         let Some(base) = select::fit(&normals, &cols_of(&chosen), &all) else {

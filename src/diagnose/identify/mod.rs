@@ -165,6 +165,26 @@ pub struct Inputs<'a> {
     pub thresholds: &'a Thresholds,
 }
 
+/// A whole alternative (an encoder delay, a clip) must gain this many times
+/// the selection's χ² margin (since issue 6's diagnosis, 6fccdec; the
+/// report's "twice that margin").
+const WHOLE_ALTERNATIVE_MARGIN: f64 = 2.0;
+
+/// The external forces' estimates (drag, tilt) have settled when they move
+/// by less than this fraction between rounds of the selection (a8fedd5).
+const SETTLED: f64 = 0.01;
+
+/// The drag (N s/m) and tilt (m/s²) below which [`SETTLED`] is taken of
+/// these values instead: a force near zero settles in absolute terms
+/// (a8fedd5).
+const DRAG_SCALE: f64 = 0.05;
+/// See [`DRAG_SCALE`].
+const TILT_SCALE: f64 = 1e-3;
+
+/// Most rounds of selection and external-force propagation (a8fedd5); the
+/// bundled folders settle in fewer.
+const MAX_EXTERNAL_ROUNDS: usize = 3;
+
 /// Identify the effects in a set of runs.
 pub fn identify(inp: &Inputs) -> Identification {
     use rayon::prelude::*;
@@ -234,7 +254,7 @@ pub fn identify(inp: &Inputs) -> Identification {
             h.clip = c;
             let gain = (best.log_var_per_row - h.log_var_per_row) * n_rows as f64;
             let cv = held_out_score(&h, &cands);
-            if gain > th.min_delta_chi2 * 2.0 && cv < best_cv {
+            if gain > th.min_delta_chi2 * WHOLE_ALTERNATIVE_MARGIN && cv < best_cv {
                 alternative_cv = (best_cv * n_rows as f64, cv * n_rows as f64);
                 best = h;
                 best_cv = cv;
@@ -242,10 +262,10 @@ pub fn identify(inp: &Inputs) -> Identification {
         }
         let new_ext = external_of(&cands, &best.chosen, &best.fit.beta, thrusters);
         rounds += 1;
-        let settled = (new_ext.drag - ext.drag).abs() <= 0.01 * new_ext.drag.max(0.05)
-            && (new_ext.tilt - ext.tilt).norm() <= 0.01 * new_ext.tilt.norm().max(1e-3);
+        let settled = (new_ext.drag - ext.drag).abs() <= SETTLED * new_ext.drag.max(DRAG_SCALE)
+            && (new_ext.tilt - ext.tilt).norm() <= SETTLED * new_ext.tilt.norm().max(TILT_SCALE);
         ext = new_ext;
-        if settled || rounds >= 3 {
+        if settled || rounds >= MAX_EXTERNAL_ROUNDS {
             break;
         }
     }

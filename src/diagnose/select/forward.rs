@@ -126,6 +126,10 @@ pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds, p
     best
 }
 
+/// Most rounds of selection with the noise levels re-estimated before the
+/// choice is taken as it stands (a bound on the loop, not a measured value).
+const MAX_NOISE_ROUNDS: usize = 8;
+
 /// The selection from one start (noise levels `sigma`, the unknown parts
 /// weighed at `hint`), with the columns `forced` (beyond the candidates')
 /// in every fit, repeated with the noise levels re-estimated until the
@@ -147,7 +151,7 @@ pub(crate) fn select_from(
     let all: Vec<usize> = (0..rows.len()).collect();
     let mut chosen: Vec<usize> = Vec::new();
     let mut log = Vec::new();
-    for _ in 0..8 {
+    for _ in 0..MAX_NOISE_ROUNDS {
         let normals = select::normals(rows, &sigma, ncol, &hint);
         let (c, l) = select::forward_with(cands, &normals, th, forced);
         let cols = cols_of(&c);
