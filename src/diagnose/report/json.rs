@@ -31,6 +31,111 @@ pub fn acts_on_of_channel(ch: &str) -> Vec<String> {
     }
 }
 
+/// One named effect as the JSON lists it: its parameters, uncertainty and
+/// evidence, and the channels it improves.
+fn effect_json(f: &Found, d: &Diagnosis, free: &[usize]) -> Value {
+    let mut e = serde_json::to_value(f.effect).expect("an Effect has plain fields and serialises");
+    let channels = channels_of(&f.effect, free);
+    let improved: Vec<Value> = d
+        .accelerations
+        .iter()
+        .chain(d.positions.iter())
+        .filter(|b| channels.contains(&b.channel))
+        .map(|b| json!({"channel": b.channel, "unit": b.unit, "rms_before": b.before, "rms_after": b.after}))
+        .collect();
+    let obj = e.as_object_mut().expect("an Effect serialises as a tagged object");
+    obj.insert("uncertainty".into(), json!(f.uncertainty));
+    // The delay and the clip are whole alternative fits, compared by
+    // −2 ln L (with each one's own noise levels), not by χ².
+    let whole = matches!(f.effect, Effect::EncoderDelay { .. } | Effect::CurrentClip { .. });
+    let (before, after) = if whole {
+        (
+            "held_out_neg2_log_likelihood_before",
+            "held_out_neg2_log_likelihood_after",
+        )
+    } else {
+        ("held_out_chi2_before", "held_out_chi2_after")
+    };
+    let mut evidence = json!({
+        "significance_sigma": finite(f.z),
+        "delta_chi2": finite(f.delta_chi2),
+        "description": f.label,
+        "sentence": sentence(f, d),
+        "channels": improved,
+    });
+    evidence[before] = finite(f.cv.0);
+    evidence[after] = finite(f.cv.1);
+    evidence["sigma_fit"] = json!(f.evidence.sigma_formal);
+    evidence["sigma_jackknife"] = json!(f.evidence.sigma_jackknife);
+    evidence["model_form_floor"] = json!(f.evidence.floor);
+    evidence["model_form_floor_cause"] = json!(f.evidence.floor_cause);
+    evidence["exact_refit"] = json!(f.evidence.exact);
+    evidence["survives_exact_refit"] = json!(f.evidence.survives_exact);
+    evidence["held_out_positions"] = json!(f.evidence.position);
+    evidence["between_runs"] = json!(f.between_runs);
+    obj.insert("evidence".into(), evidence);
+    // conventions.md: an effect whose parameter differs from run to
+    // run is named with its mean, its spread and each run's value.
+    if let Some(v) = f.between_runs.as_ref().filter(|v| v.varies) {
+        let (spread, per_run) = crate::diagnose::select::between_runs::by_name(v, &d.runs, &parameter_names(&f.effect));
+        obj.insert("spread".into(), json!(spread));
+        obj.insert("per_run".into(), json!(per_run));
+    }
+    e
+}
+
+/// What no named effect explains, each with where the missing generalized
+/// force acts.
+fn unexplained_json(d: &Diagnosis, free: &[usize]) -> Vec<Value> {
+    // What no named effect explains: the physics outside the vocabulary,
+    // characterised by the library of state functions; then the physics
+    // checks that still fail; then the chapter-4 spans whose residual stays
+    // above the noise. Each says where the missing generalized force acts.
+    let mut unexplained: Vec<Value> = d
+        .identification
+        .outside
+        .iter()
+        .map(|u| {
+            let told: Vec<&crate::diagnose::characterise::mixed::ToldApart> = d
+                .identification
+                .beside()
+                .map(|m| crate::diagnose::characterise::mixed::told_apart_from(m, u, free))
+                .unwrap_or_default();
+            json!({
+                "kind": "outside_vocabulary",
+                "acts_on": u.acts_on,
+                "depends_on": u.depends_on,
+                "sentence": u.sentence,
+                "terms": u.terms,
+                "checks_after": u.checks_after,
+                "told_apart": told,
+            })
+        })
+        .collect();
+    unexplained.extend(d.identification.failing().into_iter().map(|c| {
+        json!({
+            "kind": "check",
+            "check": c.what,
+            "acts_on": acts_on_of_check(&c.what, free),
+            "depends_on": [],
+            "sentence": format!("{}: residual {:.3e} {} against a noise of {:.3e} ({:.1}×): {}.", c.what, c.moving, c.unit, c.noise_moving, c.ratio, c.verdict),
+            "moving": c.moving, "rest": c.rest, "noise_moving": c.noise_moving, "noise_rest": c.noise_rest,
+            "ratio": c.ratio, "limit": c.limit, "unit": c.unit, "verdict": c.verdict,
+        })
+    }));
+    unexplained.extend(d.unexplained.iter().map(|s| {
+        json!({
+            "kind": "span",
+            "channel": s.channel,
+            "acts_on": acts_on_of_channel(&s.channel),
+            "depends_on": [],
+            "sentence": format!("{} from t = {:.1} to {:.1} s stays {:.1}× above the noise.", s.label, s.t0, s.t1, s.ratio),
+            "label": s.label, "t0_s": s.t0, "t1_s": s.t1, "rms": s.rms, "noise": s.noise, "ratio": s.ratio, "unit": s.unit, "correlates": s.correlates,
+        })
+    }));
+    unexplained
+}
+
 /// The JSON report: `{"effects": [...], "unexplained": [...], "fit": {...}}`.
 pub fn json(d: &Diagnosis) -> Value {
     let free = d
@@ -49,111 +154,16 @@ pub fn json(d: &Diagnosis) -> Value {
         .identification
         .found
         .iter()
-        .map(|f| {
-            let mut e = serde_json::to_value(f.effect).expect("effect serialises");
-            let channels = channels_of(&f.effect, &free);
-            let improved: Vec<Value> = d
-                .accelerations
-                .iter()
-                .chain(d.positions.iter())
-                .filter(|b| channels.contains(&b.channel))
-                .map(|b| json!({"channel": b.channel, "unit": b.unit, "rms_before": b.before, "rms_after": b.after}))
-                .collect();
-            let obj = e.as_object_mut().expect("object");
-            obj.insert("uncertainty".into(), json!(f.uncertainty));
-            // The delay and the clip are whole alternative fits, compared by
-            // −2 ln L (with each one's own noise levels), not by χ².
-            let whole = matches!(f.effect, Effect::EncoderDelay { .. } | Effect::CurrentClip { .. });
-            let (before, after) = if whole {
-                (
-                    "held_out_neg2_log_likelihood_before",
-                    "held_out_neg2_log_likelihood_after",
-                )
-            } else {
-                ("held_out_chi2_before", "held_out_chi2_after")
-            };
-            let mut evidence = json!({
-                "significance_sigma": finite(f.z),
-                "delta_chi2": finite(f.delta_chi2),
-                "description": f.label,
-                "sentence": sentence(f, d),
-                "channels": improved,
-            });
-            evidence[before] = finite(f.cv.0);
-            evidence[after] = finite(f.cv.1);
-            evidence["sigma_fit"] = json!(f.evidence.sigma_formal);
-            evidence["sigma_jackknife"] = json!(f.evidence.sigma_jackknife);
-            evidence["model_form_floor"] = json!(f.evidence.floor);
-            evidence["model_form_floor_cause"] = json!(f.evidence.floor_cause);
-            evidence["exact_refit"] = json!(f.evidence.exact);
-            evidence["survives_exact_refit"] = json!(f.evidence.survives_exact);
-            evidence["held_out_positions"] = json!(f.evidence.position);
-            evidence["between_runs"] = json!(f.between_runs);
-            obj.insert("evidence".into(), evidence);
-            // conventions.md: an effect whose parameter differs from run to
-            // run is named with its mean, its spread and each run's value.
-            if let Some(v) = f.between_runs.as_ref().filter(|v| v.varies) {
-                let (spread, per_run) =
-                    crate::diagnose::select::between_runs::by_name(v, &d.runs, &parameter_names(&f.effect));
-                obj.insert("spread".into(), json!(spread));
-                obj.insert("per_run".into(), json!(per_run));
-            }
-            e
-        })
+        .map(|f| effect_json(f, d, &free))
         .collect();
-    // What no named effect explains: the physics outside the vocabulary,
-    // characterised by the library of state functions; then the physics
-    // checks that still fail; then the chapter-4 spans whose residual stays
-    // above the noise. Each says where the missing generalized force acts.
-    let mut unexplained: Vec<Value> = d
-        .identification
-        .outside
-        .iter()
-        .map(|u| {
-            let told: Vec<&crate::diagnose::characterise::mixed::ToldApart> = d
-                .identification
-                .beside()
-                .map(|m| crate::diagnose::characterise::mixed::told_apart_from(m, u, &free))
-                .unwrap_or_default();
-            json!({
-                "kind": "outside_vocabulary",
-                "acts_on": u.acts_on,
-                "depends_on": u.depends_on,
-                "sentence": u.sentence,
-                "terms": u.terms,
-                "checks_after": u.checks_after,
-                "told_apart": told,
-            })
-        })
-        .collect();
-    unexplained.extend(d.identification.failing().into_iter().map(|c| {
-        json!({
-            "kind": "check",
-            "check": c.what,
-            "acts_on": acts_on_of_check(&c.what, &free),
-            "depends_on": [],
-            "sentence": format!("{}: residual {:.3e} {} against a noise of {:.3e} ({:.1}×): {}.", c.what, c.moving, c.unit, c.noise_moving, c.ratio, c.verdict),
-            "moving": c.moving, "rest": c.rest, "noise_moving": c.noise_moving, "noise_rest": c.noise_rest,
-            "ratio": c.ratio, "limit": c.limit, "unit": c.unit, "verdict": c.verdict,
-        })
-    }));
-    unexplained.extend(d.unexplained.iter().map(|s| {
-        json!({
-            "kind": "span",
-            "channel": s.channel,
-            "acts_on": acts_on_of_channel(&s.channel),
-            "depends_on": [],
-            "sentence": format!("{} from t = {:.1} to {:.1} s stays {:.1}× above the noise.", s.label, s.t0, s.t1, s.ratio),
-            "label": s.label, "t0_s": s.t0, "t1_s": s.t1, "rms": s.rms, "noise": s.noise, "ratio": s.ratio, "unit": s.unit, "correlates": s.correlates,
-        })
-    }));
+    let unexplained = unexplained_json(d, &free);
     let ambiguous: Vec<Value> = d
         .identification
         .ambiguous
         .iter()
         .map(|a| {
-            let mut e = serde_json::to_value(a.found.effect).expect("effect serialises");
-            let o = e.as_object_mut().expect("object");
+            let mut e = serde_json::to_value(a.found.effect).expect("an Effect has plain fields and serialises");
+            let o = e.as_object_mut().expect("an Effect serialises as a tagged object");
             o.insert("uncertainty".into(), json!(a.found.uncertainty));
             o.insert("significance_sigma".into(), finite(a.found.z));
             o.insert("reasons".into(), json!(a.reasons));
@@ -167,9 +177,9 @@ pub fn json(d: &Diagnosis) -> Value {
         .unconfirmed
         .iter()
         .map(|f| {
-            let mut e = serde_json::to_value(f.effect).expect("effect serialises");
+            let mut e = serde_json::to_value(f.effect).expect("an Effect has plain fields and serialises");
             e.as_object_mut()
-                .expect("object")
+                .expect("an Effect serialises as a tagged object")
                 .insert("uncertainty".into(), json!(f.uncertainty));
             e
         })
