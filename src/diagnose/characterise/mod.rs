@@ -215,30 +215,39 @@ pub fn characterise(
     let jack = select::jackknife(&normals, &cols);
     let beta_full = full_of(&cols, &f.beta);
     let checks_after = group_checks(&rows, &[&beta_full], noise, &free, any_thrust, true);
-    let mut fitted = Vec::new();
-    for &k in &chosen {
-        let tc = term_cols(k);
-        let pos: Vec<usize> = tc
-            .iter()
-            .map(|c| cols.iter().position(|x| x == c).expect("col"))
-            .collect();
-        let value: Vec<f64> = pos.iter().map(|&p| f.beta[p]).collect();
-        let sigma: Vec<f64> = pos.iter().map(|&p| jack[p].max(f.cov[(p, p)].sqrt())).collect();
-        let z = value
-            .iter()
-            .zip(&sigma)
-            .map(|(v, s)| (v / s.max(1e-300)).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        fitted.push(FittedTerm {
-            term: terms[k],
-            name: terms[k].name(&free),
-            value,
-            sigma,
-            z,
-        });
-    }
+    let fitted: Vec<FittedTerm> = chosen
+        .iter()
+        .map(|&k| fitted_term(terms[k], &term_cols(k), &cols, &f, &jack, &free))
+        .collect();
     group(&fitted, &free, checks_after)
+}
+
+/// One library term as fitted: its columns `tc` among the fit's `cols`,
+/// with the honest σ (jackknife over runs or fit, whichever is larger).
+fn fitted_term(term: Term, tc: &[usize], cols: &[usize], f: &select::Fit, jack: &[f64], free: &[usize]) -> FittedTerm {
+    let pos: Vec<usize> = tc
+        .iter()
+        .map(|c| {
+            cols.iter()
+                .position(|x| x == c)
+                .expect("a chosen term's columns are among the fit's")
+        })
+        .collect();
+    let value: Vec<f64> = pos.iter().map(|&p| f.beta[p]).collect();
+    let sigma: Vec<f64> = pos.iter().map(|&p| jack[p].max(f.cov[(p, p)].sqrt())).collect();
+    let z = value
+        .iter()
+        .zip(&sigma)
+        .map(|(v, s)| (v / s.max(1e-300)).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    FittedTerm {
+        term,
+        name: term.name(free),
+        value,
+        sigma,
+        z,
+    }
 }
 
 /// Gather the fitted terms into findings: the base's forces and torques

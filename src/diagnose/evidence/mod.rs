@@ -375,11 +375,124 @@ fn floor_sentence(c: &Candidate, e: &Evidence) -> Option<String> {
 
 /// Decide which chosen candidates are named.
 pub fn gate(ctx: &Context) -> Gate {
-    use rayon::prelude::*;
     let h = ctx.hypothesis;
     let cands = ctx.cands;
     let forms = alternative_forms();
     let mut ev = evidence_for(ctx, &forms);
+    exact_external_refit(ctx, &mut ev);
+    held_out_joint_positions(ctx, &mut ev);
+    // A change of model form for the effects on the base: replaced by a
+    // force outside the vocabulary (constant in the Table or the body
+    // frame, or a spring to an anchor), does the fit do as well?
+    let challenged = challenge(ctx);
+    // The verdicts.
+    let mut named = Vec::new();
+    let mut ambiguous = Vec::new();
+    let mut floors = Vec::new();
+    let corr = correlations(h, cands);
+    for &ci in &h.chosen {
+        let c = &cands[ci];
+        let e = ev.get(&ci).cloned().unwrap_or_default();
+        let pos: Vec<usize> =
+            positions_cols(cands, &h.chosen)[h.chosen.iter().position(|&x| x == ci).expect("chosen")].clone();
+        let beta: Vec<f64> = pos.iter().map(|&p| h.fit.beta[p]).collect();
+        let size = beta.iter().map(|b| b * b).sum::<f64>().sqrt();
+        let floor = e.floor.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let mut reasons = Vec::new();
+        if e.z_honest < MIN_Z_HONEST {
+            reasons.push(format!(
+                "its significance with the honest uncertainty (jackknife over runs and model-form floor) is {:.1}σ, below {MIN_Z_HONEST:.0}σ",
+                e.z_honest
+            ));
+        }
+        if size < FLOOR_FACTOR * floor {
+            reasons.push(format!(
+                "its size is within {FLOOR_FACTOR:.0}× the change that {} makes to it",
+                e.floor_cause
+            ));
+        }
+        if e.survives_exact == Some(false) {
+            reasons.push("the exact refit of its companions (the base propagated along the recorded joints) does as well without it on held-out runs".into());
+        } else if let Some(p) = &e.position
+            && !p.improves
+        {
+            reasons.push(format!(
+                "it does not improve {} ({} of {} runs better)",
+                p.what, p.runs_improved, p.runs
+            ));
+        }
+        if let Some(alt) = challenged.get(&ci) {
+            reasons.push(format!(
+                "a force outside the vocabulary ({alt}) explains the same rows as well or better, with as few parameters"
+            ));
+        }
+        if let Some(s) = floor_sentence(c, &e) {
+            floors.push(s);
+        }
+        if reasons.is_empty() {
+            named.push(ci);
+        } else {
+            let effect = c.effect(&beta, ctx.params.file.imu.at);
+            let mut alternatives: Vec<String> = corr
+                .iter()
+                .filter(|(a, b, r)| (*a == ci || *b == ci) && r.abs() > ALTERNATIVE_CORRELATION)
+                .map(|(a, b, r)| {
+                    let o = if *a == ci { *b } else { *a };
+                    format!("{} (correlation {:+.2})", cands[o].label, r)
+                })
+                .collect();
+            if !e.floor_cause.is_empty() && size < FLOOR_FACTOR * floor {
+                alternatives.push(format!("an error in {}", e.floor_cause));
+            }
+            if let Some(alt) = challenged.get(&ci) {
+                alternatives.push(format!("{alt} (outside the vocabulary)"));
+            }
+            let mut unc = BTreeMap::new();
+            for (name, s) in parameter_names(&effect).into_iter().zip(&e.sigma_honest) {
+                unc.insert(name.clone(), if name == "bias" { s.to_degrees() } else { *s });
+            }
+            ambiguous.push(Ambiguous {
+                found: Found {
+                    effect,
+                    uncertainty: unc,
+                    z: e.z_honest,
+                    delta_chi2: h
+                        .log
+                        .iter()
+                        .find(|s| s.candidate == ci)
+                        .map(|s| s.delta_chi2)
+                        .unwrap_or(f64::NAN),
+                    cv: h
+                        .log
+                        .iter()
+                        .find(|s| s.candidate == ci)
+                        .map(|s| s.cv)
+                        .unwrap_or((f64::NAN, f64::NAN)),
+                    label: c.label.clone(),
+                    evidence: e,
+                    between_runs: None,
+                },
+                reasons,
+                alternatives,
+            });
+        }
+    }
+    Gate {
+        named,
+        ambiguous,
+        floors,
+        floor_forms: forms,
+        evidence: ev,
+        challenged: challenged.keys().copied().collect(),
+    }
+}
+
+/// The exact refit of the external effects (drag, tilt, thrust scale): the
+/// base propagated along the recorded joints with the effects, each one's
+/// veto on held-out runs.
+fn exact_external_refit(ctx: &Context, ev: &mut BTreeMap<usize, Evidence>) {
+    let h = ctx.hypothesis;
+    let cands = ctx.cands;
     // The exact refit of the external effects.
     let ext_of = |ci: usize| match cands[ci].kind {
         Kind::PuckDrag => Some(ExtParam::Drag),
@@ -427,6 +540,14 @@ pub fn gate(ctx: &Context) -> Gate {
             }
         }
     }
+}
+
+/// The held-out runs' integrated positions for the joint and inertia
+/// effects: 0.3-s integrations with all effects against each one left out.
+fn held_out_joint_positions(ctx: &Context, ev: &mut BTreeMap<usize, Evidence>) {
+    let h = ctx.hypothesis;
+    let cands = ctx.cands;
+    use rayon::prelude::*;
     // The held-out runs' integrated positions for the joint and inertia effects.
     let joint: Vec<usize> = h
         .chosen
@@ -506,111 +627,12 @@ pub fn gate(ctx: &Context) -> Gate {
             }
         }
     }
-    // A change of model form for the effects on the base: replaced by a
-    // force outside the vocabulary (constant in the Table or the body
-    // frame, or a spring to an anchor), does the fit do as well?
-    let challenged = challenge(ctx);
-    // The verdicts.
-    let mut named = Vec::new();
-    let mut ambiguous = Vec::new();
-    let mut floors = Vec::new();
-    let corr = correlations(h, cands);
-    for &ci in &h.chosen {
-        let c = &cands[ci];
-        let e = ev.get(&ci).cloned().unwrap_or_default();
-        let pos: Vec<usize> =
-            positions_cols(cands, &h.chosen)[h.chosen.iter().position(|&x| x == ci).expect("chosen")].clone();
-        let beta: Vec<f64> = pos.iter().map(|&p| h.fit.beta[p]).collect();
-        let size = beta.iter().map(|b| b * b).sum::<f64>().sqrt();
-        let floor = e.floor.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let mut reasons = Vec::new();
-        if e.z_honest < MIN_Z_HONEST {
-            reasons.push(format!(
-                "its significance with the honest uncertainty (jackknife over runs and model-form floor) is {:.1}σ, below {MIN_Z_HONEST:.0}σ",
-                e.z_honest
-            ));
-        }
-        if size < FLOOR_FACTOR * floor {
-            reasons.push(format!(
-                "its size is within {FLOOR_FACTOR:.0}× the change that {} makes to it",
-                e.floor_cause
-            ));
-        }
-        if e.survives_exact == Some(false) {
-            reasons.push("the exact refit of its companions (the base propagated along the recorded joints) does as well without it on held-out runs".into());
-        } else if let Some(p) = &e.position
-            && !p.improves
-        {
-            reasons.push(format!(
-                "it does not improve {} ({} of {} runs better)",
-                p.what, p.runs_improved, p.runs
-            ));
-        }
-        if let Some(alt) = challenged.get(&ci) {
-            reasons.push(format!(
-                "a force outside the vocabulary ({alt}) explains the same rows as well or better, with as few parameters"
-            ));
-        }
-        if let Some(s) = floor_sentence(c, &e) {
-            floors.push(s);
-        }
-        if reasons.is_empty() {
-            named.push(ci);
-        } else {
-            let effect = c.effect(&beta, ctx.params.file.imu.at);
-            let mut alternatives: Vec<String> = corr
-                .iter()
-                .filter(|(a, b, r)| (*a == ci || *b == ci) && r.abs() > 0.5)
-                .map(|(a, b, r)| {
-                    let o = if *a == ci { *b } else { *a };
-                    format!("{} (correlation {:+.2})", cands[o].label, r)
-                })
-                .collect();
-            if !e.floor_cause.is_empty() && size < FLOOR_FACTOR * floor {
-                alternatives.push(format!("an error in {}", e.floor_cause));
-            }
-            if let Some(alt) = challenged.get(&ci) {
-                alternatives.push(format!("{alt} (outside the vocabulary)"));
-            }
-            let mut unc = BTreeMap::new();
-            for (name, s) in parameter_names(&effect).into_iter().zip(&e.sigma_honest) {
-                unc.insert(name.clone(), if name == "bias" { s.to_degrees() } else { *s });
-            }
-            ambiguous.push(Ambiguous {
-                found: Found {
-                    effect,
-                    uncertainty: unc,
-                    z: e.z_honest,
-                    delta_chi2: h
-                        .log
-                        .iter()
-                        .find(|s| s.candidate == ci)
-                        .map(|s| s.delta_chi2)
-                        .unwrap_or(f64::NAN),
-                    cv: h
-                        .log
-                        .iter()
-                        .find(|s| s.candidate == ci)
-                        .map(|s| s.cv)
-                        .unwrap_or((f64::NAN, f64::NAN)),
-                    label: c.label.clone(),
-                    evidence: e,
-                    between_runs: None,
-                },
-                reasons,
-                alternatives,
-            });
-        }
-    }
-    Gate {
-        named,
-        ambiguous,
-        floors,
-        floor_forms: forms,
-        evidence: ev,
-        challenged: challenged.keys().copied().collect(),
-    }
 }
+
+/// An ambiguous effect lists as alternatives the chosen candidates its
+/// parameters correlate with beyond this (|r|; a design choice since the
+/// gate's first version, a8fedd5, not a measured one).
+const ALTERNATIVE_CORRELATION: f64 = 0.5;
 
 /// Column positions (within the chosen set's fit) of each chosen candidate.
 fn positions_cols(cands: &[Candidate], chosen: &[usize]) -> Vec<Vec<usize>> {
