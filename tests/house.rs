@@ -206,12 +206,15 @@ fn refs(code: &str, module: &[String]) -> Vec<Vec<String>> {
     out
 }
 
+/// Edges (from, to) between the children of one module, with the files that make them.
+type Edges = BTreeMap<(String, String), BTreeSet<String>>;
+
 /// For each parent module, the edges between its children.
-fn edges() -> BTreeMap<Vec<String>, BTreeMap<(String, String), BTreeSet<String>>> {
+fn edges() -> BTreeMap<Vec<String>, Edges> {
     let mut files = Vec::new();
     rs_files(&src(), &mut files);
     let modules: BTreeSet<Vec<String>> = files.iter().map(|f| module_of(f)).collect();
-    let mut edges: BTreeMap<Vec<String>, BTreeMap<(String, String), BTreeSet<String>>> = BTreeMap::new();
+    let mut edges: BTreeMap<Vec<String>, Edges> = BTreeMap::new();
     for f in &files {
         let module = module_of(f);
         if module.is_empty() {
@@ -242,7 +245,7 @@ fn edges() -> BTreeMap<Vec<String>, BTreeMap<(String, String), BTreeSet<String>>
 }
 
 /// The cycles (strongly connected sets of more than one node) of a graph.
-fn cycles(es: &BTreeMap<(String, String), BTreeSet<String>>) -> Vec<Vec<String>> {
+fn cycles(es: &Edges) -> Vec<Vec<String>> {
     let nodes: BTreeSet<&String> = es.keys().flat_map(|(a, b)| [a, b]).collect();
     let reach = |from: &String| {
         let mut seen = BTreeSet::new();

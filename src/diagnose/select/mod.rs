@@ -346,12 +346,9 @@ pub fn forward_with(
     let n_rows: usize = normals.iter().map(|n| n.n).sum();
     let mut chosen: Vec<usize> = Vec::new();
     let mut log = Vec::new();
-    loop {
-        // The chosen set was fitted on these normals when it grew; only the
-        // forced columns alone (the first round) can be singular here.
-        let Some(base) = fit(normals, &with(columns(cands, &chosen)), &all) else {
-            break;
-        };
+    // The chosen set was fitted on these normals when it grew; only the
+    // forced columns alone (the first round) can be singular here.
+    while let Some(base) = fit(normals, &with(columns(cands, &chosen)), &all) {
         let mut best: Option<(usize, f64, f64)> = None;
         for i in 0..cands.len() {
             if chosen.contains(&i) {
