@@ -22,22 +22,15 @@
 //!    integrating the augmented model against the recorded positions,
 //!    adopted only if it predicts held-out runs clearly better.
 
-pub mod augment;
 pub use crate::stats::linfit;
-pub mod between_runs;
+// The stages, in the pipeline's order; a stage uses only the stages above
+// it (tests/house.rs checks it).
+pub mod augment;
 pub mod candidates;
 pub mod characterise;
 pub mod checks;
 pub mod evidence;
-pub mod external;
-pub mod forcing;
-pub mod friction;
 pub mod identify;
-pub mod library;
-pub mod locate;
-pub mod mixed;
-pub mod noise;
-pub mod numeric;
 pub mod refine;
 pub mod report;
 pub mod rows;
@@ -47,10 +40,13 @@ use crate::effects::Effect;
 use crate::model::Model;
 use crate::recording::Recording;
 use crate::signal::{Differencing, Stencil};
+use augment::locate;
 pub use checks::Check;
-pub use identify::{Ambiguous, Found, Hypothesis, Identification, Inputs, identify};
+pub use evidence::{Ambiguous, Found};
+pub use identify::{Identification, Inputs, identify};
 use rows::RunSignals;
 use select::Thresholds;
+pub use select::hypothesis::Hypothesis;
 use serde::Serialize;
 
 /// Longest encoder delay tried (lines).
@@ -144,15 +140,12 @@ pub fn signals(model: &Model, rec: &Recording, delay: usize, clip: Option<Clip>)
 }
 
 /// The smallest non-zero step between readings (the ADC resolution).
+/// A step counts above 1e-9 A (currents are logged with 1e-4 A or coarser
+/// resolution); 0 when there is none.
 pub(crate) fn adc_step(v: &[f64]) -> f64 {
-    let mut s = f64::INFINITY;
-    for w in v.windows(2) {
-        let d = (w[1] - w[0]).abs();
-        if d > 1e-9 && d < s {
-            s = d;
-        }
-    }
-    if s.is_finite() { s } else { 0.0 }
+    crate::stats::robust::smallest_step(v, false, |d, _| d > 1e-9)
+        .0
+        .unwrap_or(0.0)
 }
 
 /// ADC counts of the band searched for a clipped plateau.
@@ -197,10 +190,7 @@ pub fn detect_clip(model: &Model, recs: &[&Recording]) -> Option<Clip> {
     if runs_with * 2 < recs.len().max(1) || levels.is_empty() {
         return None; // a plateau in a few runs only is not a property of the sensor
     }
-    let median = |v: &mut Vec<f64>| {
-        v.sort_by(|a, b| a.total_cmp(b));
-        v[v.len() / 2]
-    };
+    let median = |v: &mut Vec<f64>| crate::stats::robust::upper_median_in_place(v);
     let i_max = median(&mut levels);
     let sd = median(&mut spreads);
     let lsb = median(&mut lsbs);
@@ -512,7 +502,7 @@ fn diagnose_read(
     // has nothing to explain, and is reported, not named.
     if !id.found.is_empty() && checks.iter().all(|c| c.pass) && located.is_empty() {
         for f in std::mem::take(&mut id.found) {
-            id.ambiguous.push(identify::Ambiguous {
+            id.ambiguous.push(evidence::Ambiguous {
                 found: f,
                 reasons: vec![NO_MISMATCH.into()],
                 alternatives: Vec::new(),

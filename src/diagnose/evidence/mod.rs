@@ -12,7 +12,7 @@
 //! * it exceeds its floor (the report states the floor: "tilts below
 //!   0.3 mrad are not told from the drag model's error on these maneuvers");
 //! * an external effect (drag, tilt) survives the exact output-error refit
-//!   of its companions ([`super::external`]): dropping it and refitting the
+//!   of its companions ([`crate::diagnose::select::external`]): dropping it and refitting the
 //!   others by propagating the base must make the held-out runs' attitude
 //!   and positions worse;
 //! * a joint or inertia effect improves the held-out runs' integrated
@@ -20,17 +20,20 @@
 //!
 //! Otherwise it is ambiguous, and the report says so, with the alternatives.
 
-use super::candidates::{Candidate, Kind};
-use super::external::{ExtParam, ExternalProblem, vetoes};
-use super::identify::{Ambiguous, Found, Hypothesis};
-use super::rows::{RowForm, RunRows, RunSignals};
-use super::select::{self, Thresholds};
-use super::{Clip, parameter_names};
+pub mod found;
+
+use crate::diagnose::candidates::{Candidate, Kind};
+use crate::diagnose::rows::{RowForm, RunRows, RunSignals};
+use crate::diagnose::select::external::{ExtParam, ExternalProblem, vetoes};
+use crate::diagnose::select::hypothesis::Hypothesis;
+use crate::diagnose::select::{self, Thresholds};
+use crate::diagnose::{Clip, parameter_names};
 use crate::effects::Effect;
 use crate::math::Vec2;
 use crate::model::Model;
 use crate::momentum::BasePath;
 use crate::recording::{Experiment, Recording};
+pub use found::{Ambiguous, Found};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -267,7 +270,9 @@ pub fn evidence_for(ctx: &Context, forms: &[(String, RowForm)]) -> BTreeMap<usiz
         }
         // The friction law: a friction estimate without its companion
         // moves when the companion is fitted beside it.
-        if let Some((d, name)) = super::friction::law_floor(cands, &cols, &normals, ci, fit.beta[pos[0]], stat[0]) {
+        if let Some((d, name)) =
+            crate::diagnose::select::friction::law_floor(cands, &cols, &normals, ci, fit.beta[pos[0]], stat[0])
+        {
             floor[0] = floor[0].max(d);
             if d > worst {
                 cause = name;
@@ -322,7 +327,7 @@ pub struct Gate {
 }
 
 /// The primary position channel of a joint or inertia effect: index into
-/// [`super::augment::position_sse`]'s output (0–2 base, 3.. free joints).
+/// [`crate::diagnose::augment::position_sse`]'s output (0–2 base, 3.. free joints).
 fn position_channel(c: &Candidate) -> Option<usize> {
     match c.kind {
         Kind::JointViscous(k) | Kind::JointCoulomb(k) | Kind::TorqueConstant(k) => Some(3 + k),
@@ -370,132 +375,12 @@ fn floor_sentence(c: &Candidate, e: &Evidence) -> Option<String> {
 
 /// Decide which chosen candidates are named.
 pub fn gate(ctx: &Context) -> Gate {
-    use rayon::prelude::*;
     let h = ctx.hypothesis;
     let cands = ctx.cands;
     let forms = alternative_forms();
     let mut ev = evidence_for(ctx, &forms);
-    // The exact refit of the external effects.
-    let ext_of = |ci: usize| match cands[ci].kind {
-        Kind::PuckDrag => Some(ExtParam::Drag),
-        Kind::TableTilt => Some(ExtParam::Tilt),
-        Kind::ThrustScale => Some(ExtParam::ThrustScale),
-        _ => None,
-    };
-    let ext_set: Vec<(usize, ExtParam)> = h.chosen.iter().filter_map(|&ci| ext_of(ci).map(|p| (ci, p))).collect();
-    if !ext_set.is_empty() {
-        let cols = select::columns(cands, &h.chosen);
-        let c_hat = h
-            .chosen
-            .iter()
-            .zip(positions_cols(cands, &h.chosen))
-            .find(|(ci, _)| cands[**ci].kind == Kind::PuckDrag)
-            .map(|(_, p)| h.fit.beta[p[0]])
-            .unwrap_or(0.0);
-        let _ = cols;
-        let models: Vec<Model> = ctx.runs.iter().map(|(_, m)| m.clone()).collect();
-        if let Some(problem) = ExternalProblem::new(&models, ctx.paths, ctx.thrusters, 2.0 * c_hat.max(0.0)) {
-            let set: Vec<ExtParam> = ext_set.iter().map(|(_, p)| *p).collect();
-            let (fit, vs) = vetoes(&problem, &set);
-            for (ci, p) in &ext_set {
-                let v = vs.iter().find(|v| v.param == *p);
-                if let Some(e) = ev.get_mut(ci) {
-                    e.exact = Some(match p {
-                        ExtParam::Drag => vec![fit.drag],
-                        ExtParam::Tilt => fit.tilt.to_vec(),
-                        ExtParam::ThrustScale => vec![fit.thrust_scale],
-                    });
-                    if let Some(v) = v {
-                        e.survives_exact = Some(v.survives);
-                        e.position = Some(PositionEvidence {
-                            what:
-                                "the held-out runs' camera attitude and position, base propagated with the effects (χ²)"
-                                    .into(),
-                            with: v.with,
-                            without: v.without,
-                            runs_improved: v.runs_improved,
-                            runs: v.runs,
-                            improves: v.survives,
-                        });
-                    }
-                }
-            }
-        }
-    }
-    // The held-out runs' integrated positions for the joint and inertia effects.
-    let joint: Vec<usize> = h
-        .chosen
-        .iter()
-        .copied()
-        .filter(|&ci| position_channel(&cands[ci]).is_some())
-        .collect();
-    if !joint.is_empty() {
-        let ncol: usize = cands.iter().map(|c| c.columns()).sum();
-        let normals = h.normals(ncol);
-        let cols = select::columns(cands, &h.chosen);
-        let n = ctx.runs.len();
-        let extra: Vec<Effect> = whole_effects(h);
-        // Per run: SSE with all effects, and with each joint effect left out.
-        let per_run: Vec<RunSse> = (0..n)
-            .into_par_iter()
-            .map(|r| {
-                let others: Vec<usize> = (0..n).filter(|&x| x != r).collect();
-                let f = select::fit(&normals, &cols, &others)?;
-                let effects = effects_of(cands, &h.chosen, &f.beta, ctx.params);
-                let mut with_all = effects.clone();
-                with_all.extend(extra.iter().copied());
-                let rec = &ctx.runs[r].0;
-                let base = super::augment::segment_sse(ctx.params, &with_all, ctx.experiment, rec)?;
-                let mut without = Vec::new();
-                for &ci in &joint {
-                    let k = h.chosen.iter().position(|&c| c == ci).expect("chosen");
-                    let mut e: Vec<Effect> = effects
-                        .iter()
-                        .enumerate()
-                        .filter(|(i, _)| *i != k)
-                        .map(|(_, e)| *e)
-                        .collect();
-                    e.extend(extra.iter().copied());
-                    without.push(super::augment::segment_sse(ctx.params, &e, ctx.experiment, rec)?);
-                }
-                Some((base, without))
-            })
-            .collect();
-        for (j, &ci) in joint.iter().enumerate() {
-            let ch = position_channel(&cands[ci]).expect("joint effect");
-            let (mut with, mut without, mut improved, mut runs) = (0.0, 0.0, 0, 0);
-            for (base, wo) in per_run.iter().flatten() {
-                let (a, b) = (
-                    base.get(ch).copied().unwrap_or(0.0),
-                    wo[j].get(ch).copied().unwrap_or(0.0),
-                );
-                with += a;
-                without += b;
-                improved += (a < b) as usize;
-                runs += 1;
-            }
-            if runs > 0
-                && let Some(e) = ev.get_mut(&ci)
-            {
-                let names = ["base x", "base y", "attitude"];
-                let what = if ch < 3 {
-                    names[ch].to_string()
-                } else {
-                    format!("joint {}", ctx.runs[0].1.free_joints()[ch - 3])
-                };
-                e.position = Some(PositionEvidence {
-                    what: format!(
-                        "the held-out runs' {what} at the end of 0.3-s integrations with the recorded torques (sum of squares)"
-                    ),
-                    with,
-                    without,
-                    runs_improved: improved,
-                    runs,
-                    improves: with < without && 2 * improved >= runs,
-                });
-            }
-        }
-    }
+    exact_external_refit(ctx, &mut ev);
+    held_out_joint_positions(ctx, &mut ev);
     // A change of model form for the effects on the base: replaced by a
     // force outside the vocabulary (constant in the Table or the body
     // frame, or a spring to an anchor), does the fit do as well?
@@ -550,7 +435,7 @@ pub fn gate(ctx: &Context) -> Gate {
             let effect = c.effect(&beta, ctx.params.file.imu.at);
             let mut alternatives: Vec<String> = corr
                 .iter()
-                .filter(|(a, b, r)| (*a == ci || *b == ci) && r.abs() > 0.5)
+                .filter(|(a, b, r)| (*a == ci || *b == ci) && r.abs() > ALTERNATIVE_CORRELATION)
                 .map(|(a, b, r)| {
                     let o = if *a == ci { *b } else { *a };
                     format!("{} (correlation {:+.2})", cands[o].label, r)
@@ -601,6 +486,153 @@ pub fn gate(ctx: &Context) -> Gate {
         challenged: challenged.keys().copied().collect(),
     }
 }
+
+/// The exact refit of the external effects (drag, tilt, thrust scale): the
+/// base propagated along the recorded joints with the effects, each one's
+/// veto on held-out runs.
+fn exact_external_refit(ctx: &Context, ev: &mut BTreeMap<usize, Evidence>) {
+    let h = ctx.hypothesis;
+    let cands = ctx.cands;
+    // The exact refit of the external effects.
+    let ext_of = |ci: usize| match cands[ci].kind {
+        Kind::PuckDrag => Some(ExtParam::Drag),
+        Kind::TableTilt => Some(ExtParam::Tilt),
+        Kind::ThrustScale => Some(ExtParam::ThrustScale),
+        _ => None,
+    };
+    let ext_set: Vec<(usize, ExtParam)> = h.chosen.iter().filter_map(|&ci| ext_of(ci).map(|p| (ci, p))).collect();
+    if !ext_set.is_empty() {
+        let cols = select::columns(cands, &h.chosen);
+        let c_hat = h
+            .chosen
+            .iter()
+            .zip(positions_cols(cands, &h.chosen))
+            .find(|(ci, _)| cands[**ci].kind == Kind::PuckDrag)
+            .map(|(_, p)| h.fit.beta[p[0]])
+            .unwrap_or(0.0);
+        let _ = cols;
+        let models: Vec<Model> = ctx.runs.iter().map(|(_, m)| m.clone()).collect();
+        if let Some(problem) = ExternalProblem::new(&models, ctx.paths, ctx.thrusters, 2.0 * c_hat.max(0.0)) {
+            let set: Vec<ExtParam> = ext_set.iter().map(|(_, p)| *p).collect();
+            let (fit, vs) = vetoes(&problem, &set);
+            for (ci, p) in &ext_set {
+                let v = vs.iter().find(|v| v.param == *p);
+                if let Some(e) = ev.get_mut(ci) {
+                    e.exact = Some(match p {
+                        ExtParam::Drag => vec![fit.drag],
+                        ExtParam::Tilt => fit.tilt.to_vec(),
+                        ExtParam::ThrustScale => vec![fit.thrust_scale],
+                    });
+                    if let Some(v) = v {
+                        e.survives_exact = Some(v.survives);
+                        e.position = Some(PositionEvidence {
+                            what:
+                                "the held-out runs' camera attitude and position, base propagated with the effects (χ²)"
+                                    .into(),
+                            with: v.with,
+                            without: v.without,
+                            runs_improved: v.runs_improved,
+                            runs: v.runs,
+                            improves: v.survives,
+                        });
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The held-out runs' integrated positions for the joint and inertia
+/// effects: 0.3-s integrations with all effects against each one left out.
+fn held_out_joint_positions(ctx: &Context, ev: &mut BTreeMap<usize, Evidence>) {
+    let h = ctx.hypothesis;
+    let cands = ctx.cands;
+    use rayon::prelude::*;
+    // The held-out runs' integrated positions for the joint and inertia effects.
+    let joint: Vec<usize> = h
+        .chosen
+        .iter()
+        .copied()
+        .filter(|&ci| position_channel(&cands[ci]).is_some())
+        .collect();
+    if !joint.is_empty() {
+        let ncol: usize = cands.iter().map(|c| c.columns()).sum();
+        let normals = h.normals(ncol);
+        let cols = select::columns(cands, &h.chosen);
+        let n = ctx.runs.len();
+        let extra: Vec<Effect> = whole_effects(h);
+        // Per run: SSE with all effects, and with each joint effect left out.
+        let per_run: Vec<RunSse> = (0..n)
+            .into_par_iter()
+            .map(|r| {
+                let others: Vec<usize> = (0..n).filter(|&x| x != r).collect();
+                let f = select::fit(&normals, &cols, &others)?;
+                let effects = effects_of(cands, &h.chosen, &f.beta, ctx.params);
+                let mut with_all = effects.clone();
+                with_all.extend(extra.iter().copied());
+                let rec = &ctx.runs[r].0;
+                let base = crate::diagnose::augment::segment_sse(ctx.params, &with_all, ctx.experiment, rec)?;
+                let mut without = Vec::new();
+                for &ci in &joint {
+                    let k = h.chosen.iter().position(|&c| c == ci).expect("chosen");
+                    let mut e: Vec<Effect> = effects
+                        .iter()
+                        .enumerate()
+                        .filter(|(i, _)| *i != k)
+                        .map(|(_, e)| *e)
+                        .collect();
+                    e.extend(extra.iter().copied());
+                    without.push(crate::diagnose::augment::segment_sse(
+                        ctx.params,
+                        &e,
+                        ctx.experiment,
+                        rec,
+                    )?);
+                }
+                Some((base, without))
+            })
+            .collect();
+        for (j, &ci) in joint.iter().enumerate() {
+            let ch = position_channel(&cands[ci]).expect("joint effect");
+            let (mut with, mut without, mut improved, mut runs) = (0.0, 0.0, 0, 0);
+            for (base, wo) in per_run.iter().flatten() {
+                let (a, b) = (
+                    base.get(ch).copied().unwrap_or(0.0),
+                    wo[j].get(ch).copied().unwrap_or(0.0),
+                );
+                with += a;
+                without += b;
+                improved += (a < b) as usize;
+                runs += 1;
+            }
+            if runs > 0
+                && let Some(e) = ev.get_mut(&ci)
+            {
+                let names = ["base x", "base y", "attitude"];
+                let what = if ch < 3 {
+                    names[ch].to_string()
+                } else {
+                    format!("joint {}", ctx.runs[0].1.free_joints()[ch - 3])
+                };
+                e.position = Some(PositionEvidence {
+                    what: format!(
+                        "the held-out runs' {what} at the end of 0.3-s integrations with the recorded torques (sum of squares)"
+                    ),
+                    with,
+                    without,
+                    runs_improved: improved,
+                    runs,
+                    improves: with < without && 2 * improved >= runs,
+                });
+            }
+        }
+    }
+}
+
+/// An ambiguous effect lists as alternatives the chosen candidates its
+/// parameters correlate with beyond this (|r|; a design choice since the
+/// gate's first version, a8fedd5, not a measured one).
+const ALTERNATIVE_CORRELATION: f64 = 0.5;
 
 /// Column positions (within the chosen set's fit) of each chosen candidate.
 fn positions_cols(cands: &[Candidate], chosen: &[usize]) -> Vec<Vec<usize>> {
@@ -653,7 +685,7 @@ pub fn whole_effects(h: &Hypothesis) -> Vec<Effect> {
 /// the replacing term's name. Tested for the tilt, the thrust scale and
 /// the link masses, whose signatures a force on the base can imitate.
 fn challenge(ctx: &Context) -> BTreeMap<usize, String> {
-    use super::library::Term;
+    use crate::diagnose::rows::library::Term;
     let h = ctx.hypothesis;
     let cands = ctx.cands;
     let mut out = BTreeMap::new();
@@ -669,7 +701,7 @@ fn challenge(ctx: &Context) -> BTreeMap<usize, String> {
     let models: Vec<&Model> = ctx.runs.iter().map(|(_, m)| m).collect();
     let free = models[0].free_joints().to_vec();
     let terms = [Term::TableForce, Term::BodyForce, Term::Spring, Term::BaseTorque];
-    let rows = super::characterise::extended(&h.rows, ctx.signals, &models, &terms, RowForm::default().ramp);
+    let rows = crate::diagnose::rows::library::extended(&h.rows, ctx.signals, &models, &terms, RowForm::default().ramp);
     let ncand: usize = cands.iter().map(|c| c.columns()).sum();
     let nlib: usize = terms.iter().map(|t| t.columns()).sum();
     let mut hint = h.beta_full.clone();

@@ -2,7 +2,7 @@
 //!
 //! When a physics check still fails with the vocabulary's effects fitted,
 //! the residual is regressed on the library of state functions
-//! ([`super::library`]) by forward selection, with the vocabulary's chosen
+//! ([`crate::diagnose::rows::library`]) by forward selection, with the vocabulary's chosen
 //! effects refitted alongside: a term enters only if its χ² drop beats the
 //! information criterion by the selection's margin, it is significant with
 //! the jackknife over runs, and it predicts runs held out of its fit
@@ -11,12 +11,14 @@
 //! a fixed anchor to a base point, a constant force, a joint spring), its
 //! form in a sentence. Nothing here is ever reported as a named effect.
 
-use super::candidates::Candidate;
-use super::checks::{Check, group_checks};
-use super::identify::Hypothesis;
-use super::library::{self, Term};
-use super::rows::{Group, RunRows, RunSignals};
-use super::select::{self, NoiseKey, Thresholds};
+pub mod mixed;
+
+use crate::diagnose::candidates::Candidate;
+use crate::diagnose::checks::{Check, group_checks};
+use crate::diagnose::rows::library::{self, Term};
+use crate::diagnose::rows::{Group, RunSignals};
+use crate::diagnose::select::hypothesis::Hypothesis;
+use crate::diagnose::select::{self, NoiseKey, Thresholds};
 use crate::model::Model;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -51,50 +53,9 @@ pub struct FittedTerm {
     pub z: f64,
 }
 
-/// The rows with the library's columns appended after the candidates'.
-pub(crate) fn extended(
-    rows: &[RunRows],
-    signals: &[RunSignals],
-    models: &[&Model],
-    terms: &[Term],
-    ramp: usize,
-) -> Vec<RunRows> {
-    use rayon::prelude::*;
-    rows.par_iter()
-        .zip(signals.par_iter())
-        .zip(models.par_iter())
-        .map(|((r, s), m)| {
-            let cols = library::columns(m, s, r, terms, ramp);
-            let mut r2 = r.clone();
-            for (row, c) in r2.rows.iter_mut().zip(cols) {
-                row.x.extend(c);
-            }
-            r2
-        })
-        .collect()
-}
-
-/// The jackknife-over-runs σ of a fit's parameters.
-fn jackknife(normals: &[select::Normal], cols: &[usize]) -> Vec<f64> {
-    let n = normals.len();
-    let all: Vec<usize> = (0..n).collect();
-    let loo: Vec<Vec<f64>> = (0..n)
-        .filter_map(|r| {
-            let others: Vec<usize> = all.iter().copied().filter(|&x| x != r).collect();
-            select::fit(normals, cols, &others).map(|f| f.beta)
-        })
-        .collect();
-    if loo.len() < 3 {
-        return vec![0.0; cols.len()];
-    }
-    let m = loo.len() as f64;
-    (0..cols.len())
-        .map(|i| {
-            let mean = loo.iter().map(|b| b[i]).sum::<f64>() / m;
-            ((m - 1.0) / m * loo.iter().map(|b| (b[i] - mean).powi(2)).sum::<f64>()).sqrt()
-        })
-        .collect()
-}
+/// Most library terms one search adds (a bound on the description of a
+/// force outside the vocabulary, not a measured value).
+const MAX_TERMS_ADDED: usize = 4;
 
 /// How the library is searched.
 #[derive(Debug, Clone, Copy, Default)]
@@ -103,7 +64,7 @@ pub struct Search<'a> {
     /// terms may complete.
     pub preset: &'a [Term],
     /// A term describes a force beside which the vocabulary is judged
-    /// again ([`super::mixed`]), not a finding of its own: it enters by its
+    /// again ([`crate::diagnose::characterise::mixed`]), not a finding of its own: it enters by its
     /// χ² drop, formal significance and held-out runs, without the
     /// jackknife over runs (a tether's stiffness is read from where six
     /// runs happen to sit; a richer alternative only makes the vocabulary's
@@ -131,7 +92,7 @@ pub fn characterise(
     let free: Vec<usize> = models[0].free_joints().to_vec();
     let terms = library::library(free.len());
     let ncand: usize = cands.iter().map(|c| c.columns()).sum();
-    let rows = extended(&h.rows, signals, models, &terms, ramp);
+    let rows = library::extended(&h.rows, signals, models, &terms, ramp);
     let nlib: usize = terms.iter().map(|t| t.columns()).sum();
     let ncol = ncand + nlib;
     let mut hint = h.beta_full.clone();
@@ -166,9 +127,12 @@ pub fn characterise(
     // with each fit's own noise levels, as the friction's companion is: the
     // levels the force's misfit inflates would hide the very term that
     // explains it.
-    let most = chosen.len() + 4;
+    let most = chosen.len() + MAX_TERMS_ADDED;
     while chosen.len() < most {
-        let base = select::fit(&normals, &cols_of(&chosen), &all).expect("fit");
+        // A singular fit of the terms chosen so far ends the search there.
+        let Some(base) = select::fit(&normals, &cols_of(&chosen), &all) else {
+            break;
+        };
         let lv0 = if search.describe {
             select::log_variance_per_row(&rows, &full_of(&base.cols, &base.beta))
         } else {
@@ -200,7 +164,9 @@ pub fn characterise(
         let cols = cols_of(&set);
         // (describing: the normals at the levels of the fit with the term)
         let trial = if search.describe {
-            let f = select::fit(&normals, &cols, &all).expect("fit");
+            let Some(f) = select::fit(&normals, &cols, &all) else {
+                break;
+            };
             let b = full_of(&cols, &f.beta);
             Some(select::normals(&rows, &select::noise_levels(&rows, &b), ncol, &b))
         } else {
@@ -208,10 +174,12 @@ pub fn characterise(
         };
         let nm = trial.as_ref().unwrap_or(&normals);
         let cv0 = select::cv_chi2(nm, &cols_of(&chosen));
-        let f = select::fit(nm, &cols, &all).expect("fit");
+        let Some(f) = select::fit(nm, &cols, &all) else {
+            break;
+        };
         let pos: Vec<usize> = (cols.len() - terms[k].columns()..cols.len()).collect();
         let z_formal = select::z_of(&f, &pos);
-        let jack = jackknife(nm, &cols);
+        let jack = select::jackknife(nm, &cols);
         let z_jack = {
             let v: f64 = pos
                 .iter()
@@ -225,7 +193,7 @@ pub fn characterise(
         let cv1 = select::cv_chi2(nm, &cols);
         if d < th.min_delta_chi2 + penalty
             || z_formal < th.min_z
-            || (z_jack < super::evidence::MIN_Z_HONEST && !search.describe)
+            || (z_jack < crate::stats::rules::MIN_Z_HONEST && !search.describe)
             || cv1 >= cv0
         {
             break;
@@ -239,34 +207,47 @@ pub fn characterise(
         return Vec::new();
     }
     let cols = cols_of(&chosen);
-    let f = select::fit(&normals, &cols, &all).expect("fit");
-    let jack = jackknife(&normals, &cols);
+    // Every term was fitted with these normals when it was chosen; a
+    // singular final fit (rounding) names nothing rather than panic.
+    let Some(f) = select::fit(&normals, &cols, &all) else {
+        return Vec::new();
+    };
+    let jack = select::jackknife(&normals, &cols);
     let beta_full = full_of(&cols, &f.beta);
     let checks_after = group_checks(&rows, &[&beta_full], noise, &free, any_thrust, true);
-    let mut fitted = Vec::new();
-    for &k in &chosen {
-        let tc = term_cols(k);
-        let pos: Vec<usize> = tc
-            .iter()
-            .map(|c| cols.iter().position(|x| x == c).expect("col"))
-            .collect();
-        let value: Vec<f64> = pos.iter().map(|&p| f.beta[p]).collect();
-        let sigma: Vec<f64> = pos.iter().map(|&p| jack[p].max(f.cov[(p, p)].sqrt())).collect();
-        let z = value
-            .iter()
-            .zip(&sigma)
-            .map(|(v, s)| (v / s.max(1e-300)).powi(2))
-            .sum::<f64>()
-            .sqrt();
-        fitted.push(FittedTerm {
-            term: terms[k],
-            name: terms[k].name(&free),
-            value,
-            sigma,
-            z,
-        });
-    }
+    let fitted: Vec<FittedTerm> = chosen
+        .iter()
+        .map(|&k| fitted_term(terms[k], &term_cols(k), &cols, &f, &jack, &free))
+        .collect();
     group(&fitted, &free, checks_after)
+}
+
+/// One library term as fitted: its columns `tc` among the fit's `cols`,
+/// with the honest σ (jackknife over runs or fit, whichever is larger).
+fn fitted_term(term: Term, tc: &[usize], cols: &[usize], f: &select::Fit, jack: &[f64], free: &[usize]) -> FittedTerm {
+    let pos: Vec<usize> = tc
+        .iter()
+        .map(|c| {
+            cols.iter()
+                .position(|x| x == c)
+                .expect("a chosen term's columns are among the fit's")
+        })
+        .collect();
+    let value: Vec<f64> = pos.iter().map(|&p| f.beta[p]).collect();
+    let sigma: Vec<f64> = pos.iter().map(|&p| jack[p].max(f.cov[(p, p)].sqrt())).collect();
+    let z = value
+        .iter()
+        .zip(&sigma)
+        .map(|(v, s)| (v / s.max(1e-300)).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    FittedTerm {
+        term,
+        name: term.name(free),
+        value,
+        sigma,
+        z,
+    }
 }
 
 /// Gather the fitted terms into findings: the base's forces and torques

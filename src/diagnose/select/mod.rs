@@ -1,10 +1,17 @@
 //! Choosing effects by evidence: weighted least squares on the rows of
-//! [`super::rows`], forward selection by the drop in χ² with an information
+//! [`crate::diagnose::rows`], forward selection by the drop in χ² with an information
 //! criterion, physical sign constraints, significance, and leave-one-run-out
 //! cross-validation (fit on the other runs, score on the held-out one).
 
-use super::candidates::Candidate;
-use super::rows::{Group, RunRows};
+pub mod between_runs;
+pub mod external;
+pub mod forcing;
+pub mod forward;
+pub mod friction;
+pub mod hypothesis;
+
+use crate::diagnose::candidates::Candidate;
+use crate::diagnose::rows::{Group, RunRows};
 use nalgebra::{DMatrix, DVector};
 use std::collections::BTreeMap;
 
@@ -54,7 +61,7 @@ impl Default for Thresholds {
 /// a profiled bound costs nothing, so it rewards any co-scaling of masses,
 /// inertias and torque constants that makes f look larger; the adequacy
 /// checks profile it out, [`row_residual`].)
-pub fn row_extra_variance(row: &super::rows::Row, hint: &[f64]) -> f64 {
+pub fn row_extra_variance(row: &crate::diagnose::rows::Row, hint: &[f64]) -> f64 {
     let b = row_unknown_bound(row, hint);
     row.extra_var + b * b / 3.0
 }
@@ -62,7 +69,7 @@ pub fn row_extra_variance(row: &super::rows::Row, hint: &[f64]) -> f64 {
 /// The bound of a row's unknown part: Coulomb friction inside its
 /// low-speed band lies anywhere within ±f·w (w the band's share of the
 /// row's test function), with f from `hint`. Zero where nothing is unknown.
-pub fn row_unknown_bound(row: &super::rows::Row, hint: &[f64]) -> f64 {
+pub fn row_unknown_bound(row: &crate::diagnose::rows::Row, hint: &[f64]) -> f64 {
     row.unknown
         .iter()
         .map(|&(c, w)| hint.get(c).copied().unwrap_or(0.0).abs() * w)
@@ -77,7 +84,7 @@ pub fn row_unknown_bound(row: &super::rows::Row, hint: &[f64]) -> f64 {
 /// box-constrained unknown, not a variance: a creeping joint's friction
 /// sits at the edge of its band in every row, which no variance of a
 /// uniform unknown describes).
-pub fn row_unknown_shift(row: &super::rows::Row, hint: &[f64]) -> f64 {
+pub fn row_unknown_shift(row: &crate::diagnose::rows::Row, hint: &[f64]) -> f64 {
     let b = row_unknown_bound(row, hint);
     if b <= 0.0 {
         return 0.0;
@@ -87,7 +94,7 @@ pub fn row_unknown_shift(row: &super::rows::Row, hint: &[f64]) -> f64 {
 }
 
 /// A row's residual under `beta`, with its unknown part profiled out.
-pub fn row_residual(row: &super::rows::Row, beta: &[f64]) -> f64 {
+pub fn row_residual(row: &crate::diagnose::rows::Row, beta: &[f64]) -> f64 {
     row.y - row.x.iter().zip(beta).map(|(a, b)| a * b).sum::<f64>() - row_unknown_shift(row, beta)
 }
 
@@ -364,8 +371,9 @@ pub fn forward_with(
     let n_rows: usize = normals.iter().map(|n| n.n).sum();
     let mut chosen: Vec<usize> = Vec::new();
     let mut log = Vec::new();
-    loop {
-        let base = fit(normals, &with(columns(cands, &chosen)), &all).expect("empty fit");
+    // The chosen set was fitted on these normals when it grew; only the
+    // forced columns alone (the first round) can be singular here.
+    while let Some(base) = fit(normals, &with(columns(cands, &chosen)), &all) {
         let mut best: Option<(usize, f64, f64)> = None;
         for i in 0..cands.len() {
             if chosen.contains(&i) {
@@ -420,6 +428,29 @@ pub fn forward_with(
     (chosen, log)
 }
 
+/// The jackknife-over-runs σ of a fit's parameters at `cols`: the fit
+/// repeated with each run left out ([`crate::stats::robust::jackknife_sigma`]);
+/// zeros when fewer than [`MIN_JACKKNIFE_FITS`] of those fits exist.
+pub fn jackknife(normals: &[Normal], cols: &[usize]) -> Vec<f64> {
+    let n = normals.len();
+    let loo: Vec<Vec<f64>> = (0..n)
+        .filter_map(|r| {
+            let others: Vec<usize> = (0..n).filter(|&x| x != r).collect();
+            fit(normals, cols, &others).map(|f| f.beta)
+        })
+        .collect();
+    if loo.len() < MIN_JACKKNIFE_FITS {
+        return vec![0.0; cols.len()];
+    }
+    (0..cols.len())
+        .map(|i| crate::stats::robust::jackknife_sigma(&loo.iter().map(|b| b[i]).collect::<Vec<_>>()))
+        .collect()
+}
+
+/// Fewest leave-one-run-out fits a jackknife σ is taken from (with two, the
+/// σ rests on one difference).
+pub const MIN_JACKKNIFE_FITS: usize = 3;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -436,6 +467,79 @@ mod tests {
             extra_var: 0.0,
             unknown,
         }
+    }
+
+    /// The normals of rows y = 2 x₀ − 3 x₁ + e (weights 1) of one run.
+    fn normals_of(rows: &[(f64, f64, f64)]) -> Normal {
+        let mut g = DMatrix::zeros(2, 2);
+        let mut h = DVector::zeros(2);
+        let mut c = 0.0;
+        for &(x0, x1, e) in rows {
+            let x = [x0, x1];
+            let y = 2.0 * x0 - 3.0 * x1 + e;
+            for i in 0..2 {
+                h[i] += x[i] * y;
+                for j in 0..2 {
+                    g[(i, j)] += x[i] * x[j];
+                }
+            }
+            c += y * y;
+        }
+        Normal { g, h, c, n: rows.len() }
+    }
+
+    /// Least squares on a constructed regression: exact data give the
+    /// coefficients and χ² = 0; one known perturbation gives the textbook
+    /// solution; a column set that cannot be told apart is no fit (None).
+    #[test]
+    fn a_constructed_regression_is_fitted_exactly() {
+        let exact = normals_of(&[(1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (1.0, 1.0, 0.0)]);
+        let f = fit(std::slice::from_ref(&exact), &[0, 1], &[0]).unwrap();
+        assert!(
+            (f.beta[0] - 2.0).abs() < 1e-12 && (f.beta[1] + 3.0).abs() < 1e-12,
+            "{:?}",
+            f.beta
+        );
+        assert!(f.chi2.abs() < 1e-10 && (f.chi2_null - 14.0).abs() < 1e-12);
+        // y = 1 at x = (1, 0), (2, 0), (3, 0) on column 0 alone: β = Σxy/Σx² = 6/14.
+        let one = normals_of(&[(1.0, 0.0, -1.0), (2.0, 0.0, -3.0), (3.0, 0.0, -5.0)]);
+        let f = fit(std::slice::from_ref(&one), &[0], &[0]).unwrap();
+        assert!((f.beta[0] - 6.0 / 14.0).abs() < 1e-12);
+        assert!((f.cov[(0, 0)] - 1.0 / 14.0).abs() < 1e-12);
+        // Two identical columns: singular, so no fit rather than a guess.
+        let same = normals_of(&[(1.0, 1.0, 0.0)]);
+        assert!(fit(std::slice::from_ref(&same), &[0, 1], &[0]).is_none());
+    }
+
+    /// The jackknife over runs of a constructed set: run k's rows give the
+    /// slope 2 + d_k exactly, so the leave-one-out slopes are known and
+    /// their jackknife σ is the one computed from them by hand.
+    #[test]
+    fn the_jackknife_over_runs_has_the_known_spread() {
+        let d = [0.1, -0.2, 0.05, 0.3];
+        let normals: Vec<Normal> = d
+            .iter()
+            .map(|dk| normals_of(&[(1.0, 0.0, *dk), (2.0, 0.0, 2.0 * dk)]))
+            .collect();
+        // Each run has Σx² = 5, so a fit on the others averages their slopes.
+        let loo: Vec<f64> = (0..4)
+            .map(|k| {
+                2.0 + d
+                    .iter()
+                    .enumerate()
+                    .filter(|(i, _)| *i != k)
+                    .map(|(_, v)| v)
+                    .sum::<f64>()
+                    / 3.0
+            })
+            .collect();
+        let m = 4.0;
+        let mean = loo.iter().sum::<f64>() / m;
+        let by_hand = ((m - 1.0) / m * loo.iter().map(|x| (x - mean).powi(2)).sum::<f64>()).sqrt();
+        let jack = jackknife(&normals, &[0]);
+        assert!((jack[0] - by_hand).abs() < 1e-12, "{} vs {by_hand}", jack[0]);
+        // Fewer than three leave-one-out fits: no jackknife.
+        assert_eq!(jackknife(&normals[..2], &[0]), vec![0.0]);
     }
 
     /// Friction inside its band is anywhere within ±f·w: a residual within
