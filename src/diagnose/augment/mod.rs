@@ -622,7 +622,7 @@ pub fn segment_sse(params: &Params, effects: &[Effect], experiment: &Experiment,
     let rec1 = aug.recording(&model, rec);
     let iopt = IntegrateOptions::default();
     let p = prepare(&model, &experiment.thrusters, &rec1, &iopt).ok()?;
-    let tol = crate::sim::integrator::Tolerances {
+    let tol = crate::ode::Tolerances {
         rtol: SEGMENT_RTOL,
         atol: SEGMENT_ATOL,
         ..iopt.tolerances()
