@@ -579,3 +579,40 @@ fn a_log_whose_arm_never_powers_on_is_read_aligned_on_its_first_stamp() {
     );
     assert!(r.q[0].iter().all(|&q| q == 0.0));
 }
+
+/// A session whose dictionary appends fields (84 instead of 81) is read
+/// with a column map alone: the copied map lists 84 as a layout and
+/// ignores fields 82-84 (params/columns/README.md); every channel reads as
+/// from the 81-field file, and the unchanged map names the field count.
+#[test]
+fn a_log_with_three_fields_appended_reads_through_a_copied_map() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lines: Vec<String> = std::fs::read_to_string(excerpt().join(LOG_81))
+        .unwrap()
+        .lines()
+        .map(|l| format!("{l},1.5,-2,7"))
+        .collect();
+    let refs: Vec<&str> = lines.iter().map(String::as_str).collect();
+    let file = write_lines(tmp.path(), LOG_81, &refs);
+    let text = std::fs::read_to_string(repo("params/columns/spot-red.toml")).unwrap();
+    assert!(text.contains("field_counts = [80, 81]") && text.contains(", 80]\n"));
+    let text = text
+        .replace("field_counts = [80, 81]", "field_counts = [80, 81, 84]")
+        .replacen(", 80]\n", ", 80, 82, 83, 84]\n", 1);
+    let map_path = tmp.path().join("spot-red-84.toml");
+    std::fs::write(&map_path, text).unwrap();
+    let map84 = ColumnMap::load(&map_path).expect("the copied map loads");
+    let got = read_run_in(tmp.path(), &file, &map84).expect("the 84-field log reads");
+    let want = read(LOG_81);
+    let same =
+        |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x == y || (x.is_nan() && y.is_nan()));
+    assert!(same(&got.t, &want.t) && same(&got.base_x, &want.base_x) && same(&got.theta, &want.theta));
+    for j in 0..3 {
+        assert!(same(&got.q[j], &want.q[j]), "joint {}", j + 1);
+    }
+    let (gw, ww) = (got.wrench.as_ref().unwrap(), want.wrench.as_ref().unwrap());
+    assert!(same(&gw.fx, &ww.fx) && same(&gw.fy, &ww.fy) && same(&gw.tz, &ww.tz));
+    // The unchanged map does not silently read it.
+    let err = read_run_in(tmp.path(), &file, &map()).unwrap_err().to_string();
+    assert!(err.contains("84"), "{err}");
+}

@@ -15,10 +15,13 @@
 //! table reports both.
 //!
 //! What is judged, per folder: the torque-free diagnosis (`diagnose`'s
-//! momentum audit and its candidates) and the thrust check (`analyze`'s
-//! pooled delivered/commanded ratio). The thrust check names nothing; the
-//! matrix reads it as naming `thrust_scale` = its ratio when the ratio is
-//! more than 5σ and 0.03 from 1. A folder is *right* when the effects named
+//! momentum audit and its candidates) and its thrust model
+//! (`thrusters::fit`, issue 18: the effects it names, `thrust_scale`,
+//! `thrust_axis_scale`, `thruster_scale`, `thrust_valve_decay`,
+//! `table_slope`). `analyze`'s pooled delivered/commanded ratio names
+//! nothing; when the thrust model was not fitted (too few runs or too short
+//! a controlled phase) the matrix reads that ratio as naming `thrust_scale`
+//! = its ratio when it is more than 5σ and 0.03 from 1. A folder is *right* when the effects named
 //! are exactly the truth's, each parameter within 15 % of the effect's size
 //! (outside the vocabulary: nothing named). A *false positive* is a named
 //! effect the truth does not have. *Honest ambiguity*: nothing named, and
@@ -227,6 +230,8 @@ struct Outcomes {
     ambiguous: Option<(Effect, Vec<String>, Vec<f64>)>,
     audit: Option<(f64, f64)>,
     thrust: Option<(f64, f64)>,
+    /// The thrust model's form and scales, or why it was not fitted.
+    model: String,
     note: String,
 }
 
@@ -265,6 +270,7 @@ fn run_folder(c: &Class, seed: u64, runs: usize, duration: f64) -> Outcomes {
         ambiguous: None,
         audit: None,
         thrust: None,
+        model: String::new(),
         note: String::new(),
     };
     let folder = match diagnose::read_folder(&out, &Default::default(), &repo("params/spot/red.toml"), false) {
@@ -288,13 +294,11 @@ fn run_folder(c: &Class, seed: u64, runs: usize, duration: f64) -> Outcomes {
         .iter()
         .map(|(r, m)| analyze_run_thrust(m, r, &opt))
         .collect();
-    if let Some(p) = FolderThrust::new(thrust, &opt).pooled {
+    let proxy = FolderThrust::new(thrust, &opt).pooled.map(|p| {
         let (r, s) = (p.acceleration.ratio, p.acceleration.ratio_sigma);
         o.thrust = Some((r, s));
-        if (r - 1.0).abs() > (5.0 * s).max(0.03) {
-            o.named.push(Effect::ThrustScale { k: r });
-        }
-    }
+        ((r - 1.0).abs() > (5.0 * s).max(0.03)).then_some(Effect::ThrustScale { k: r })
+    });
     match diagnose::diagnose_any(
         &out,
         &Default::default(),
@@ -306,6 +310,29 @@ fn run_folder(c: &Class, seed: u64, runs: usize, duration: f64) -> Outcomes {
         Ok(Outcome::TorqueFree(d)) => {
             o.audit = d.nominal.pooled.as_ref().map(|p| (p.ratio, p.sigma));
             o.named.extend(d.effects());
+            match d.thrust.as_ref().filter(|t| t.status == "fitted") {
+                Some(t) => {
+                    o.named.extend(t.effects.iter().cloned());
+                    o.model = format!(
+                        "{:?}{} {}",
+                        t.form,
+                        if t.m > 0.0 {
+                            format!(" m {:.2}", t.m)
+                        } else {
+                            String::new()
+                        },
+                        t.groups
+                            .iter()
+                            .map(|g| format!("{} {:.3}±{:.3}", g.group, g.k, g.sigma))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    );
+                }
+                None => {
+                    o.named.extend(proxy.flatten());
+                    o.model = d.thrust.as_ref().map_or("no wrench".into(), |t| t.status.clone());
+                }
+            }
             if let Some(a) = &d.selection.ambiguous {
                 o.ambiguous = Some((a.best.effect(), a.alternatives.clone(), a.paired_t.clone()));
             }
@@ -438,7 +465,7 @@ fn run_matrix(
         let seeds = sets[set];
         let _ = writeln!(
             t,
-            "\n**{set_name} seeds {seeds:?}**\n\n| class | folders | right | false positives | honest ambiguity | missed | audit ratio (nominal) | thrust ratio | what the tools said |\n|---|---:|---:|---:|---:|---:|---:|---:|---|"
+            "\n**{set_name} seeds {seeds:?}**\n\n| class | folders | right | false positives | honest ambiguity | missed | audit ratio (nominal) | thrust ratio | thrust model | what the tools said |\n|---|---:|---:|---:|---:|---:|---:|---:|---|---|"
         );
         for (ci, c) in kept.iter().enumerate() {
             let idx: Vec<usize> = (0..jobs.len())
@@ -453,6 +480,7 @@ fn run_matrix(
                 .iter()
                 .filter_map(|&i| results[i].2.thrust.map(|(r, s)| format!("{r:.3} ± {s:.3}")))
                 .collect();
+            let models: Vec<String> = idx.iter().map(|&i| results[i].2.model.replace('|', "/")).collect();
             let notes: Vec<String> = idx
                 .iter()
                 .map(|&i| results[i].1.trim_end_matches("; ").to_string())
@@ -464,7 +492,7 @@ fn run_matrix(
             ambiguous[set] += count(Verdict::Ambiguous);
             let _ = writeln!(
                 t,
-                "| {} | {} | {r} | {fp} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {r} | {fp} | {} | {} | {} | {} | {} | {} |",
                 c.name,
                 idx.len(),
                 count(Verdict::Ambiguous),
@@ -479,6 +507,7 @@ fn run_matrix(
                 } else {
                     thrust.join("; ")
                 },
+                models.join(" / "),
                 notes.join(" / ").replace('|', "/")
             );
         }

@@ -16,6 +16,15 @@ use support::repo;
 /// Simulate `runs` SPOT logs with `effects`, write them as the lab does and
 /// read them back as `diagnose` does; the thrust model of the folder.
 fn fit(effects: Vec<Effect>, seed: u64, runs: usize) -> ThrustFit {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = simulated(tmp.path(), effects, seed, runs);
+    let f = spacearm::diagnose::read_folder(&out, &Default::default(), &repo("params/spot/red.toml"), false).unwrap();
+    spacearm::thrusters::fit::diagnose(&f.runs, &f.params).expect("the runs command a wrench")
+}
+
+/// Simulate `runs` SPOT logs with `effects` and write them as the lab does
+/// into `dir`/f.
+fn simulated(dir: &std::path::Path, effects: Vec<Effect>, seed: u64, runs: usize) -> std::path::PathBuf {
     let params = Params::load(&repo("params/spot/red.toml")).unwrap();
     let base = SpotScenario::load(&repo("params/spot/scenario.toml")).unwrap();
     let forms = SpotForms::parse(&["duration=90".to_string()]).unwrap();
@@ -32,8 +41,7 @@ fn fit(effects: Vec<Effect>, seed: u64, runs: usize) -> ThrustFit {
         layout: Layout::Fields81,
     };
     let sims = spot::simulate(&cfg, runs).unwrap();
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("f");
+    let out = dir.join("f");
     spot::write_folder(
         &out,
         &cfg,
@@ -43,8 +51,7 @@ fn fit(effects: Vec<Effect>, seed: u64, runs: usize) -> ThrustFit {
         &repo("params/columns/spot-red.toml"),
     )
     .unwrap();
-    let f = spacearm::diagnose::read_folder(&out, &Default::default(), &repo("params/spot/red.toml"), false).unwrap();
-    spacearm::thrusters::fit::diagnose(&f.runs, &f.params).expect("the runs command a wrench")
+    out
 }
 
 fn show(f: &ThrustFit) -> String {
@@ -65,6 +72,65 @@ fn clean_runs_name_no_thrust_effect() {
     let f = fit(vec![], 3, 4);
     assert_eq!(f.status, "fitted", "{}", show(&f));
     assert!(f.effects.is_empty(), "{}", show(&f));
+    assert!(f.warnings.is_empty(), "{:?}", f.warnings);
+    // Newton's law on average: the fitted model's acceleration is the
+    // observed one (the delivered figure's slopes), and both figures draw.
+    let s = spacearm::thrusters::fit::figures::delivered_slopes(&f);
+    assert!(s.iter().all(|ax| (ax[1] - 1.0).abs() < 0.1), "{s:?}");
+    assert_eq!(f.figures, ["thrust_delivered", "table_slope_map"]);
+    let tmp = tempfile::tempdir().unwrap();
+    for n in spacearm::thrusters::fit::figures::fit_figures(&f) {
+        let files = spacearm::plot::render(
+            &n.figure,
+            tmp.path(),
+            &[spacearm::plot::Format::Png, spacearm::plot::Format::Svg],
+        )
+        .unwrap();
+        assert_eq!(files.len(), 2);
+        assert!(files.iter().all(|p| std::fs::metadata(p).unwrap().len() > 1000));
+    }
+}
+
+/// A column map that names the wrench fields wrongly is told, not read as
+/// a ratio: the same simulated folder read through a copy of the map with
+/// the force fields 2 and 3 exchanged, and through one with both force
+/// signs flipped, warns naming the map's wrench entries and names no effect.
+#[test]
+fn a_wrong_wrench_map_is_warned_about() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = simulated(tmp.path(), vec![], 5, 3);
+    let text = std::fs::read_to_string(repo("params/columns/spot-red.toml")).unwrap();
+    let (fx, fy) = (
+        "index = 2\nquantity = \"base_force_x\"",
+        "index = 3\nquantity = \"base_force_y\"",
+    );
+    assert!(text.contains(fx) && text.contains(fy));
+    let swapped = text
+        .replace(fx, "index = 3\nquantity = \"base_force_x\"")
+        .replace(fy, "index = 2\nquantity = \"base_force_y\"");
+    let flipped = text
+        .replace(fx, &format!("{fx}\nsign = -1"))
+        .replace(fy, &format!("{fy}\nsign = -1"));
+    for (name, map, what) in [("swapped", swapped, "swapped"), ("flipped", flipped, "negative")] {
+        let path = tmp.path().join(format!("{name}.toml"));
+        std::fs::write(&path, map).unwrap();
+        let over = spacearm::recording::ExperimentOverrides {
+            columns: Some(path),
+            ..Default::default()
+        };
+        let f = spacearm::diagnose::read_folder(&out, &over, &repo("params/spot/red.toml"), false).unwrap();
+        let t = spacearm::thrusters::fit::diagnose(&f.runs, &f.params).expect("the runs command a wrench");
+        assert!(
+            t.warnings
+                .iter()
+                .any(|w| w.contains(what) && w.contains("base_force_x")),
+            "{name}: {:?}\n{}",
+            t.warnings,
+            show(&t)
+        );
+        assert!(t.effects.is_empty(), "{name}: {}", show(&t));
+        assert!(t.findings[0].starts_with("Thrusters: warning:"), "{name}: {}", show(&t));
+    }
 }
 
 /// Newton's law for the system CM with the thrusters along link 0's x at

@@ -156,6 +156,11 @@ pub fn torque_free_figures(d: &TorqueFree, check: Option<&CheckOn>) -> Vec<plot:
     if let Some(c) = check {
         v.extend(check_figure(c, &label));
     }
+    // The thrust model's figures (issue 18): delivered against commanded, the table's slope, the check.
+    v.extend(spacearm::thrusters::fit::figures::figures(
+        d.thrust.as_ref(),
+        check.and_then(|c| c.thrust.as_ref()),
+    ));
     v
 }
 

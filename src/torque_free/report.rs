@@ -740,6 +740,10 @@ pub fn markdown(d: &TorqueFree, check: Option<&CheckOn>) -> String {
     for (p, e) in &d.failures {
         let _ = writeln!(s, "Skipped {}: {e}", p.display());
     }
+    s.push_str(&crate::thrusters::fit::figures::markdown(
+        d.thrust.as_ref(),
+        check.and_then(|c| c.thrust.as_ref()),
+    ));
     if let Some(c) = check {
         let _ = writeln!(s, "\n{}", check_markdown(c));
     }

@@ -44,6 +44,8 @@ pub struct ThrustCheck {
     pub improved: usize,
     /// Runs checked.
     pub checked: usize,
+    /// The figure of the runs before and after (file stem, PNG and SVG).
+    pub figure: Option<String>,
 }
 
 /// Evaluate `fit`, unchanged, on `runs`; None when the fit has no model
@@ -101,10 +103,13 @@ pub fn check(fit: &ThrustFit, runs: &[(Recording, Model)], params: &Params) -> O
         ratio_before: f64::NAN,
         ratio_after: f64::NAN,
     }));
-    Some(ThrustCheck {
+    let mut c = ThrustCheck {
         model: super::output::model_sentence(fit),
         runs: rows,
         improved,
         checked,
-    })
+        figure: None,
+    };
+    c.figure = super::figures::check_figure(&c).map(|f| f.figure.stem);
+    Some(c)
 }

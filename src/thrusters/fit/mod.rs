@@ -31,8 +31,10 @@
 
 pub mod attitude;
 pub mod check;
+pub mod figures;
 pub mod joint;
 pub mod output;
+pub mod sanity;
 pub mod select;
 pub mod series;
 
@@ -210,6 +212,28 @@ pub struct ThrustFit {
     pub attitude: Option<attitude::AttitudeFit>,
     /// The answer in sentences.
     pub findings: Vec<String>,
+    /// Warnings that the column map names the wrench fields wrongly
+    /// ([`sanity`]); no effect is named when there is one.
+    pub warnings: Vec<String>,
+    /// The report's figures of the fit (file stems, PNG and SVG).
+    pub figures: Vec<String>,
+    /// What those figures draw, per run (not in the JSON).
+    #[serde(skip)]
+    pub figure_runs: Vec<RunFigure>,
+}
+
+/// What the report's figures draw of one fitted run.
+#[derive(Debug, Clone, Default)]
+pub struct RunFigure {
+    /// Run.
+    pub run: String,
+    /// Day (its table slope).
+    pub day: String,
+    /// 1 s windows, 1 s apart: the system CM's observed acceleration, the
+    /// nominal model's and the fitted model's, Table x and y (m/s²).
+    pub windows: Vec<[[f64; 2]; 3]>,
+    /// The system CM's track, Table frame (m), about every 0.5 s.
+    pub track: Vec<[f64; 2]>,
 }
 
 impl ThrustFit {

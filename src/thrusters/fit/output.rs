@@ -80,7 +80,11 @@ pub fn leftover(fit: &ThrustFit) -> Leftover {
 
 /// The findings lines.
 pub fn findings(fit: &ThrustFit) -> Vec<String> {
-    let mut out = Vec::new();
+    let mut out: Vec<String> = fit
+        .warnings
+        .iter()
+        .map(|w| format!("Thrusters: warning: {w}."))
+        .collect();
     if fit.status != "fitted" {
         out.push(format!("Thrusters: {}.", fit.status));
         return out;
@@ -94,7 +98,9 @@ pub fn findings(fit: &ThrustFit) -> Vec<String> {
         fit.held_out.1
     ));
     let named: Vec<String> = fit.effects.iter().map(|e| e.id().to_string()).collect();
-    out.push(if named.is_empty() {
+    out.push(if named.is_empty() && !fit.warnings.is_empty() {
+        "Thrusters: no thruster effect is named: the wrench fields of the column map look wrong (above).".to_string()
+    } else if named.is_empty() {
         "Thrusters: no thruster effect is named (none is ≥ 5σ with the honest σ, within its physical bounds, on a model that improves most held-out runs).".to_string()
     } else {
         format!("Thrusters: named {}.", named.join(", "))

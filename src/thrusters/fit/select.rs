@@ -232,6 +232,7 @@ pub fn diagnose(runs: &[(Recording, Model)], params: &Params) -> Option<ThrustFi
     let layout = Layout::from_params(params).ok()?;
     let nt = layout.len();
     let (prepared, skipped) = prepare_all(runs, &layout);
+    let warnings = super::sanity::warnings(&super::sanity::runs(&prepared, &layout));
     let (series, delay): (Vec<RunSeries>, Vec<f64>) = prepared.into_iter().unzip();
     let mut fit = empty(skipped);
     if series.len() < 3 {
@@ -239,6 +240,7 @@ pub fn diagnose(runs: &[(Recording, Model)], params: &Params) -> Option<ThrustFi
             "not fitted: {} run(s) with a usable controlled phase; a jackknife over runs needs 3",
             series.len()
         );
+        super::sanity::apply(&mut fit, warnings);
         return Some(fit);
     }
     let (days, day) = days_of(&series);
@@ -318,6 +320,7 @@ pub fn diagnose(runs: &[(Recording, Model)], params: &Params) -> Option<ThrustFi
     finish(
         &mut fit, &layout, &series, &day, &days, &refs, &delay, *form, &map, f, &nom,
     );
+    super::sanity::apply(&mut fit, warnings);
     Some(fit)
 }
 
@@ -343,6 +346,9 @@ fn empty(skipped: Vec<(String, String)>) -> ThrustFit {
         leftover: None,
         attitude: None,
         findings: Vec::new(),
+        warnings: Vec::new(),
+        figures: Vec::new(),
+        figure_runs: Vec::new(),
     }
 }
 
@@ -443,7 +449,7 @@ fn finish(
         .collect();
     fit.table_slope = mean_abs;
     // Runs, before and after (full designs at no decay and at the chosen one).
-    let rows: Vec<RunRow> = (0..nr)
+    let (rows, figure_runs): (Vec<RunRow>, Vec<RunFigure>) = (0..nr)
         .into_par_iter()
         .map(|r| {
             let s = &series[r];
@@ -466,7 +472,8 @@ fn finish(
             let (rh, _) = window_rms(&dh, &thh);
             let (kb, kbs) = run_ratio(&d0, &th0, nt);
             let (ka, kas) = run_ratio(&d1, &th1, nt);
-            RunRow {
+            let figure = super::figures::run_figure(s, &d0, &d1, &th0, &th1);
+            let row = RunRow {
                 run: s.name.clone(),
                 day: s.day.clone(),
                 delay_s: delay[r],
@@ -483,9 +490,10 @@ fn finish(
                 ratio_after: ka,
                 ratio_after_sigma: kas,
                 held_out_improved: f.held_out[r] < nom[r],
-            }
+            };
+            (row, figure)
         })
-        .collect();
+        .unzip();
     fit.chi2_before = chi2(
         &rows
             .iter()
@@ -506,6 +514,11 @@ fn finish(
     name_effects(fit, layout);
     fit.leftover = Some(super::output::leftover(fit));
     fit.findings = super::output::findings(fit);
+    fit.figure_runs = figure_runs;
+    fit.figures = super::figures::fit_figures(fit)
+        .iter()
+        .map(|f| f.figure.stem.clone())
+        .collect();
 }
 
 /// The effects a finding may name: ≥ 5σ from nominal, within bounds, on a
