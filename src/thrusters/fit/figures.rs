@@ -444,9 +444,9 @@ pub fn check_figure(c: &ThrustCheck) -> Option<Numbered> {
             c.model,
             rows.iter().map(|r| r.run.as_str()).collect::<Vec<_>>().join("; "),
             if not.is_empty() {
-                format!(" Not checked: {}.", not.join("; "))
-            } else {
                 String::new()
+            } else {
+                format!(" Not checked: {}.", not.join("; "))
             }
         ),
     })

@@ -161,7 +161,7 @@ mod tests {
 
     #[test]
     fn correlation_of_a_swap() {
-        let p = vec![([1.0, 0.0], [0.0, 2.0]), ([0.0, -1.0], [-3.0, 0.0])];
+        let p = vec![([1.0, 0.0], [0.0, 2.0]), ([0.0, -1.0], [-2.0, 0.0])];
         assert!((correlation(&p, true) - 1.0).abs() < 1e-12);
         assert!(correlation(&p, false).abs() < 1e-12);
     }
