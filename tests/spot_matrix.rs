@@ -210,7 +210,8 @@ fn classes() -> Vec<Class> {
             ..class("shortest valve opening 20 ms (a form, outside the vocabulary)", vec![])
         },
         Class {
-            forms: vec!["arm=unpowered"],
+            // 75 s: a thrusters-only log needs 1200 lines kept (60 s at 20 Hz keeps fewer).
+            forms: vec!["arm=unpowered", "duration=75"],
             ..class("arm unpowered, thrust_scale 0.8", vec![Effect::ThrustScale { k: 0.8 }])
         },
         Class {

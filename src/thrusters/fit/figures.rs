@@ -23,6 +23,9 @@ const BINS: usize = 12;
 /// Arrows per side of a day's slope map.
 const GRID: usize = 5;
 
+/// A series' points.
+type Points = Vec<(f64, f64)>;
+
 fn modelled(w: &Window, th: &[f64; NP], ax: usize) -> f64 {
     (0..NP).map(|p| w.col[ax][p] * th[p]).sum()
 }
@@ -374,7 +377,7 @@ pub fn check_figure(c: &ThrustCheck) -> Option<Numbered> {
         return None;
     }
     let n = rows.len() as f64;
-    let stems = |dx: f64, f: &dyn Fn(&check::RunThrustCheck) -> f64| -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+    let stems = |dx: f64, f: &dyn Fn(&check::RunThrustCheck) -> f64| -> [Points; 2] {
         let mut lines = Vec::new();
         let mut tops = Vec::new();
         for (i, r) in rows.iter().enumerate() {
@@ -382,10 +385,10 @@ pub fn check_figure(c: &ThrustCheck) -> Option<Numbered> {
             lines.extend([(x, 0.0), (x, y), (f64::NAN, f64::NAN)]);
             tops.push((x, y));
         }
-        (lines, tops)
+        [lines, tops]
     };
-    let (bl, bt) = stems(-0.12, &|r| r.residual_before);
-    let (al, at) = stems(0.12, &|r| r.residual_after);
+    let [bl, bt] = stems(-0.12, &|r| r.residual_before);
+    let [al, at] = stems(0.12, &|r| r.residual_after);
     let top = bt.iter().chain(&at).map(|p| p.1).fold(0.0f64, f64::max);
     let series = vec![
         Series {
