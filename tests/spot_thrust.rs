@@ -79,7 +79,7 @@ fn clean_runs_name_no_thrust_effect() {
     assert!(s.iter().all(|ax| (ax[1] - 1.0).abs() < 0.1), "{s:?}");
     assert_eq!(f.figures, ["thrust_delivered", "table_slope_map"]);
     let tmp = tempfile::tempdir().unwrap();
-    for n in spacearm::thrusters::fit::figures::fit_figures(&f) {
+    for n in spacearm::plot::thrust_fit::fit_figures(&f) {
         let files = spacearm::plot::render(
             &n.figure,
             tmp.path(),

@@ -161,7 +161,7 @@ pub fn torque_free_figures(d: &TorqueFree, check: Option<&CheckOn>) -> Vec<plot:
         v.extend(check_figure(c, &label));
     }
     // The thrust model's figures (issue 18): delivered against commanded, the table's slope, the check.
-    v.extend(spacearm::thrusters::fit::figures::figures(
+    v.extend(spacearm::plot::thrust_fit::figures(
         d.thrust.as_ref(),
         check.and_then(|c| c.thrust.as_ref()),
     ));

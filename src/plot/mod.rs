@@ -13,6 +13,7 @@ pub mod chapter4;
 pub mod sweep;
 pub mod text;
 pub mod thrust;
+pub mod thrust_fit;
 
 use anyhow::Context;
 use plotters::coord::Shift;

@@ -253,6 +253,25 @@ pub fn diagnose(
                 .collect::<Option<Vec<f64>>>()?,
         )
     });
+    // One table, named once: when the drift after the arm's motion names
+    // the table's tilt or slope, the thrust model's in-plane gravity is the
+    // same physics seen in another phase, and is not named a second time.
+    let mut thrust = thrust;
+    if let Some(t) = thrust.as_mut() {
+        let table_named = characterised
+            .effects
+            .iter()
+            .any(|e| e.rejected.is_none() && matches!(e.effect, Effect::TableTilt { .. } | Effect::TableSlope { .. }));
+        let before = t.effects.len();
+        if table_named {
+            t.effects.retain(|e| !matches!(e, Effect::TableSlope { .. }));
+        }
+        if t.effects.len() < before {
+            t.findings.push(
+                "Thrusters: the table's in-plane gravity is named once, by the drift after the arm's motion; the thrust model's own estimate of it is in the day lines above.".into(),
+            );
+        }
+    }
     TorqueFree {
         thrust,
         dir: dir.to_path_buf(),

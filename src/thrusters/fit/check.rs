@@ -5,7 +5,7 @@
 //! was not fitted on takes the mean of its days' slopes.
 
 use super::joint::nominal_local;
-use super::select::{centre, prepare_all, run_ratio, window_rms};
+use super::runs::{centre, prepare_all, run_ratio, window_rms};
 use super::series::{NP, design};
 use super::*;
 use crate::model::Model;
@@ -110,6 +110,12 @@ pub fn check(fit: &ThrustFit, runs: &[(Recording, Model)], params: &Params) -> O
         checked,
         figure: None,
     };
-    c.figure = super::figures::check_figure(&c).map(|f| f.figure.stem);
+    // The check's figure (drawn by crate::plot::thrust_fit::check_figure)
+    // exists when a run was checked with finite residuals.
+    let drawn = c
+        .runs
+        .iter()
+        .any(|r| r.status == "checked" && r.residual_before.is_finite() && r.residual_after.is_finite());
+    c.figure = drawn.then(|| super::CHECK.to_string());
     Some(c)
 }

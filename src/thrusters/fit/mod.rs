@@ -34,6 +34,7 @@ pub mod check;
 pub mod figures;
 pub mod joint;
 pub mod output;
+pub mod runs;
 pub mod sanity;
 pub mod select;
 pub mod series;
@@ -43,6 +44,13 @@ pub use joint::Form;
 pub use select::diagnose;
 
 use serde::Serialize;
+
+/// Stem of the delivered-against-commanded figure.
+pub const DELIVERED: &str = "thrust_delivered";
+/// Stem of the table-slope map.
+pub const SLOPE_MAP: &str = "table_slope_map";
+/// Stem of the check's figure.
+pub const CHECK: &str = "check_thrust";
 
 /// The valves that may be open at once with no loss (the lab's
 /// Run_Initializer.m: nominal thrust "with only 2 or less thrusters firing").

@@ -7,7 +7,7 @@
 //! modelled one against the modelled one with Table x and y swapped.
 
 use super::joint::nominal_local;
-use super::select::{centre, run_ratio};
+use super::runs::{centre, run_ratio};
 use super::series::{NP, RunSeries, design};
 use super::*;
 use crate::thrusters::allocation::Layout;

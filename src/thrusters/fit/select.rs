@@ -2,8 +2,9 @@
 //! valve-decay grid, every form fitted with each run held out, the choice,
 //! its honest σ, the effects named and the runs before and after.
 
-use super::joint::{Form, Map, jackknife_sigma, nominal_local, thrust_multiplier};
-use super::series::{Design, N_SLOPE, NP, Normal, RunSeries, design, prepare};
+use super::joint::{Form, Map, jackknife_sigma, nominal_local};
+use super::runs::{decay, prepare_all, run_ratio, window_rms};
+use super::series::{N_SLOPE, Normal, RunSeries, design};
 use super::*;
 use crate::effects::Effect;
 use crate::model::Model;
@@ -13,75 +14,6 @@ use crate::stats::rules::MIN_Z_HONEST;
 use crate::thrusters::allocation::Layout;
 use nalgebra::DVector;
 use rayon::prelude::*;
-
-/// The decay of grid point `mi` as the pwm model takes it.
-pub(super) fn decay(mi: usize) -> Option<(f64, f64)> {
-    (M_GRID[mi] > 0.0).then_some((M_GRID[mi], N0))
-}
-
-/// Delays tried (s).
-pub(super) fn delays() -> Vec<f64> {
-    let n = ((series::MAX_DELAY_S - series::MIN_DELAY_S) / DELAY_STEP_S).round() as usize;
-    (0..=n).map(|i| series::MIN_DELAY_S + i as f64 * DELAY_STEP_S).collect()
-}
-
-/// The run's delay: the one whose own fit (every thruster, its own slope,
-/// no decay) leaves the least residual.
-pub(super) fn run_delay(run: &RunSeries, layout: &Layout, reference: [f64; 2]) -> f64 {
-    let map = Map::new(Form::Thruster, layout, 1);
-    let mut best = (f64::INFINITY, 0.0);
-    for d in delays() {
-        let des = design(run, layout, None, d, SEGMENT_S, reference);
-        let one = [(&des.total, 0usize)];
-        if let Some(th) = map.fit(&one, &|_| true) {
-            let sse = des.total.sse(&map.local(&th, 0));
-            if sse < best.0 {
-                best = (sse, d);
-            }
-        }
-    }
-    best.1
-}
-
-/// Prepare runs, each with its delay: the system CM with a first camera
-/// lag, the run's delay behind the command searched, and the CM again with
-/// the joints lagged by that delay (the pose's lag is the camera's). The
-/// series with their delays and the reason of each run left out.
-#[allow(clippy::type_complexity)]
-pub(super) fn prepare_all(
-    runs: &[(Recording, Model)],
-    layout: &Layout,
-) -> (Vec<(RunSeries, f64)>, Vec<(String, String)>) {
-    let gap = crate::thrusters::measure::ThrustOptions::default().max_zero_gap;
-    let out: Vec<Result<(RunSeries, f64), (String, String)>> = runs
-        .par_iter()
-        .map(|(rec, model)| {
-            let first =
-                prepare(model, rec, layout, gap, series::FIRST_CAMERA_LAG).map_err(|e| (rec.name.clone(), e))?;
-            let d = run_delay(&first, layout, centre(&first));
-            let lag = d.clamp(0.0, series::MAX_DELAY_S);
-            match prepare(model, rec, layout, gap, lag) {
-                Ok(s) => Ok((s, d)),
-                Err(_) => Ok((first, d)),
-            }
-        })
-        .collect();
-    let mut ok = Vec::new();
-    let mut bad = Vec::new();
-    for r in out {
-        match r {
-            Ok(s) => ok.push(s),
-            Err(e) => bad.push(e),
-        }
-    }
-    (ok, bad)
-}
-
-/// The mean CM of a run's samples.
-pub(super) fn centre(s: &RunSeries) -> [f64; 2] {
-    let n = s.s.len() as f64;
-    [s.cm[0].iter().sum::<f64>() / n, s.cm[1].iter().sum::<f64>() / n]
-}
 
 /// The days of the runs and each run's day.
 fn days_of(runs: &[RunSeries]) -> (Vec<String>, Vec<usize>) {
@@ -161,44 +93,6 @@ fn fit_form(map: &Map, normals: &[Vec<Normal>], day: &[usize], fixed_m: Option<u
         loo,
         held_out,
     })
-}
-
-/// The RMS of the windows' acceleration residual, overall and per axis.
-pub(super) fn window_rms(des: &Design, th: &[f64; NP]) -> (f64, [f64; 2]) {
-    let mut s = [0.0; 2];
-    for w in &des.windows {
-        for ax in 0..2 {
-            let m: f64 = (0..NP).map(|p| w.col[ax][p] * th[p]).sum();
-            s[ax] += (w.obs[ax] - m).powi(2);
-        }
-    }
-    let n = des.windows.len().max(1) as f64;
-    (
-        ((s[0] + s[1]) / (2.0 * n)).sqrt(),
-        [(s[0] / n).sqrt(), (s[1] / n).sqrt()],
-    )
-}
-
-/// The thrust multiplier of a run and its σ (jackknife over segments).
-pub(super) fn run_ratio(des: &Design, th: &[f64; NP], nt: usize) -> (f64, f64) {
-    let Some(k) = thrust_multiplier(&des.total, th, nt) else {
-        return (f64::NAN, f64::NAN);
-    };
-    let ns = des.segments.len();
-    let mut ks = Vec::new();
-    for s in 0..ns {
-        let mut n = des.total;
-        for i in 0..NP {
-            for j in 0..NP {
-                n.n[i][j] -= des.segments[s].n[i][j];
-            }
-            n.b[i] -= des.segments[s].b[i];
-        }
-        if let Some(v) = thrust_multiplier(&n, th, nt) {
-            ks.push(DVector::from_vec(vec![v]));
-        }
-    }
-    (k, jackknife_sigma(&ks).first().copied().unwrap_or(f64::NAN))
 }
 
 /// Student's t two-sided 95 % quantile for `dof` degrees of freedom.
@@ -515,10 +409,7 @@ fn finish(
     fit.leftover = Some(super::output::leftover(fit));
     fit.findings = super::output::findings(fit);
     fit.figure_runs = figure_runs;
-    fit.figures = super::figures::fit_figures(fit)
-        .iter()
-        .map(|f| f.figure.stem.clone())
-        .collect();
+    fit.figures = super::figures::figure_names(fit);
 }
 
 /// The effects a finding may name: ≥ 5σ from nominal, within bounds, on a
@@ -576,6 +467,8 @@ fn name_effects(fit: &mut ThrustFit, layout: &Layout) {
 
 #[cfg(test)]
 mod tests {
+    use super::super::runs::run_delay;
+    use super::super::series::Design;
     use super::*;
     use crate::math::{Vec2, rotate};
     use crate::thrusters::allocation::MAX_THRUSTERS;
