@@ -27,7 +27,7 @@
 //! runs' curves. A change of form (10 s segments; the delays one grid step
 //! later) floors the σ.
 
-use super::series::{AttSample, RunSeries};
+use super::series::{AttSample, RunSeries, segment_bounds};
 use crate::thrusters::allocation::{Layout, MAX_THRUSTERS};
 use crate::thrusters::pwm::{Period, Valves};
 use rayon::prelude::*;
@@ -182,30 +182,6 @@ fn integrals(pieces: &[Piece], times: &[f64], nt: usize) -> Vec<([f64; MAX_THRUS
     out
 }
 
-/// Segment boundaries over the stamps: `seg` s each, a short last one
-/// merged into the one before.
-fn segments(s: &[f64], seg: f64) -> Vec<(usize, usize)> {
-    let mut out: Vec<(usize, usize)> = Vec::new();
-    let mut a = 0;
-    for j in 1..=s.len() {
-        if j == s.len() || s[j] - s[a] >= seg {
-            out.push((a, j));
-            a = j;
-        }
-    }
-    if out.len() > 1 {
-        let (a, b) = out[out.len() - 1];
-        if s[b - 1] - s[a] < seg / 2.0 {
-            out.pop();
-            if let Some(l) = out.last_mut() {
-                l.1 = b;
-            }
-        }
-    }
-    out.retain(|(a, b)| b - a >= 8);
-    out
-}
-
 fn prepare(run: &RunSeries, layout: &Layout, k: &[f64], pieces: &[Piece], d: f64, seg: f64) -> Prepared {
     let nt = layout.len();
     let times: Vec<f64> = run.s.iter().map(|s| s - d).collect();
@@ -236,7 +212,7 @@ fn prepare(run: &RunSeries, layout: &Layout, k: &[f64], pieces: &[Piece], d: f64
     Prepared {
         theta: run.att.iter().map(|a| a.theta).collect(),
         steps,
-        segments: segments(&run.s, seg),
+        segments: segment_bounds(&run.s, seg),
         i0: run.i0,
     }
 }
@@ -314,14 +290,13 @@ fn at(g: &[f64], c: &[f64], x: f64) -> f64 {
     }
 }
 
-/// Jackknife σ of leave-one-out estimates.
+/// Jackknife σ of leave-one-out estimates; NaN with fewer than two or
+/// when one of them failed (a curve without an interior minimum).
 fn jackknife(v: &[f64]) -> f64 {
-    let n = v.len() as f64;
     if v.len() < 2 || v.iter().any(|x| !x.is_finite()) {
         return f64::NAN;
     }
-    let m = v.iter().sum::<f64>() / n;
-    ((n - 1.0) / n * v.iter().map(|x| (x - m).powi(2)).sum::<f64>()).sqrt()
+    crate::stats::robust::jackknife_sigma(v)
 }
 
 /// Per run: its segments' residual curves on the grid ([run][segment][grid]).

@@ -487,8 +487,9 @@ pub fn design(
     }
 }
 
-/// Segment boundaries: `seg` s each, a short last one merged.
-fn segment_bounds(s: &[f64], seg: f64) -> Vec<(usize, usize)> {
+/// Segment boundaries over the stamps `s`: `seg` s each, a short last one
+/// merged into the one before, segments of fewer than 8 stamps dropped.
+pub fn segment_bounds(s: &[f64], seg: f64) -> Vec<(usize, usize)> {
     let mut out: Vec<(usize, usize)> = Vec::new();
     let mut a = 0;
     for j in 1..=s.len() {
