@@ -7,7 +7,9 @@
 
 use super::chapter4::Numbered;
 use super::{Figure, Panel, Series, Style};
-use crate::thrusters::fit::figures::{CHECK, DELIVERED, SLOPE_MAP, bbox, delivered_slopes};
+use crate::thrusters::fit::figures::{
+    CHECK, DELIVERED, SLOPE_MAP, bbox, delivered_slopes, has_delivered, has_slope_map,
+};
 use crate::thrusters::fit::{DaySlope, RunFigure, ThrustFit, check, check::ThrustCheck};
 
 /// Equal-count bins of the delivered figure, per model and axis.
@@ -63,13 +65,10 @@ fn bar_series(b: &[(f64, f64, f64)], style: Style) -> [Series; 2] {
 /// windows, each bin's mean with the σ of its mean. On the diagonal the
 /// thrusters deliver what the model says. None without a fitted model.
 pub fn delivered_figure(fit: &ThrustFit) -> Option<Numbered> {
-    if fit.status != "fitted" {
+    if !has_delivered(fit) {
         return None;
     }
     let all: Vec<&[[f64; 2]; 3]> = fit.figure_runs.iter().flat_map(|r| r.windows.iter()).collect();
-    if all.len() < 10 {
-        return None;
-    }
     let pts = |ax: usize, which: usize| -> Vec<(f64, f64)> {
         all.iter().map(|w| (1e3 * w[which][ax], 1e3 * w[0][ax])).collect()
     };
@@ -163,7 +162,7 @@ fn arrow(p: [f64; 2], q: [f64; 2], out: &mut Vec<(f64, f64)>) {
 /// arrows over the area its runs visited, with the runs' CM tracks; one
 /// panel per day, the arrows on one scale.
 pub fn slope_figure(fit: &ThrustFit) -> Option<Numbered> {
-    if fit.status != "fitted" || fit.days.is_empty() {
+    if !has_slope_map(fit) {
         return None;
     }
     let every: Vec<&RunFigure> = fit.figure_runs.iter().collect();
@@ -294,11 +293,7 @@ fn short(run: &str) -> String {
 /// the model found on the other folder, side by side. None when no run
 /// was checked.
 pub fn check_figure(c: &ThrustCheck) -> Option<Numbered> {
-    let rows: Vec<&check::RunThrustCheck> = c
-        .runs
-        .iter()
-        .filter(|r| r.status == "checked" && r.residual_before.is_finite() && r.residual_after.is_finite())
-        .collect();
+    let rows: Vec<&check::RunThrustCheck> = c.charted().collect();
     if rows.is_empty() {
         return None;
     }

@@ -110,12 +110,17 @@ pub fn check(fit: &ThrustFit, runs: &[(Recording, Model)], params: &Params) -> O
         checked,
         figure: None,
     };
-    // The check's figure (drawn by crate::plot::thrust_fit::check_figure)
-    // exists when a run was checked with finite residuals.
-    let drawn = c
-        .runs
-        .iter()
-        .any(|r| r.status == "checked" && r.residual_before.is_finite() && r.residual_after.is_finite());
+    let drawn = c.charted().next().is_some();
     c.figure = drawn.then(|| super::CHECK.to_string());
     Some(c)
+}
+
+impl ThrustCheck {
+    /// The runs its figure shows (`crate::plot::thrust_fit::check_figure`):
+    /// those checked with finite residuals before and after.
+    pub fn charted(&self) -> impl Iterator<Item = &RunThrustCheck> {
+        self.runs
+            .iter()
+            .filter(|r| r.status == "checked" && r.residual_before.is_finite() && r.residual_after.is_finite())
+    }
 }

@@ -144,19 +144,24 @@ pub fn markdown(fit: Option<&ThrustFit>, check: Option<&ThrustCheck>) -> String 
     s
 }
 
-/// The figures a fit has, by name: the delivered figure when the fitted
-/// runs have ten windows or more, the slope map when a day was fitted and
-/// its runs have a track (as [`crate::plot::thrust_fit::fit_figures`] draws them).
+/// Whether a fit has its delivered figure: fitted, with ten windows or more.
+pub fn has_delivered(fit: &ThrustFit) -> bool {
+    fit.status == "fitted" && fit.figure_runs.iter().map(|r| r.windows.len()).sum::<usize>() >= 10
+}
+
+/// Whether a fit has its slope map: fitted, a day fitted, and a CM track.
+pub fn has_slope_map(fit: &ThrustFit) -> bool {
+    let every: Vec<&RunFigure> = fit.figure_runs.iter().collect();
+    fit.status == "fitted" && !fit.days.is_empty() && bbox(&every).is_some()
+}
+
+/// The figures a fit has, by name (as [`crate::plot::thrust_fit::fit_figures`] draws them).
 pub fn figure_names(fit: &ThrustFit) -> Vec<String> {
     let mut out = Vec::new();
-    if fit.status != "fitted" {
-        return out;
-    }
-    if fit.figure_runs.iter().map(|r| r.windows.len()).sum::<usize>() >= 10 {
+    if has_delivered(fit) {
         out.push(DELIVERED.to_string());
     }
-    let every: Vec<&RunFigure> = fit.figure_runs.iter().collect();
-    if !fit.days.is_empty() && bbox(&every).is_some() {
+    if has_slope_map(fit) {
         out.push(SLOPE_MAP.to_string());
     }
     out

@@ -114,11 +114,11 @@ pub fn with_measured(file: Option<Prior>, measured: Option<(f64, f64)>) -> Optio
         (f, None) => f.map(|p| (p, "the vehicle file")),
         (None, Some((v, s))) => Some((Prior { value: v, sigma: s }, "the thruster phase's attitude")),
         (Some(p), Some((v, s))) => {
-            let (wp, wm) = (p.sigma.powi(-2), s.powi(-2));
+            let c = PriorCombination::of(v, s, p);
             Some((
                 Prior {
-                    value: (wp * p.value + wm * v) / (wp + wm),
-                    sigma: (wp + wm).sqrt().recip(),
+                    value: c.combined,
+                    sigma: c.combined_sigma,
                 },
                 "the vehicle file and the thruster phase's attitude",
             ))
