@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerate the bundled recordings in data/ (byte-identical for the same
-# spacearm version: the simulator is deterministic). tests/bundled_data.rs
+# spacearm version: the simulator is deterministic). tests/suite/bundled_data.rs
 # runs the same `simulate` lines and compares the bytes.
 #
 #   data/1dof, data/2dof, data/thruster   10 runs each, with the effects the

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Run the diagnosis's whole recovery matrix (tests/recovery_matrix.rs: every
+# Run the diagnosis's whole recovery matrix (tests/suite/recovery_matrix.rs: every
 # effect of the vocabulary at the stronger magnitudes, four kinds of physics
 # outside the vocabulary and clean runs, each under five model forms of the
 # simulator, two seeds) and copy its table into BENCHMARKS.md between the
@@ -8,7 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 table=target/recovery-matrix.md
 rm -f "$table"
-RECOVERY_MATRIX_OUT="$PWD/$table" cargo test --release --quiet --test recovery_matrix -- --ignored --exact recovery_matrix --nocapture >/dev/null
+RECOVERY_MATRIX_OUT="$PWD/$table" cargo test --release --quiet --test suite -- --ignored --exact recovery_matrix::recovery_matrix --nocapture >/dev/null
 test -s "$table"
 grep -q '<!-- recovery-matrix:begin -->' BENCHMARKS.md && grep -q '<!-- recovery-matrix:end -->' BENCHMARKS.md ||
     { echo "BENCHMARKS.md has no recovery-matrix markers" >&2; exit 1; }

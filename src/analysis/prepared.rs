@@ -16,7 +16,7 @@
 //!
 //! The arithmetic is the same, in the same order, as [`super::analyze_run`],
 //! so that a prepared run evaluated with the run's own model gives the same
-//! numbers (tests/sweep.rs checks it).
+//! numbers (tests/suite/sweep.rs checks it).
 
 use super::{AnalysisError, AnalysisOptions, Channel, FilterStage};
 use crate::math::Vec2;

@@ -24,7 +24,7 @@
 
 pub use crate::stats::linfit;
 // The stages, in the pipeline's order; a stage uses only the stages above
-// it (tests/house.rs checks it).
+// it (tests/suite/house.rs checks it).
 pub mod augment;
 pub mod candidates;
 pub mod characterise;

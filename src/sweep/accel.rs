@@ -12,7 +12,7 @@
 //! function); the statistics are [`crate::analysis::prepared::fit`]'s formulas with the
 //! sums taken in eight interleaved partial sums, so that they vectorise
 //! ([`fit_lanes`]). The numbers differ from the scalar path's in the last
-//! bits only (tests/sweep.rs: every fit and score within 10⁻¹² relative).
+//! bits only (tests/suite/sweep.rs: every fit and score within 10⁻¹² relative).
 //!
 //! Everything after the model (the masks, the filter, the sums) is plain
 //! loops compiled three times, like the model's kernel: for baseline

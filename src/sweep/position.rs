@@ -18,7 +18,7 @@
 //! joint-angle errors are smallest at the *nominal* inertia, while the base
 //! position and attitude (which the fit does not target, and which follow
 //! the joints through momentum conservation) are smallest at the true one
-//! (tests/sweep.rs). So with the fitted law the joint angles are reported
+//! (tests/suite/sweep.rs). So with the fitted law the joint angles are reported
 //! but left out of the score ([`PositionRun::scored`]); with the thesis's PD
 //! law or the measured torques, nothing was fitted and every channel counts.
 

@@ -6,7 +6,7 @@
 //! adds once the joints move ([`quantization_noise`]). The maneuver is cut
 //! into 0.2-s windows; a window whose residual RMS, pooled over the runs,
 //! exceeds [`LOCATE_RATIO`] times the noise level is a mismatch. On clean
-//! runs no window reaches it (tests/diagnose.rs checks this).
+//! runs no window reaches it (tests/suite/diagnose.rs checks this).
 
 use crate::analysis::RunAnalysis;
 use serde::Serialize;

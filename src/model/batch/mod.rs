@@ -4,7 +4,7 @@
 //! The scalar [`Workspace`](super::Workspace) stays the reference and the
 //! general path (any chain up to [`MAX_BODIES`](super::MAX_BODIES)); a
 //! [`BatchModel`] evaluates the same equations over a structure of arrays,
-//! one slice per coordinate, and agrees with it to 10⁻¹³ (`tests/model_batch.rs`,
+//! one slice per coordinate, and agrees with it to 10⁻¹³ (`tests/suite/model_batch.rs`,
 //! 10⁶ random states). Per sample it gives (θ̈, q̈) and optionally the
 //! system CM acceleration of a load, and the acceleration ⁰ρ̈ of one point
 //! about the system CM given measured (θ̈, q̈), which is what the chapter-4

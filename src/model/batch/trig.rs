@@ -28,7 +28,7 @@
 //! `FMA` selects fused multiply-adds in the reduction's products and the
 //! polynomials (only where the batch runs with the `fma` target feature:
 //! without it `f64::mul_add` is a slow library call). The exact two-sums
-//! never fuse. Both forms are tested to one ulp (`tests/model_batch.rs`).
+//! never fuse. Both forms are tested to one ulp (`tests/suite/model_batch.rs`).
 
 /// Largest |x| (rad) for which [`sin_cos`] is accurate.
 pub const TRIG_LIMIT: f64 = 1.0e6;
