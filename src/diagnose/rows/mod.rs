@@ -19,11 +19,14 @@
 //! linear least-squares problem.
 
 pub mod library;
+mod lines;
 pub mod numeric;
+mod samples;
+mod windows;
 
-use crate::diagnose::candidates::{Candidate, Kind};
-use crate::math::{Vec2, perp, rotate};
-use crate::model::{BodyPoint, MAX_BODIES, Model, Workspace};
+use crate::diagnose::candidates::Candidate;
+use crate::math::Vec2;
+use crate::model::Model;
 
 /// How the rows are built: the window of the weak form, and how the
 /// Coulomb friction's sign is read at low speed. The diagnosis builds the
@@ -93,6 +96,16 @@ impl<'a> Window<'a> {
             t_up: t[up] - t[a],
             t_down: t[b] - t[down],
         }
+    }
+
+    /// The window's first line, a.
+    pub fn first(&self) -> usize {
+        self.a
+    }
+
+    /// The window's last line, b.
+    pub fn last(&self) -> usize {
+        self.b
     }
 
     /// φ at line i.
@@ -249,422 +262,35 @@ pub struct RunSignals {
 
 /// Build the rows of one run for the candidate list.
 pub fn build(model: &Model, thrusters: &[u32], s: &RunSignals, cands: &[Candidate], form: &RowForm) -> RunRows {
-    let n = s.q.len();
-    let nb = n + 1;
-    let len = s.t.len();
-    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
-    let m_total = model.total_mass();
-    let imu = model.imu();
-    let origin = model.base_origin();
-    let pucks: Vec<BodyPoint> = model.pucks().to_vec();
-    let n_thr = thrusters.len().max(1) as f64;
+    assemble(model, thrusters, s, cands, form, true)
+}
 
-    // Attitude for rotating link-0 vectors into the Table frame: vision,
-    // filled across dropouts.
-    let (theta, _) = crate::integrate::fill_gaps(&s.base[2]);
+/// The rows of one run without any candidate's column: the same rows, in
+/// the same order, with the same measurements `y` as [`build`] (a row's
+/// measurement does not depend on the candidates), but `x` empty and
+/// `scale` zero for the momentum rows. The numerical columns difference
+/// these (rows::numeric), so nothing is computed only to be thrown away.
+pub fn measurements(model: &Model, thrusters: &[u32], s: &RunSignals, form: &RowForm) -> RunRows {
+    assemble(model, thrusters, s, &[], form, false)
+}
 
-    // Per-sample quantities.
-    let mut ok = vec![false; len];
-    let mut p = vec![[0.0; MAX_BODIES]; len];
-    let mut kg = vec![[0.0; MAX_BODIES]; len];
-    let mut kgs = vec![[0.0; MAX_BODIES]; len];
-    let mut h0 = vec![[0.0; MAX_BODIES]; len];
-    let mut p_abs = vec![[0.0; MAX_BODIES]; len]; // Σ_k |H_mk u̇_k|: the momentum's parts
-
-    let mut omega = vec![[0.0; MAX_BODIES]; len];
-    let mut q_thr = vec![[0.0; MAX_BODIES]; len];
-    let mut f_thr = vec![Vec2::zeros(); len]; // Table frame
-    let mut q_drag = vec![[0.0; MAX_BODIES]; len]; // c = 1
-    let mut f_drag = vec![Vec2::zeros(); len]; // Table frame, c = 1
-    let mut rho_dot_imu = vec![Vec2::zeros(); len]; // Table frame
-    let mut perp_rho_imu = vec![Vec2::zeros(); len]; // Table frame
-    let mut spec_force = vec![Vec2::zeros(); len]; // Table frame
-    let mut cm_vis = vec![Vec2::new(f64::NAN, f64::NAN); len];
-
-    // CM velocity estimate (for the drag signature): a line through the
-    // vision CM positions, refined below.
-    let mut ws = Workspace::new();
-    let mut qq = [0.0; crate::model::MAX_JOINTS];
-    let mut rates = [0.0; MAX_BODIES];
-    for i in 0..len {
-        for k in 0..n {
-            qq[k] = s.q[k][i];
-        }
-        ws.set_configuration(model, &qq[..n]);
-        if s.base[0][i].is_finite() && s.base[1][i].is_finite() && s.base[2][i].is_finite() {
-            let r = rotate(s.base[2][i], ws.position(model, &origin));
-            cm_vis[i] = Vec2::new(s.base[0][i] - r.x, s.base[1][i] - r.y);
-        }
-    }
-    // The thrust's own contribution to the CM velocity and position (known),
-    // so that the line through the vision CM is the free drift.
-    let mut vthr_pre = vec![Vec2::zeros(); len];
-    let mut dthr_pre = vec![Vec2::zeros(); len];
-    if !thrusters.is_empty() {
-        let mut f_pre = vec![Vec2::zeros(); len];
-        for i in 0..len {
-            if s.thrust[i] != 0.0 && theta[i].is_finite() && (0..n).all(|k| s.q[k][i].is_finite()) {
-                for k in 0..n {
-                    qq[k] = s.q[k][i];
-                }
-                ws.set_configuration(model, &qq[..n]);
-                let mut g = model.zero_force();
-                ws.add_thrusters(model, thrusters, s.thrust[i] / n_thr, &mut g);
-                f_pre[i] = rotate(theta[i], Vec2::new(g.v[0], g.v[1])) / m_total;
-            }
-        }
-        for i in 0..len.saturating_sub(1) {
-            let dt = s.t[i + 1] - s.t[i];
-            vthr_pre[i + 1] = vthr_pre[i] + 0.5 * (f_pre[i] + f_pre[i + 1]) * dt;
-            dthr_pre[i + 1] = dthr_pre[i] + 0.5 * (vthr_pre[i] + vthr_pre[i + 1]) * dt;
-        }
-    }
-    let v_drift = {
-        let pts: Vec<(f64, Vec2)> = (0..len)
-            .filter(|&i| cm_vis[i].x.is_finite())
-            .map(|i| (s.t[i], cm_vis[i] - dthr_pre[i]))
-            .collect();
-        if pts.len() > 2 {
-            let nn = pts.len() as f64;
-            let mt = pts.iter().map(|p| p.0).sum::<f64>() / nn;
-            let mv: Vec2 = pts.iter().map(|p| p.1).sum::<Vec2>() / nn;
-            let stt: f64 = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
-            pts.iter().map(|p| (p.1 - mv) * (p.0 - mt)).sum::<Vec2>() / stt.max(1e-12)
-        } else {
-            Vec2::zeros()
-        }
-    };
-
-    for i in 0..len {
-        rates[0] = s.gyro[i];
-        for k in 0..n {
-            qq[k] = s.q[k][i];
-            rates[k + 1] = s.qd[k][i];
-        }
-        // A line with an unknown reading (a glitch taken out as NaN,
-        // `recording::glitch`) is left out with every window over it.
-        let readings =
-            s.accel[0][i].is_finite() && s.accel[1][i].is_finite() && s.current.iter().all(|c| c[i].is_finite());
-        if !(rates[..nb].iter().all(|v| v.is_finite())
-            && qq[..n].iter().all(|v| v.is_finite())
-            && theta[i].is_finite()
-            && readings)
-        {
-            continue;
-        }
-        ok[i] = true;
-        ws.update(model, &qq[..n], &rates[..nb]);
-        p[i] = ws.generalized_momentum();
-        kg[i] = ws.kinetic_gradient();
-        kgs[i] = ws.kinetic_gradient_rate_sensitivity();
-        for m in 0..nb {
-            h0[i][m] = ws.h_rot(m, 0);
-            p_abs[i][m] = (0..nb).map(|k| (ws.h_rot(m, k) * rates[k]).abs()).sum();
-        }
-        omega[i][..nb].copy_from_slice(ws.omega());
-        let th = theta[i];
-        // Thrusters (known input).
-        if s.thrust[i] != 0.0 && !thrusters.is_empty() {
-            let mut g = model.zero_force();
-            ws.add_thrusters(model, thrusters, s.thrust[i] / n_thr, &mut g);
-            for m in 0..nb {
-                q_thr[i][m] = g.v[m + 2];
-            }
-            f_thr[i] = rotate(th, Vec2::new(g.v[0], g.v[1]));
-        }
-        // Puck drag with c = 1: F_p = −v_p at each puck.
-        let mut g = model.zero_force();
-        let mut ft = Vec2::zeros();
-        let vc = match (&s.v_cm, form.model_cm_velocity) {
-            (Some(v), true) => v[i],
-            _ => v_drift + vthr_pre[i],
-        };
-        for pk in &pucks {
-            let v = vc + rotate(th, ws.velocity(model, pk));
-            ft -= v;
-            ws.add_point_force(model, pk, rotate(-th, -v), &mut g);
-        }
-        for m in 0..nb {
-            q_drag[i][m] = g.v[m + 2];
-        }
-        f_drag[i] = ft;
-        rho_dot_imu[i] = rotate(th, ws.velocity(model, &imu));
-        perp_rho_imu[i] = rotate(th, perp(ws.position(model, &imu)));
-
-        spec_force[i] = rotate(th, Vec2::new(s.accel[0][i], s.accel[1][i]));
-    }
-
-    // Column offsets.
-    let mut offs = Vec::with_capacity(cands.len());
-    let mut o = 0;
-    for c in cands {
-        offs.push(o);
-        o += c.columns();
-    }
+fn assemble(
+    model: &Model,
+    thrusters: &[u32],
+    s: &RunSignals,
+    cands: &[Candidate],
+    form: &RowForm,
+    columns: bool,
+) -> RunRows {
+    let smp = samples::Samples::new(model, thrusters, s, form, columns);
+    let frame = windows::Frame::new(model, s, cands, form, &smp, columns);
     let mut rows = Vec::new();
-
-    // ---------------------------------------------------------------- weak-form windows
-    // Test function φ on [a, b]: rising linearly over RAMP lines, flat, then
-    // falling; zero at both ends. For dp/dt = F: −∫φ'p dt = ∫φF dt, so the
-    // momentum enters only as ramp averages (its noise cut by √RAMP) and
-    // never differenced again.
-    let cmd = s.align;
-    // φ is linear in time on each ramp, so φ' is constant there, and every
-    // integral is taken with Simpson's rule on the (irregular) time stamps
-    // over even numbers of intervals: the ramps and the flat part each span
-    // an even count, so the kinks of φ fall on nodes.
-    // The joints' speed for the friction's sign: a local straight line
-    // through each encoder, and where it is too slow to tell.
-    let slow: Vec<Vec<f64>> =
-        s.q.iter()
-            .map(|q| local_slope(&s.t, q, form.sign_half_window))
-            .collect();
-    let (window, ramp) = (form.window.max(4) & !1, form.ramp.max(2) & !1);
-    // The windows' grid puts a window edge on the command line: a window
-    // across it is left out, and the first windows of the motion (where
-    // the joints accelerate through the friction's low-speed band, the
-    // rows that tell viscous from Coulomb friction) are kept in every form.
-    let mut a = cmd % window;
-    // A logger stall far beyond the cycle (samples2 has 15–60 ms ones) makes
-    // the quadrature and the five-point rates across it unreliable during
-    // fast motion: such windows are left out.
-    let median_dt = {
-        let mut d: Vec<f64> = s.t.windows(2).map(|w| w[1] - w[0]).filter(|x| *x > 0.0).collect();
-        d.sort_by(|a, b| a.total_cmp(b));
-        d.get(d.len() / 2).copied().unwrap_or(0.01)
-    };
-    while a + window < len {
-        let b = a + window;
-        let stalled = (a..b).any(|i| s.t[i + 1] - s.t[i] > STALL_FACTOR * median_dt);
-        let valid = !stalled && (a..=b).all(|i| ok[i]);
-        // The drives switch on at line 101: the current jumps there and no
-        // quadrature across the jump is right.
-        let straddles = a < cmd && b >= cmd;
-        if valid && !straddles {
-            let w = Window::new(&s.t, a, b, ramp);
-            let dphi_int = |g: &dyn Fn(usize) -> f64| w.dphi_int(g);
-            let phi_int = |g: &dyn Fn(usize) -> f64| w.phi_int(g);
-            let abs_dphi_int = |g: &dyn Fn(usize) -> f64| w.abs_dphi_int(g);
-            // Momentum rows: y = −∫φ'p − ∫φ(τ + Q_thr + ∂T/∂q) = ∫φ Q_effects (+ inertia, bias terms).
-            for m in 0..nb {
-                let known = |i: usize| {
-                    q_thr[i][m]
-                        + kg[i][m]
-                        + if m >= 1 {
-                            model.drives()[m - 1].torque_constant * s.current[m - 1][i]
-                        } else {
-                            0.0
-                        }
-                };
-                let (lhs, rhs) = (dphi_int(&|i| p[i][m]), phi_int(&known));
-                let y = -lhs - rhs;
-                // The momentum's parts cancel in the free-floating balance
-                // (angular momentum stays near zero), so its scale is theirs.
-                let scale = abs_dphi_int(&|i| p_abs[i][m]) + phi_int(&|i| known(i).abs());
-                let mut x = vec![0.0; ncol];
-                let mut unknown = Vec::new();
-                for (ci, c) in cands.iter().enumerate() {
-                    let col = offs[ci];
-                    match c.kind {
-                        // ∫φ(−q̇) = ∫φ'q: the encoder angle itself, no differencing.
-                        Kind::JointViscous(k) if m == k + 1 => x[col] = dphi_int(&|i| s.q[k][i]),
-                        // −f sgn(q̇) where the speed is known to be clear of
-                        // zero; inside the band, anywhere within ±f.
-                        Kind::JointCoulomb(k) if m == k + 1 => {
-                            let sgn = |i: usize| {
-                                let v = slow[k][i];
-                                if v.abs() > form.band { -v.signum() } else { 0.0 }
-                            };
-                            x[col] = phi_int(&sgn);
-                            let inside = phi_int(&|i| if slow[k][i].abs() > form.band { 0.0 } else { 1.0 });
-                            if inside > 0.0 {
-                                unknown.push((col, inside));
-                            }
-                        }
-                        Kind::TorqueConstant(k) if m == k + 1 => x[col] = phi_int(&|i| s.current[k][i]),
-                        Kind::PuckDrag => x[col] = phi_int(&|i| q_drag[i][m]),
-                        Kind::ThrustScale => x[col] = phi_int(&|i| q_thr[i][m]),
-                        // p_true = p_nom + ΔI [m ≤ body] ω_body.
-                        Kind::Inertia(body) if m <= body => x[col] = dphi_int(&|i| omega[i][body]),
-                        // θ̇ read low by β: p_nom = p − βH_m0 and ∂T/∂q_nom = ∂T/∂q − β ∂(∂T/∂q)/∂θ̇.
-                        Kind::GyroBias => x[col] = dphi_int(&|i| h0[i][m]) + phi_int(&|i| kgs[i][m]),
-                        _ => {}
-                    }
-                }
-                // A censored current: its torque lies within ±k_τ h of the middle.
-                let extra_var = if m >= 1 {
-                    let h = phi_int(&|i| model.drives()[m - 1].torque_constant * s.censor[m - 1][i]);
-                    h * h / 3.0
-                } else {
-                    0.0
-                };
-                rows.push(Row {
-                    imputed: m >= 1 && (a..=b).any(|i| s.imputed[m - 1][i]),
-                    group: Group::Momentum(m),
-                    t: (s.t[a], s.t[b]),
-                    y,
-                    x,
-                    scale,
-                    extra_var,
-                    unknown,
-                });
-            }
-            // Accelerometer rows (Table frame): f = F/M + d/dt(T₀ρ̇_IMU), gravity cancels.
-            // y = −∫φ'T₀ρ̇ − ∫φ(T₀f − F_thr/M) = −∫φF_eff/M + ∫φ'T₀θ̇ perp(δ) + β∫φ'T₀ perp(ρ).
-            for c in 0..2 {
-                let comp = |v: Vec2| if c == 0 { v.x } else { v.y };
-                let (lhs, rhs) = (
-                    dphi_int(&|i| comp(rho_dot_imu[i])),
-                    phi_int(&|i| comp(spec_force[i]) - comp(f_thr[i]) / m_total),
-                );
-                let y = -lhs - rhs;
-                let scale = lhs.abs() + rhs.abs();
-                let mut x = vec![0.0; ncol];
-                for (ci, cand) in cands.iter().enumerate() {
-                    let col = offs[ci];
-                    match cand.kind {
-                        Kind::PuckDrag => x[col] = -phi_int(&|i| comp(f_drag[i])) / m_total,
-                        Kind::ThrustScale => x[col] = -phi_int(&|i| comp(f_thr[i])) / m_total,
-                        Kind::ImuOffset => {
-                            for (e, dir) in [Vec2::new(0.0, 1.0), Vec2::new(-1.0, 0.0)].into_iter().enumerate() {
-                                x[col + e] = dphi_int(&|i| comp(rotate(theta[i], dir) * s.gyro[i]));
-                            }
-                        }
-                        Kind::GyroBias => x[col] = dphi_int(&|i| comp(perp_rho_imu[i])),
-                        _ => {}
-                    }
-                }
-                rows.push(Row {
-                    group: Group::Accel(c),
-                    t: (s.t[a], s.t[b]),
-                    y,
-                    x,
-                    scale,
-                    imputed: false,
-                    extra_var: 0.0,
-                    unknown: Vec::new(),
-                });
-            }
-        }
-        a = b;
-    }
-
-    // ---------------------------------------------------------------- per-line vision rows
-    // Double integrals of the thrust and of the drag (c = 1) force per unit mass.
-    let mut dthr = vec![Vec2::zeros(); len];
-    let mut ddrag = vec![Vec2::zeros(); len];
-    let (mut vthr, mut vdrag) = (Vec2::zeros(), Vec2::zeros());
-    let mut gyro_int = vec![0.0; len];
-    for i in 0..len.saturating_sub(1) {
-        let dt = s.t[i + 1] - s.t[i];
-        let (ft0, ft1) = (
-            if ok[i] { f_thr[i] } else { Vec2::zeros() },
-            if ok[i + 1] { f_thr[i + 1] } else { Vec2::zeros() },
-        );
-        let (fd0, fd1) = (
-            if ok[i] { f_drag[i] } else { Vec2::zeros() },
-            if ok[i + 1] { f_drag[i + 1] } else { Vec2::zeros() },
-        );
-        let vthr_new = vthr + 0.5 * (ft0 + ft1) * dt / m_total;
-        let vdrag_new = vdrag + 0.5 * (fd0 + fd1) * dt / m_total;
-        dthr[i + 1] = dthr[i] + 0.5 * (vthr + vthr_new) * dt;
-        ddrag[i + 1] = ddrag[i] + 0.5 * (vdrag + vdrag_new) * dt;
-        vthr = vthr_new;
-        vdrag = vdrag_new;
-        gyro_int[i + 1] = gyro_int[i] + 0.5 * (s.gyro[i] + s.gyro[i + 1]) * dt;
-    }
-    let vis: Vec<usize> = (0..len).filter(|&i| cm_vis[i].x.is_finite()).collect();
-    for c in 0..2 {
-        let comp = |v: Vec2| if c == 0 { v.x } else { v.y };
-        for &i in &vis {
-            let mut x = vec![0.0; ncol];
-            for (ci, cand) in cands.iter().enumerate() {
-                let col = offs[ci];
-                match cand.kind {
-                    Kind::PuckDrag => x[col] = comp(ddrag[i]),
-                    Kind::ThrustScale => x[col] = comp(dthr[i]),
-                    Kind::TableTilt => x[col + c] = 0.5 * (s.t[i] - s.t[0]).powi(2),
-                    _ => {}
-                }
-            }
-            rows.push(Row {
-                group: Group::Vision(c),
-                t: (s.t[i], s.t[i]),
-                y: comp(cm_vis[i]) - comp(dthr[i]),
-                x,
-                scale: 0.0,
-                imputed: false,
-                extra_var: 0.0,
-                unknown: Vec::new(),
-            });
-        }
-    }
-    for &i in &vis {
-        let mut x = vec![0.0; ncol];
-        for (ci, cand) in cands.iter().enumerate() {
-            if cand.kind == Kind::GyroBias {
-                x[offs[ci]] = s.t[i] - s.t[0];
-            }
-        }
-        // The integrated gyro's own quadrature error grows with the rotation.
-        rows.push(Row {
-            group: Group::Attitude,
-            t: (s.t[i], s.t[i]),
-            y: s.base[2][i] - gyro_int[i],
-            x,
-            scale: gyro_int[i].abs(),
-            imputed: false,
-            extra_var: 0.0,
-            unknown: Vec::new(),
-        });
-    }
-    project_nuisance(&mut rows);
+    windows::window_rows(&frame, &mut rows);
+    lines::line_rows(&frame, &mut rows);
+    lines::project_nuisance(&mut rows);
     RunRows {
         run: s.name.clone(),
         rows,
-    }
-}
-
-/// Remove the per-run unknowns of the per-line rows by projection
-/// (Frisch–Waugh): the CM's initial position and velocity from the vision
-/// rows (span{1, t} per component) and the attitude offset from the attitude
-/// rows (span{1}).
-fn project_nuisance(rows: &mut [Row]) {
-    for g in [Group::Vision(0), Group::Vision(1), Group::Attitude] {
-        let idx: Vec<usize> = (0..rows.len()).filter(|&i| rows[i].group == g).collect();
-        if idx.len() < 3 {
-            continue;
-        }
-        let ts: Vec<f64> = idx.iter().map(|&i| rows[i].t.0).collect();
-        let n = ts.len() as f64;
-        let mt = ts.iter().sum::<f64>() / n;
-        let stt: f64 = ts.iter().map(|t| (t - mt).powi(2)).sum();
-        let with_slope = g != Group::Attitude;
-        let project = |v: &[f64]| -> Vec<f64> {
-            let mv = v.iter().sum::<f64>() / n;
-            let slope = if with_slope {
-                ts.iter().zip(v).map(|(t, x)| (t - mt) * (x - mv)).sum::<f64>() / stt.max(1e-300)
-            } else {
-                0.0
-            };
-            ts.iter().zip(v).map(|(t, x)| x - mv - slope * (t - mt)).collect()
-        };
-        let y: Vec<f64> = idx.iter().map(|&i| rows[i].y).collect();
-        let yp = project(&y);
-        let ncol = rows[idx[0]].x.len();
-        for (k, &i) in idx.iter().enumerate() {
-            rows[i].y = yp[k];
-        }
-        for c in 0..ncol {
-            let col: Vec<f64> = idx.iter().map(|&i| rows[i].x[c]).collect();
-            if col.iter().all(|v| *v == 0.0) {
-                continue;
-            }
-            let cp = project(&col);
-            for (k, &i) in idx.iter().enumerate() {
-                rows[i].x[c] = cp[k];
-            }
-        }
     }
 }
 
@@ -691,4 +317,101 @@ pub fn local_slope(t: &[f64], v: &[f64], half: usize) -> Vec<f64> {
             pts.iter().map(|p| (p.0 - mt) * (p.1 - mv)).sum::<f64>() / stt
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diagnose::candidates::{Kind, linear_candidates};
+
+    /// The rows of the first bundled thruster run (drives, thruster 3,
+    /// camera, IMU: every group), with the whole vocabulary's columns.
+    fn thruster_rows() -> (Model, Vec<u32>, RunSignals, Vec<Candidate>) {
+        let dir = crate::bundled::path("data/thruster");
+        let params = crate::bundled::path("params/abv.toml");
+        let folder = crate::diagnose::read_folder(&dir, &Default::default(), &params, true).expect("data/thruster");
+        let (rec, model) = folder.runs.into_iter().next().expect("a run");
+        let thrusters = folder.experiment.thrusters.clone();
+        let s = crate::diagnose::signals(&model, &rec, 0, None);
+        let p = &folder.params.file.links;
+        let inertia: Vec<f64> = p.iter().map(|l| l.inertia).collect();
+        let mass: Vec<f64> = p.iter().map(|l| l.mass).collect();
+        let cands = linear_candidates(&model, &inertia, &mass, true);
+        (model, thrusters, s, cands)
+    }
+
+    /// A row's measurement is the nominal model's balance, whatever effects
+    /// are fitted to it: the rows without columns (what the numerical
+    /// columns difference) are the full rows' groups, spans and y, bit for
+    /// bit, in the same order.
+    #[test]
+    fn the_measurements_are_the_full_rows_without_columns() {
+        let (model, thrusters, s, cands) = thruster_rows();
+        let form = RowForm::default();
+        let full = build(&model, &thrusters, &s, &cands, &form);
+        let bare = measurements(&model, &thrusters, &s, &form);
+        assert!(full.rows.len() > 100, "{} rows", full.rows.len());
+        assert_eq!(full.rows.len(), bare.rows.len());
+        for (a, b) in full.rows.iter().zip(&bare.rows) {
+            assert_eq!(
+                (a.group, a.t.0.to_bits(), a.t.1.to_bits()),
+                (b.group, b.t.0.to_bits(), b.t.1.to_bits())
+            );
+            assert_eq!(a.y.to_bits(), b.y.to_bits(), "{:?} at {:?}", a.group, a.t);
+            assert!(b.x.is_empty());
+        }
+        let groups: std::collections::BTreeSet<Group> = full.rows.iter().map(|r| r.group).collect();
+        for g in [
+            Group::Momentum(0),
+            Group::Momentum(2),
+            Group::Accel(1),
+            Group::Vision(0),
+            Group::Attitude,
+        ] {
+            assert!(groups.contains(&g), "no {g:?} rows");
+        }
+    }
+
+    /// The momentum rows are Lagrange's equations in weak form, linear in
+    /// the drive's torque k_τ i: a current read high by (1 + ε) adds
+    /// ε k_τ ∫φ i to the joint's known generalized force, so that joint's
+    /// rows move by exactly −ε k_τ times the torque-constant column, and no
+    /// other row moves.
+    #[test]
+    fn a_scaled_current_moves_the_joint_rows_along_the_torque_constant_column() {
+        let (model, thrusters, s, cands) = thruster_rows();
+        let form = RowForm::default();
+        let full = build(&model, &thrusters, &s, &cands, &form);
+        let eps = 0.05;
+        let mut s2 = s.clone();
+        for v in s2.current[0].iter_mut() {
+            *v *= 1.0 + eps;
+        }
+        let scaled = measurements(&model, &thrusters, &s2, &form);
+        let ci = cands
+            .iter()
+            .position(|c| c.kind == Kind::TorqueConstant(0))
+            .expect("k_τ1 candidate");
+        let col: usize = cands[..ci].iter().map(|c| c.columns()).sum();
+        let kt = model.drives()[0].torque_constant;
+        let mut moved = 0;
+        for (a, b) in full.rows.iter().zip(&scaled.rows) {
+            let expect = if a.group == Group::Momentum(1) {
+                -eps * kt * a.x[col]
+            } else {
+                0.0
+            };
+            let tol = 1e-9 * (a.y.abs() + expect.abs() + a.scale) + 1e-15;
+            assert!(
+                (b.y - a.y - expect).abs() <= tol,
+                "{:?} at {:?}: Δy {} expected {}",
+                a.group,
+                a.t,
+                b.y - a.y,
+                expect
+            );
+            moved += usize::from(expect != 0.0);
+        }
+        assert!(moved >= 10, "only {moved} joint-1 rows read the current");
+    }
 }

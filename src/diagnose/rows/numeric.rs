@@ -73,15 +73,16 @@ pub fn fill(
         offs.push(o);
         o += c.columns();
     }
+    // Only the stepped rows' measurements are read.
     for (&ci, (d, models)) in &steps.steps {
         let stepped = match cands[ci].kind {
-            Kind::Mass(_) => crate::diagnose::rows::build(&models[run], thrusters, s, cands, form),
+            Kind::Mass(_) => crate::diagnose::rows::measurements(&models[run], thrusters, s, form),
             Kind::JointOffset(k) => {
                 let mut s2 = s.clone();
                 for q in s2.q[k].iter_mut() {
                     *q += d;
                 }
-                crate::diagnose::rows::build(model, thrusters, &s2, cands, form)
+                crate::diagnose::rows::measurements(model, thrusters, &s2, form)
             }
             _ => continue,
         };
