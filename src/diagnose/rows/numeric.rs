@@ -86,15 +86,20 @@ pub fn fill(
             }
             _ => continue,
         };
-        let mut by: BTreeMap<(crate::diagnose::rows::Group, u64, u64), f64> = BTreeMap::new();
-        for r in &stepped.rows {
-            by.insert((r.group, r.t.0.to_bits(), r.t.1.to_bits()), r.y);
+        let key = |r: &crate::diagnose::rows::Row| (r.group, r.t.0.to_bits(), r.t.1.to_bits());
+        // The step moves no reading across finite/NaN, so the stepped rows
+        // are normally the same rows in the same order; where they are not,
+        // each row is matched by its group and span (a row the step lost
+        // gets a zero column).
+        if stepped.rows.len() == rows.rows.len() && stepped.rows.iter().zip(&rows.rows).all(|(a, b)| key(a) == key(b)) {
+            for (r, r2) in rows.rows.iter_mut().zip(&stepped.rows) {
+                r.x[offs[ci]] = (r.y - r2.y) / d;
+            }
+            continue;
         }
+        let by: BTreeMap<_, f64> = stepped.rows.iter().map(|r| (key(r), r.y)).collect();
         for r in rows.rows.iter_mut() {
-            let y2 = by
-                .get(&(r.group, r.t.0.to_bits(), r.t.1.to_bits()))
-                .copied()
-                .unwrap_or(r.y);
+            let y2 = by.get(&key(r)).copied().unwrap_or(r.y);
             r.x[offs[ci]] = (r.y - y2) / d;
         }
     }

@@ -108,10 +108,21 @@ pub fn row_residual(row: &crate::diagnose::rows::Row, beta: &[f64]) -> f64 {
 /// the variance of a uniform unknown within the bound taken off.
 pub fn noise_levels(runs: &[RunRows], beta: &[f64]) -> BTreeMap<NoiseKey, f64> {
     let mut res: BTreeMap<NoiseKey, [(f64, f64, usize); 2]> = BTreeMap::new();
+    // The rows come in runs of one key: the key's sums are found once per
+    // run of rows (each sum accumulates in the rows' order, as one lookup
+    // per row would).
+    let mut cur: Option<(NoiseKey, [(f64, f64, usize); 2])> = None;
     for r in runs {
         for row in &r.rows {
+            let k = (row.group, row.t.1 < 0.0);
+            if cur.as_ref().is_none_or(|c| c.0 != k) {
+                if let Some((ck, acc)) = cur.take() {
+                    res.insert(ck, acc);
+                }
+                cur = Some((k, res.get(&k).copied().unwrap_or_default()));
+            }
+            let a = &mut cur.as_mut().expect("set above").1;
             let b = row_unknown_bound(row, beta);
-            let a = res.entry((row.group, row.t.1 < 0.0)).or_default();
             if b > 0.0 {
                 let e = row.y - row.x.iter().zip(beta).map(|(a, b)| a * b).sum::<f64>();
                 a[1].0 += e * e;
@@ -124,6 +135,9 @@ pub fn noise_levels(runs: &[RunRows], beta: &[f64]) -> BTreeMap<NoiseKey, f64> {
                 a[0].2 += 1;
             }
         }
+    }
+    if let Some((ck, acc)) = cur {
+        res.insert(ck, acc);
     }
     res.into_iter()
         .map(|(k, [clear, bounded])| {
