@@ -20,22 +20,24 @@
 //!    mismatch is reported as outside the vocabulary.
 
 mod audit;
+mod selection;
 
-use crate::diagnose::candidates::{Candidate, Kind, linear_candidates};
+use crate::diagnose::candidates::Candidate;
 use crate::diagnose::checks::noise::SensorNoise;
 use crate::diagnose::checks::{Check, group_checks, predicted_noise};
 use crate::diagnose::evidence::{self, Evidence, Gate};
 use crate::diagnose::evidence::{Ambiguous, Found};
-use crate::diagnose::rows::{self, RowForm, RunRows, RunSignals};
-use crate::diagnose::select::forward::{held_out_score, select_linear};
+use crate::diagnose::rows::{self, RowForm, RunSignals};
 use crate::diagnose::select::hypothesis::{Hypothesis, full_beta};
 use crate::diagnose::select::{self, NoiseKey, Thresholds};
-use crate::diagnose::{Clip, MAX_DELAY, adc_step, detect_clip, parameter_names, signals, term_name};
+use crate::diagnose::{adc_step, parameter_names, term_name};
 use crate::effects::Effect;
+use crate::math::Vec2;
 use crate::model::Model;
-use crate::momentum::{BasePath, ExternalModel};
+use crate::momentum::ExternalModel;
 use crate::recording::Recording;
 use audit::audit_with;
+use selection::{Selection, Setup, nominal_hypothesis, select_settled};
 use std::collections::BTreeMap;
 
 /// The result of the identification.
@@ -134,28 +136,6 @@ impl Identification {
     }
 }
 
-/// The external model the linear candidates' estimates imply.
-fn external_of(cands: &[Candidate], chosen: &[usize], beta: &[f64], thrusters: &[u32]) -> ExternalModel {
-    let mut e = ExternalModel {
-        thrusters: thrusters.to_vec(),
-        ..Default::default()
-    };
-    let cols = select::columns(cands, chosen);
-    let mut pos = 0;
-    for &ci in chosen {
-        let c = &cands[ci];
-        match c.kind {
-            Kind::PuckDrag => e.drag = beta[pos].max(0.0),
-            Kind::TableTilt => e.tilt = crate::math::Vec2::new(beta[pos], beta[pos + 1]),
-            Kind::ThrustScale => e.thrust_scale = (1.0 + beta[pos]).max(0.0),
-            _ => {}
-        }
-        pos += c.columns();
-    }
-    let _ = cols;
-    e
-}
-
 /// Everything the identification reads from the runs.
 pub struct Inputs<'a> {
     /// Runs with their models.
@@ -168,146 +148,177 @@ pub struct Inputs<'a> {
     pub thresholds: &'a Thresholds,
 }
 
-/// A whole alternative (an encoder delay, a clip) must gain this many times
-/// the selection's χ² margin (since issue 6's diagnosis, 6fccdec; the
-/// report's "twice that margin").
-const WHOLE_ALTERNATIVE_MARGIN: f64 = 2.0;
-
-/// The external forces' estimates (drag, tilt) have settled when they move
-/// by less than this fraction between rounds of the selection (a8fedd5).
-const SETTLED: f64 = 0.01;
-
-/// The drag (N s/m) and tilt (m/s²) below which [`SETTLED`] is taken of
-/// these values instead: a force near zero settles in absolute terms
-/// (a8fedd5).
-const DRAG_SCALE: f64 = 0.05;
-/// See [`DRAG_SCALE`].
-const TILT_SCALE: f64 = 1e-3;
-
-/// Most rounds of selection and external-force propagation (a8fedd5); the
-/// bundled folders settle in fewer.
-const MAX_EXTERNAL_ROUNDS: usize = 3;
-
 /// Identify the effects in a set of runs.
 pub fn identify(inp: &Inputs) -> Identification {
-    use rayon::prelude::*;
-    let (runs, params, th) = (inp.runs, inp.params, inp.thresholds);
-    let thrusters = &inp.experiment.thrusters;
-    let model0 = &runs[0].1;
-    let link_inertia: Vec<f64> = params.file.links.iter().map(|l| l.inertia).collect();
-    let link_mass: Vec<f64> = params.file.links.iter().map(|l| l.mass).collect();
-    let thrust_present = !thrusters.is_empty() && runs.iter().any(|(r, _)| r.thrust.iter().any(|f| *f != 0.0));
-    let cands = linear_candidates(model0, &link_inertia, &link_mass, thrust_present);
-    let steps = crate::diagnose::rows::numeric::Steps::new(&cands, runs, params, inp.experiment);
-    let ncol: usize = cands.iter().map(|c| c.columns()).sum();
-    let paths: Vec<BasePath> = runs
-        .iter()
-        .map(|(r, m)| BasePath::from_recording(m, r, !thrusters.is_empty()))
-        .collect();
-    let recs: Vec<&Recording> = runs.iter().map(|r| &r.0).collect();
-    let clip = detect_clip(model0, &recs);
-    let mut ext = ExternalModel {
-        thrusters: thrusters.clone(),
-        ..Default::default()
-    };
-    let sig_with = |delay: usize, clip: Option<Clip>, v_cm: &[Option<Vec<crate::math::Vec2>>]| -> Vec<RunSignals> {
-        runs.par_iter()
-            .enumerate()
-            .map(|(k, (rec, m))| {
-                let mut s = signals(m, rec, delay, clip);
-                s.v_cm = v_cm[k].as_ref().map(|v| v[..s.t.len()].to_vec());
-                s
-            })
-            .collect()
-    };
-    let build_rows = |sigs: &[RunSignals], form: &RowForm| -> Vec<RunRows> {
-        sigs.par_iter()
-            .zip(runs.par_iter())
-            .enumerate()
-            .map(|(k, (s, (_, m)))| {
-                let mut r = rows::build(m, thrusters, s, &cands, form);
-                crate::diagnose::rows::numeric::fill(&mut r, k, m, thrusters, s, &cands, form, &steps);
-                r
-            })
-            .collect()
-    };
-    let form = RowForm::default();
-    let mut best;
-    let mut base;
-    let mut alternative_cv = (f64::NAN, f64::NAN);
-    let mut v_cm: Vec<Option<Vec<crate::math::Vec2>>>;
-    let mut rounds = 0;
-    loop {
-        v_cm = runs
-            .par_iter()
-            .zip(paths.par_iter())
-            .map(|((_, m), p)| crate::momentum::cm_velocity(m, &ext, p))
-            .collect();
-        base = select_linear(&cands, build_rows(&sig_with(0, None, &v_cm), &form), th, true);
-        best = base.clone();
-        let n_rows: usize = base.rows.iter().map(|r| r.rows.len()).sum();
-        let mut alternatives: Vec<(usize, Option<Clip>)> = (1..=MAX_DELAY).map(|d| (d, None)).collect();
-        if clip.is_some() {
-            alternatives.push((0, clip));
-        }
-        let mut best_cv = held_out_score(&best, &cands);
-        for (d, c) in alternatives {
-            let mut h = select_linear(&cands, build_rows(&sig_with(d, c, &v_cm), &form), th, false);
-            h.delay = d;
-            h.clip = c;
-            let gain = (best.log_var_per_row - h.log_var_per_row) * n_rows as f64;
-            let cv = held_out_score(&h, &cands);
-            if gain > th.min_delta_chi2 * WHOLE_ALTERNATIVE_MARGIN && cv < best_cv {
-                alternative_cv = (best_cv * n_rows as f64, cv * n_rows as f64);
-                best = h;
-                best_cv = cv;
-            }
-        }
-        let new_ext = external_of(&cands, &best.chosen, &best.fit.beta, thrusters);
-        rounds += 1;
-        let settled = (new_ext.drag - ext.drag).abs() <= SETTLED * new_ext.drag.max(DRAG_SCALE)
-            && (new_ext.tilt - ext.tilt).norm() <= SETTLED * new_ext.tilt.norm().max(TILT_SCALE);
-        ext = new_ext;
-        if settled || rounds >= MAX_EXTERNAL_ROUNDS {
-            break;
-        }
-    }
-    let sigs = sig_with(best.delay, best.clip, &v_cm);
+    let s = Setup::new(inp);
+    let imu = s.params.file.imu.at;
+    let Selection {
+        mut best,
+        base,
+        alternative_cv,
+        v_cm,
+        ext,
+    } = select_settled(&s);
+    let sigs = s.signals(best.delay, best.clip, &v_cm);
 
     // ---------------------------------------------------------------- evidence and the gate
-    let build_ref = |s: &[RunSignals], f: &RowForm| build_rows(s, f);
-    let sig_ref = |d, c, v: &[Option<Vec<crate::math::Vec2>>]| sig_with(d, c, v);
-    let make_ctx = |h: &Hypothesis| -> Gate {
+    let build_ref = |sg: &[RunSignals], f: &RowForm| s.rows(sg, f);
+    let sig_ref = |d, c, v: &[Option<Vec<Vec2>>]| s.signals(d, c, v);
+    let gate_of = |h: &Hypothesis| -> Gate {
         let ctx = evidence::Context {
-            runs,
-            params,
-            experiment: inp.experiment,
-            cands: &cands,
-            paths: &paths,
-            thrusters,
+            runs: s.runs,
+            params: s.params,
+            experiment: s.experiment,
+            cands: &s.cands,
+            paths: &s.paths,
+            thrusters: s.thrusters,
             hypothesis: h,
             signals: &sigs,
             build: &build_ref,
             sig_with: &sig_ref,
             v_cm: &v_cm,
-            thresholds: th,
+            thresholds: s.th,
         };
         evidence::gate(&ctx)
     };
-    let gate = make_ctx(&best);
-    // The model the rest works with: the named effects, with the ambiguous
-    // ones beside them (they are real structure of the rows, only not told
-    // apart from their alternatives), but without those a force outside
-    // the vocabulary explains as well (that force is characterised instead).
+    let (gate, ev) = gate_and_refit(&s, &mut best, &gate_of);
+    let (named_set, gate_ambiguous) = present_in_every_run(&best, &s.cands, &gate, &ev, imu);
+    let Named {
+        mut found,
+        named_ci,
+        impossible,
+    } = named_effects(&s, &best, &named_set, &ev);
+    found.extend(whole_alternatives(&s, &best, &base, alternative_cv));
+    let mut ambiguous: Vec<Ambiguous> = gate_ambiguous;
+    ambiguous.extend(impossible);
+
+    // ---------------------------------------------------------------- adequacy
+    let Adequacy {
+        noise,
+        row_noise,
+        adequacy,
+        nominal_checks,
+        audit,
+        audit_after,
+    } = adequacy_checks(&s, &best, &base, &sigs, &mut found, &named_ci);
+    let free = s.model0().free_joints().to_vec();
+    // A force on the base acts on the attitude too when the angular
+    // momentum check fails with the vocabulary alone.
+    let theta_fails = adequacy
+        .iter()
+        .any(|c| !c.pass && c.what == rows::Group::Momentum(0).name(&free));
+    let adequate = adequacy.iter().all(|c| c.pass);
+    let unconfirmed = if adequate {
+        Vec::new()
+    } else {
+        std::mem::take(&mut found)
+    };
+    let outside = if adequate {
+        Vec::new()
+    } else {
+        let models: Vec<&Model> = s.runs.iter().map(|(_, m)| m).collect();
+        let mut v = crate::diagnose::characterise::characterise(
+            &best,
+            &s.cands,
+            &sigs,
+            &models,
+            &row_noise,
+            s.th,
+            s.any_thrust(),
+            s.form.ramp,
+            Default::default(),
+        );
+        add_theta(&mut v, theta_fails);
+        v
+    };
+    // ---------------------------------------------------------------- the vocabulary beside it
+    // When a force outside the vocabulary is characterised, the
+    // vocabulary's effects are fitted beside it and judged again; those
+    // that hold up are named, the force stays unexplained.
+    let mixed = if outside.is_empty() || std::env::var("SPACEARM_NO_MIXED").is_ok() {
+        None
+    } else {
+        let setup = crate::diagnose::characterise::mixed::Setup {
+            runs: s.runs,
+            params: s.params,
+            experiment: s.experiment,
+            cands: &s.cands,
+            paths: &s.paths,
+            thrusters: s.thrusters,
+            thresholds: s.th,
+            build: &build_ref,
+            sig_with: &sig_ref,
+            row_noise: &row_noise,
+            any_thrust: s.any_thrust(),
+            v_cm: &v_cm,
+        };
+        crate::diagnose::characterise::mixed::explain(&setup, &best, &sigs, &outside)
+    };
+    let (mut found, mut unconfirmed, mut outside, mut audit_after) = (found, unconfirmed, outside, audit_after);
+    if let Some(m) = mixed.as_ref().filter(|m| !m.found.is_empty()) {
+        found = m.found.clone();
+        unconfirmed = Vec::new();
+        ambiguous = m.ambiguous.clone();
+        outside = m.outside.clone();
+        add_theta(&mut outside, theta_fails);
+        audit_after = audit_with(s.runs, s.params, s.experiment, &found);
+    }
+    // Correlations of every kept effect's parameters (the ambiguous ones
+    // are fitted beside the named ones), named by term.
+    let (correlation, names) = match mixed.as_ref().filter(|m| !m.found.is_empty()) {
+        Some(m) => mixed_correlation(&s.cands, m, s.params, &free),
+        None => {
+            let names = parameter_labels(&s.cands, &best.chosen, imu);
+            (correlation(&best.fit.cov, best.fit.beta.len().min(names.len())), names)
+        }
+    };
+    let all: Vec<usize> = (0..s.runs.len()).collect();
+    let nominal = nominal_hypothesis(&base, s.ncol, &all);
+    Identification {
+        mixed,
+        found,
+        ambiguous,
+        unconfirmed,
+        adequacy,
+        nominal_checks,
+        hypothesis: best,
+        candidates: s.cands,
+        nominal,
+        correlation,
+        parameter_names: names,
+        floors: gate.floors,
+        sensor_noise: noise,
+        row_noise,
+        external: ext,
+        signals: sigs,
+        outside,
+        audit,
+        audit_after,
+    }
+}
+
+/// The gate on the selection's effects, then the model the rest works
+/// with: the named effects with the ambiguous ones beside them (they are
+/// real structure of the rows, only not told apart from their
+/// alternatives), but without those a force outside the vocabulary
+/// explains as well (that force is characterised instead), refitted and
+/// judged again. Returns the first pass's gate and the evidence of the
+/// effects kept.
+fn gate_and_refit(
+    s: &Setup,
+    best: &mut Hypothesis,
+    gate_of: &dyn Fn(&Hypothesis) -> Gate,
+) -> (Gate, BTreeMap<usize, Evidence>) {
+    let gate = gate_of(best);
     let mut kept: Vec<usize> = best
         .chosen
         .iter()
         .copied()
         .filter(|c| !gate.challenged.contains(c))
         .collect();
-    let normals = best.normals(ncol);
-    let all: Vec<usize> = (0..runs.len()).collect();
-    let mut cols = select::columns(&cands, &kept);
+    let normals = best.normals(s.ncol);
+    let all: Vec<usize> = (0..s.runs.len()).collect();
+    let mut cols = select::columns(&s.cands, &kept);
     // A subset of a fitted set: singular only through rounding, and then
     // nothing is kept.
     let fit = match select::fit(&normals, &cols, &all) {
@@ -318,46 +329,59 @@ pub fn identify(inp: &Inputs) -> Identification {
             select::fit(&normals, &[], &all).expect("a fit of no columns always exists")
         }
     };
-    best.beta_full = full_beta(ncol, &cols, &fit.beta);
+    best.beta_full = full_beta(s.ncol, &cols, &fit.beta);
     best.fit = fit;
     best.chosen = kept;
-    let ev = if best.chosen.is_empty() {
-        BTreeMap::new()
-    } else {
-        let mut g = make_ctx(&best);
-        // Keep the first pass's position and exact-refit evidence where the
-        // refit has none (they are about the same effects).
-        for (k, e) in g.evidence.iter_mut() {
-            if let Some(old) = gate.evidence.get(k) {
-                if e.position.is_none() {
-                    e.position = old.position.clone();
-                }
-                if e.exact.is_none() {
-                    e.exact = old.exact.clone();
-                    e.survives_exact = old.survives_exact;
-                }
+    if best.chosen.is_empty() {
+        return (gate, BTreeMap::new());
+    }
+    let mut g = gate_of(best);
+    // Keep the first pass's position and exact-refit evidence where the
+    // refit has none (they are about the same effects).
+    for (k, e) in g.evidence.iter_mut() {
+        if let Some(old) = gate.evidence.get(k) {
+            if e.position.is_none() {
+                e.position = old.position.clone();
+            }
+            if e.exact.is_none() {
+                e.exact = old.exact.clone();
+                e.survives_exact = old.survives_exact;
             }
         }
-        g.evidence
-    };
-    let (named_set, gate_ambiguous) = present_in_every_run(&best, &cands, &gate, &ev, params.file.imu.at);
+    }
+    (gate, g.evidence)
+}
+
+/// The linear effects the gate names, and those it cannot.
+struct Named {
+    /// The named effects with their honest σ.
+    found: Vec<Found>,
+    /// Their candidates.
+    named_ci: Vec<usize>,
+    /// Named by the evidence, but at a value no vehicle can have.
+    impossible: Vec<Ambiguous>,
+}
+
+/// The chosen candidates in `named_set` as effects with their evidence.
+/// A value no vehicle can have (a mass, an inertia or a torque constant at
+/// or below zero, a negative friction or drag) is never named, whatever
+/// its evidence.
+fn named_effects(s: &Setup, best: &Hypothesis, named_set: &[usize], ev: &BTreeMap<usize, Evidence>) -> Named {
+    let imu = s.params.file.imu.at;
     let mut found = Vec::new();
     let mut named_ci = Vec::new();
     let mut impossible = Vec::new();
     let mut pos = 0;
     for &ci in &best.chosen {
-        let c = &cands[ci];
+        let c = &s.cands[ci];
         let k = c.columns();
         if !named_set.contains(&ci) {
             pos += k;
             continue;
         }
         let beta: Vec<f64> = (pos..pos + k).map(|i| best.fit.beta[i]).collect();
-        let effect = c.effect(&beta, params.file.imu.at);
+        let effect = c.effect(&beta, imu);
         let e = ev.get(&ci).cloned().unwrap_or_default();
-        // A value no vehicle can have (a mass, an inertia or a torque
-        // constant at or below zero, a negative friction or drag) is never
-        // named, whatever its evidence.
         if !c.admissible(&beta) {
             impossible.push(Ambiguous {
                 found: Found {
@@ -398,13 +422,24 @@ pub fn identify(inp: &Inputs) -> Identification {
         named_ci.push(ci);
         pos += k;
     }
+    Named {
+        found,
+        named_ci,
+        impossible,
+    }
+}
+
+/// The whole alternatives the selection chose: an encoder delay (a whole
+/// number of lines chosen by likelihood: no standard error) and a clip
+/// (its level known to within the band of clipped readings).
+fn whole_alternatives(s: &Setup, best: &Hypothesis, base: &Hypothesis, alternative_cv: (f64, f64)) -> Vec<Found> {
+    let mut found = Vec::new();
     let n_rows: usize = best.rows.iter().map(|r| r.rows.len()).sum();
     if best.delay > 0 {
         found.push(Found {
             effect: Effect::EncoderDelay {
                 samples: best.delay as u32,
             },
-            // A whole number of lines chosen by likelihood: no standard error.
             uncertainty: BTreeMap::new(),
             z: f64::NAN,
             delta_chi2: ((base.log_var_per_row - best.log_var_per_row) * n_rows as f64).max(0.0),
@@ -415,11 +450,12 @@ pub fn identify(inp: &Inputs) -> Identification {
         });
     }
     if let Some(c) = best.clip {
+        let model0 = s.model0();
         found.push(Found {
             effect: Effect::CurrentClip { i_max: c.i_max },
             uncertainty: BTreeMap::from([(
                 "i_max".into(),
-                (c.i_max - c.threshold).max(0.5 * adc_step(&runs[0].0.current[model0.free_joints()[0] - 1])) / 3.0,
+                (c.i_max - c.threshold).max(0.5 * adc_step(&s.runs[0].0.current[model0.free_joints()[0] - 1])) / 3.0,
             )]),
             z: f64::NAN,
             delta_chi2: f64::NAN,
@@ -429,161 +465,99 @@ pub fn identify(inp: &Inputs) -> Identification {
             between_runs: None,
         });
     }
-    let mut ambiguous: Vec<Ambiguous> = gate_ambiguous;
-    ambiguous.extend(impossible);
+    found
+}
 
-    // ---------------------------------------------------------------- adequacy
+/// The physics checks against the sensors' noise, nominal and with the
+/// effects, and the momentum audit both ways.
+struct Adequacy {
+    /// The sensors' noise per run.
+    noise: Vec<SensorNoise>,
+    /// The predicted noise of each row group.
+    row_noise: BTreeMap<NoiseKey, f64>,
+    /// The checks with the effects fitted (the audit's first).
+    adequacy: Vec<Check>,
+    /// The checks of the nominal model (the audit's first).
+    nominal_checks: Vec<Check>,
+    /// The momentum audit with the nominal model.
+    audit: crate::momentum::FolderAudit,
+    /// The momentum audit with the named effects.
+    audit_after: crate::momentum::FolderAudit,
+}
+
+/// Measure the sensors' noise on the quiet lines, predict each row group's
+/// noise from it, and check every group, nominal and with the effects
+/// (one value for all runs, or each run's own where an effect varies
+/// between runs: `found` gets its spread), and the momentum audit.
+fn adequacy_checks(
+    s: &Setup,
+    best: &Hypothesis,
+    base: &Hypothesis,
+    sigs: &[RunSignals],
+    found: &mut [Found],
+    named_ci: &[usize],
+) -> Adequacy {
     let noise: Vec<SensorNoise> = sigs
         .iter()
-        .map(|s| SensorNoise::measure(s, 0..s.align.saturating_sub(best.delay)))
+        .map(|sg| SensorNoise::measure(sg, 0..sg.align.saturating_sub(best.delay)))
         .collect();
-    let bf = |r: usize, s: &RunSignals| rows::build(&runs[r].1, thrusters, s, &cands, &form);
+    let bf = |r: usize, sg: &RunSignals| rows::build(&s.runs[r].1, s.thrusters, sg, &s.cands, &s.form);
     // (the numerical columns do not change a row's y, so the noise needs none)
-    let row_noise = predicted_noise(&sigs, &noise, &bf, &best.rows, 0x5eed);
-    let free = model0.free_joints().to_vec();
-    let any_thrust = !thrusters.is_empty() && runs.iter().any(|(r, _)| r.thrust.iter().any(|f| *f != 0.0));
+    let row_noise = predicted_noise(sigs, &noise, &bf, &best.rows, 0x5eed);
+    let free = s.model0().free_joints().to_vec();
+    let any_thrust = s.any_thrust();
     // One value for all runs, or a value per run: each named effect's
     // columns split by run; the checks with each run's own values where
     // an effect varies.
-    let per_run_beta = vary_between_runs(&mut found, &named_ci, &best, &cands, params.file.imu.at);
+    let per_run_beta = vary_between_runs(found, named_ci, best, &s.cands, s.params.file.imu.at);
     let betas: Vec<&[f64]> = match &per_run_beta {
         Some(b) => b.iter().map(|v| v.as_slice()).collect(),
         None => vec![best.beta_full.as_slice()],
     };
     let mut adequacy = group_checks(&best.rows, &betas, &row_noise, &free, any_thrust, true);
-    let mut nominal_checks = group_checks(&base.rows, &[&vec![0.0; ncol]], &row_noise, &free, any_thrust, false);
+    let mut nominal_checks = group_checks(&base.rows, &[&vec![0.0; s.ncol]], &row_noise, &free, any_thrust, false);
     // The momentum audit: the base's rotation and translation along the
     // recorded joint path against conservation, nominal and with the effects.
-    let audit = crate::momentum::audit_with_effects(runs, params, inp.experiment, &[]);
+    let audit = crate::momentum::audit_with_effects(s.runs, s.params, s.experiment, &[]);
     if let Some(c) = crate::diagnose::checks::audit_check(&audit, false) {
         nominal_checks.insert(0, c);
     }
-    let audit_after = audit_with(runs, params, inp.experiment, &found);
+    let audit_after = audit_with(s.runs, s.params, s.experiment, found);
     if let Some(c) = crate::diagnose::checks::audit_check(&audit_after, true) {
         adequacy.insert(0, c);
     }
-    let adequate = adequacy.iter().all(|c| c.pass);
-    let unconfirmed = if adequate {
-        Vec::new()
-    } else {
-        std::mem::take(&mut found)
-    };
-    let outside = if adequate {
-        Vec::new()
-    } else {
-        let models: Vec<&Model> = runs.iter().map(|(_, m)| m).collect();
-        let mut v = crate::diagnose::characterise::characterise(
-            &best,
-            &cands,
-            &sigs,
-            &models,
-            &row_noise,
-            th,
-            any_thrust,
-            form.ramp,
-            Default::default(),
-        );
-        // A force on the base acts on the attitude too when the angular
-        // momentum check fails with the vocabulary alone.
-        let theta_fails = adequacy
-            .iter()
-            .any(|c| !c.pass && c.what == rows::Group::Momentum(0).name(&free));
-        add_theta(&mut v, theta_fails);
-        v
-    };
-    // ---------------------------------------------------------------- the vocabulary beside it
-    // When a force outside the vocabulary is characterised, the
-    // vocabulary's effects are fitted beside it and judged again; those
-    // that hold up are named, the force stays unexplained.
-    let mixed = if outside.is_empty() || std::env::var("SPACEARM_NO_MIXED").is_ok() {
-        None
-    } else {
-        let setup = crate::diagnose::characterise::mixed::Setup {
-            runs,
-            params,
-            experiment: inp.experiment,
-            cands: &cands,
-            paths: &paths,
-            thrusters,
-            thresholds: th,
-            build: &build_ref,
-            sig_with: &sig_ref,
-            row_noise: &row_noise,
-            any_thrust,
-            v_cm: &v_cm,
-        };
-        crate::diagnose::characterise::mixed::explain(&setup, &best, &sigs, &outside)
-    };
-    let (mut found, mut unconfirmed, mut outside, mut audit_after) = (found, unconfirmed, outside, audit_after);
-    if let Some(m) = mixed.as_ref().filter(|m| !m.found.is_empty()) {
-        found = m.found.clone();
-        unconfirmed = Vec::new();
-        ambiguous = m.ambiguous.clone();
-        outside = m.outside.clone();
-        let theta_fails = adequacy
-            .iter()
-            .any(|c| !c.pass && c.what == rows::Group::Momentum(0).name(&free));
-        add_theta(&mut outside, theta_fails);
-        audit_after = audit_with(runs, params, inp.experiment, &found);
+    Adequacy {
+        noise,
+        row_noise,
+        adequacy,
+        nominal_checks,
+        audit,
+        audit_after,
     }
-    // Correlations of every kept effect's parameters (the ambiguous ones
-    // are fitted beside the named ones), named by term.
+}
+
+/// Each chosen candidate's parameters named `<term>.<parameter>`.
+fn parameter_labels(cands: &[Candidate], chosen: &[usize], imu: [f64; 2]) -> Vec<String> {
     let mut names = Vec::new();
-    for &ci in &best.chosen {
+    for &ci in chosen {
         let c = &cands[ci];
-        let e = c.effect(&vec![0.0; c.columns()], params.file.imu.at);
+        let e = c.effect(&vec![0.0; c.columns()], imu);
         for name in parameter_names(&e) {
             names.push(format!("{}.{name}", term_name(&e)));
         }
     }
-    let k = best.fit.beta.len().min(names.len());
-    let correlation = (0..k)
+    names
+}
+
+/// The correlation matrix of the first `k` parameters of covariance `cov`.
+fn correlation(cov: &nalgebra::DMatrix<f64>, k: usize) -> Vec<Vec<f64>> {
+    (0..k)
         .map(|i| {
             (0..k)
-                .map(|j| best.fit.cov[(i, j)] / (best.fit.cov[(i, i)] * best.fit.cov[(j, j)]).sqrt())
+                .map(|j| cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt())
                 .collect()
         })
-        .collect();
-    let nominal = {
-        let normals = select::normals(&base.rows, &base.sigma, ncol, &vec![0.0; ncol]);
-        Hypothesis {
-            delay: 0,
-            clip: None,
-            rows: base.rows.clone(),
-            chosen: vec![],
-            fit: select::fit(&normals, &[], &all).expect("a fit of no columns always exists"),
-            sigma: base.sigma.clone(),
-            log: vec![],
-            log_var_per_row: 0.0,
-            beta_full: vec![0.0; ncol],
-            forced: vec![],
-        }
-    };
-    let (correlation, names) = match mixed.as_ref().filter(|m| !m.found.is_empty()) {
-        Some(m) => mixed_correlation(&cands, m, params, &free),
-        None => (correlation, names),
-    };
-    Identification {
-        mixed,
-        found,
-        ambiguous,
-        unconfirmed,
-        adequacy,
-        nominal_checks,
-        hypothesis: best,
-        candidates: cands,
-        nominal,
-        correlation,
-        parameter_names: names,
-        floors: gate.floors,
-        sensor_noise: noise,
-        row_noise,
-        external: ext,
-        signals: sigs,
-        outside,
-        audit,
-        audit_after,
-    }
+        .collect()
 }
 
 /// Each named linear effect tested for a value per run
@@ -693,27 +667,12 @@ fn mixed_correlation(
     free: &[usize],
 ) -> (Vec<Vec<f64>>, Vec<String>) {
     let h = &m.hypothesis;
-    let mut names = Vec::new();
-    for &ci in &h.chosen {
-        let c = &cands[ci];
-        let e = c.effect(&vec![0.0; c.columns()], params.file.imu.at);
-        for name in parameter_names(&e) {
-            names.push(format!("{}.{name}", term_name(&e)));
-        }
-    }
+    let mut names = parameter_labels(cands, &h.chosen, params.file.imu.at);
     for t in &m.terms {
         for k in 0..t.columns() {
             names.push(format!("outside: {}.{k}", t.name(free)));
         }
     }
     let k = h.fit.beta.len().min(names.len());
-    let cov = &h.fit.cov;
-    let corr = (0..k)
-        .map(|i| {
-            (0..k)
-                .map(|j| cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt())
-                .collect()
-        })
-        .collect();
-    (corr, names)
+    (correlation(&h.fit.cov, k), names)
 }

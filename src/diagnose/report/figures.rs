@@ -3,6 +3,7 @@
 //! with the effects found (solid green), all held-out runs overlaid.
 
 use crate::diagnose::Diagnosis;
+use crate::diagnose::augment::BeforeAfter;
 use crate::plot::chapter4::Numbered;
 use crate::plot::{Figure, Panel, Series, Style};
 
@@ -54,144 +55,166 @@ pub fn figures(d: &Diagnosis) -> Vec<Numbered> {
         )
     });
     let names: Vec<String> = d.comparisons.iter().map(|c| c.nominal.name.clone()).collect();
-    let diff = |t: &[f64], a: &[f64], b: &[f64]| -> Vec<(f64, f64)> {
-        t.iter().zip(a.iter().zip(b)).map(|(t, (a, b))| (*t, a - b)).collect()
-    };
     for b in improved(&d.accelerations) {
-        let (mut over, mut resid) = (Vec::new(), Vec::new());
-        for (k, c) in d.comparisons.iter().enumerate() {
-            let (Some(n), Some(a)) = (
-                c.nominal.channels.iter().find(|k| k.id == b.channel),
-                c.augmented.channels.iter().find(|k| k.id == b.channel),
-            ) else {
-                continue;
-            };
-            let (tn, ta) = (&c.nominal.t, &c.augmented.t);
-            over.push(Series {
-                points: tn.iter().copied().zip(n.observed.iter().copied()).collect(),
-                style: Style::Observed,
-                run: Some(k),
-            });
-            over.push(Series {
-                points: tn.iter().copied().zip(n.calculated.iter().copied()).collect(),
-                style: Style::Calculated,
-                run: Some(k),
-            });
-            over.push(Series {
-                points: ta.iter().copied().zip(a.calculated.iter().copied()).collect(),
-                style: Style::Augmented,
-                run: Some(k),
-            });
-            resid.push(Series {
-                points: diff(tn, &n.observed, &n.calculated),
-                style: Style::Calculated,
-                run: Some(k),
-            });
-            resid.push(Series {
-                points: diff(ta, &a.observed, &a.calculated),
-                style: Style::Augmented,
-                run: Some(k),
-            });
-        }
-        let label = d.comparisons[0]
-            .nominal
-            .channels
-            .iter()
-            .find(|k| k.id == b.channel)
-            .map(|k| k.label.clone())
-            .unwrap_or_default();
-        out.push(Numbered {
-            figure: Figure {
-                x_ticks: Vec::new(),
-                x_label: None,
-                stem: format!("before_after_{}", b.channel),
-                title: format!("{label}: before and after"),
-                panels: vec![
-                    Panel {
-                        title: label.clone(),
-                        y_label: b.unit.clone(),
-                        series: over,
-                        y_range: None,
-                    },
-                    Panel {
-                        title: "residual: observed − calculated".into(),
-                        y_label: b.unit.clone(),
-                        series: resid,
-                        y_range: None,
-                    },
-                ],
-                legend: legend(),
-                x_range: x,
-                runs: names.clone(),
-            },
-            thesis: String::new(),
-            caption: format!(
-                "{label} on held-out runs, and the residual below: RMS {:.4} → {:.4} {} with the effects found.",
-                b.before, b.after, b.unit
-            ),
-        });
+        out.push(acceleration_figure(d, &b, x, &names));
     }
     for b in improved(&d.positions).into_iter().take(3) {
-        let (mut over, mut resid) = (Vec::new(), Vec::new());
-        for (run, c) in d.comparisons.iter().enumerate() {
-            let Some(p) = &c.positions else { continue };
-            let Some(k) = p.names.iter().position(|n| *n == b.channel) else {
-                continue;
-            };
-            over.push(Series {
-                points: p.t.iter().copied().zip(p.recorded[k].iter().copied()).collect(),
-                style: Style::Observed,
-                run: Some(run),
-            });
-            over.push(Series {
-                points: p.t.iter().copied().zip(p.nominal[k].iter().copied()).collect(),
-                style: Style::Calculated,
-                run: Some(run),
-            });
-            over.push(Series {
-                points: p.t.iter().copied().zip(p.augmented[k].iter().copied()).collect(),
-                style: Style::Augmented,
-                run: Some(run),
-            });
-            resid.push(Series {
-                points: diff(&p.t, &p.recorded[k], &p.nominal[k]),
-                style: Style::Calculated,
-                run: Some(run),
-            });
-            resid.push(Series {
-                points: diff(&p.t, &p.recorded[k], &p.augmented[k]),
-                style: Style::Augmented,
-                run: Some(run),
-            });
-        }
-        let name = position_name(&b.channel);
-        out.push(Numbered {
-            figure: Figure {
-                x_ticks: Vec::new(),
-                x_label: None,
-                stem: format!("before_after_position_{}", b.channel),
-                title: format!("{name}, integrated with the recorded torques: before and after"),
-                panels: vec![
-                    Panel { title: name.clone(), y_label: b.unit.clone(), series: over, y_range: None },
-                    Panel { title: "error: recorded − integrated".into(), y_label: b.unit.clone(), series: resid, y_range: None },
-                ],
-                legend: vec![
-                    (Style::Observed, "recorded".into()),
-                    (Style::Calculated, "nominal model".into()),
-                    (Style::Augmented, "with the effects".into()),
-                ],
-                x_range: (0.0, x.1),
-                runs: names.clone(),
-            },
-            thesis: String::new(),
-            caption: format!(
-                "{name} on held-out runs, integrated from the state before the maneuver with the recorded currents, and the error below: RMS {:.4} → {:.4} {} with the effects found.",
-                b.before, b.after, b.unit
-            ),
-        });
+        out.push(position_figure(d, &b, x, &names));
     }
     out.extend(between_runs(d));
     out
+}
+
+/// Observed minus calculated at each time.
+fn diff(t: &[f64], a: &[f64], b: &[f64]) -> Vec<(f64, f64)> {
+    t.iter().zip(a.iter().zip(b)).map(|(t, (a, b))| (*t, a - b)).collect()
+}
+
+/// The before-and-after figure of one improved chapter-4 channel.
+fn acceleration_figure(d: &Diagnosis, b: &BeforeAfter, x: (f64, f64), names: &[String]) -> Numbered {
+    let (mut over, mut resid) = (Vec::new(), Vec::new());
+    for (k, c) in d.comparisons.iter().enumerate() {
+        let (Some(n), Some(a)) = (
+            c.nominal.channels.iter().find(|k| k.id == b.channel),
+            c.augmented.channels.iter().find(|k| k.id == b.channel),
+        ) else {
+            continue;
+        };
+        let (tn, ta) = (&c.nominal.t, &c.augmented.t);
+        over.push(Series {
+            points: tn.iter().copied().zip(n.observed.iter().copied()).collect(),
+            style: Style::Observed,
+            run: Some(k),
+        });
+        over.push(Series {
+            points: tn.iter().copied().zip(n.calculated.iter().copied()).collect(),
+            style: Style::Calculated,
+            run: Some(k),
+        });
+        over.push(Series {
+            points: ta.iter().copied().zip(a.calculated.iter().copied()).collect(),
+            style: Style::Augmented,
+            run: Some(k),
+        });
+        resid.push(Series {
+            points: diff(tn, &n.observed, &n.calculated),
+            style: Style::Calculated,
+            run: Some(k),
+        });
+        resid.push(Series {
+            points: diff(ta, &a.observed, &a.calculated),
+            style: Style::Augmented,
+            run: Some(k),
+        });
+    }
+    let label = d.comparisons[0]
+        .nominal
+        .channels
+        .iter()
+        .find(|k| k.id == b.channel)
+        .map(|k| k.label.clone())
+        .unwrap_or_default();
+    Numbered {
+        figure: Figure {
+            x_ticks: Vec::new(),
+            x_label: None,
+            stem: format!("before_after_{}", b.channel),
+            title: format!("{label}: before and after"),
+            panels: vec![
+                Panel {
+                    title: label.clone(),
+                    y_label: b.unit.clone(),
+                    series: over,
+                    y_range: None,
+                },
+                Panel {
+                    title: "residual: observed − calculated".into(),
+                    y_label: b.unit.clone(),
+                    series: resid,
+                    y_range: None,
+                },
+            ],
+            legend: legend(),
+            x_range: x,
+            runs: names.to_vec(),
+        },
+        thesis: String::new(),
+        caption: format!(
+            "{label} on held-out runs, and the residual below: RMS {:.4} → {:.4} {} with the effects found.",
+            b.before, b.after, b.unit
+        ),
+    }
+}
+
+/// The before-and-after figure of one improved integrated position.
+fn position_figure(d: &Diagnosis, b: &BeforeAfter, x: (f64, f64), names: &[String]) -> Numbered {
+    let (mut over, mut resid) = (Vec::new(), Vec::new());
+    for (run, c) in d.comparisons.iter().enumerate() {
+        let Some(p) = &c.positions else { continue };
+        let Some(k) = p.names.iter().position(|n| *n == b.channel) else {
+            continue;
+        };
+        over.push(Series {
+            points: p.t.iter().copied().zip(p.recorded[k].iter().copied()).collect(),
+            style: Style::Observed,
+            run: Some(run),
+        });
+        over.push(Series {
+            points: p.t.iter().copied().zip(p.nominal[k].iter().copied()).collect(),
+            style: Style::Calculated,
+            run: Some(run),
+        });
+        over.push(Series {
+            points: p.t.iter().copied().zip(p.augmented[k].iter().copied()).collect(),
+            style: Style::Augmented,
+            run: Some(run),
+        });
+        resid.push(Series {
+            points: diff(&p.t, &p.recorded[k], &p.nominal[k]),
+            style: Style::Calculated,
+            run: Some(run),
+        });
+        resid.push(Series {
+            points: diff(&p.t, &p.recorded[k], &p.augmented[k]),
+            style: Style::Augmented,
+            run: Some(run),
+        });
+    }
+    let name = position_name(&b.channel);
+    Numbered {
+        figure: Figure {
+            x_ticks: Vec::new(),
+            x_label: None,
+            stem: format!("before_after_position_{}", b.channel),
+            title: format!("{name}, integrated with the recorded torques: before and after"),
+            panels: vec![
+                Panel {
+                    title: name.clone(),
+                    y_label: b.unit.clone(),
+                    series: over,
+                    y_range: None,
+                },
+                Panel {
+                    title: "error: recorded − integrated".into(),
+                    y_label: b.unit.clone(),
+                    series: resid,
+                    y_range: None,
+                },
+            ],
+            legend: vec![
+                (Style::Observed, "recorded".into()),
+                (Style::Calculated, "nominal model".into()),
+                (Style::Augmented, "with the effects".into()),
+            ],
+            x_range: (0.0, x.1),
+            runs: names.to_vec(),
+        },
+        thesis: String::new(),
+        caption: format!(
+            "{name} on held-out runs, integrated from the state before the maneuver with the recorded currents, and the error below: RMS {:.4} → {:.4} {} with the effects found.",
+            b.before, b.after, b.unit
+        ),
+    }
 }
 
 /// For each named effect whose parameter differs between runs: each run's

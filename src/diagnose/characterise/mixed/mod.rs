@@ -29,10 +29,9 @@
 
 use crate::diagnose::candidates::{Candidate, Kind};
 use crate::diagnose::characterise::{self, FittedTerm, Unexplained};
-use crate::diagnose::checks::{Check, group_checks};
+use crate::diagnose::checks::Check;
 use crate::diagnose::evidence::{self, Evidence, PositionEvidence};
 use crate::diagnose::evidence::{Ambiguous, Found};
-use crate::diagnose::parameter_names;
 use crate::diagnose::rows::library::Term;
 use crate::diagnose::rows::{Group, RowForm, RunRows, RunSignals};
 use crate::diagnose::select::external::{ExtParam, ExternalProblem, vetoes};
@@ -45,6 +44,8 @@ use crate::momentum::{BasePath, ExternalModel};
 use crate::recording::{Experiment, Recording};
 use serde::Serialize;
 use std::collections::BTreeMap;
+
+mod judge;
 
 /// How a named effect and the force outside the vocabulary were told apart.
 #[derive(Debug, Clone, Serialize)]
@@ -143,16 +144,85 @@ pub fn explain(s: &Setup, best: &Hypothesis, signals: &[RunSignals], outside: &[
     let free = models[0].free_joints().to_vec();
     let ncand: usize = s.cands.iter().map(|c| c.columns()).sum();
     let form = RowForm::default();
+    let Grown {
+        mut h,
+        terms,
+        mut sigs,
+        v_cm,
+    } = grow(s, best, signals, terms, &models, &form, ncand);
+    let nlib: usize = terms.iter().map(|t| t.columns()).sum();
+    let forced: Vec<usize> = (ncand..ncand + nlib).collect();
+    h.delay = best.delay;
+    h.clip = best.clip;
+    let joint = judge::Joint {
+        s,
+        models: &models,
+        terms: &terms,
+        form: &form,
+        forced: &forced,
+        free: &free,
+        ncand,
+    };
+    let (whole, whole_ambiguous) = judge::whole_beside(&joint, best, &mut h, &mut sigs, &v_cm);
+    let ev = joint_evidence(s, &h, &sigs, &models, &terms);
+    let judge::Judged {
+        mut named,
+        mut found,
+        mut ambiguous,
+    } = judge::each_effect(&joint, &h, &ev);
+    found.extend(whole);
+    ambiguous.extend(whole_ambiguous);
+    let (checks, verdict) = judge::verdict(&joint, &h, &mut named, &mut found, &mut ambiguous);
+    let outside = refit_outside(&h, &terms, &free, ncand, checks.clone());
+    let told_apart = told_apart(s.cands, &h, &named, &terms, &free, ncand);
+    Some(Mixed {
+        terms,
+        hypothesis: h,
+        named,
+        found,
+        ambiguous,
+        checks,
+        outside,
+        told_apart,
+        verdict,
+    })
+}
+
+/// The joint selection once the force's terms have stopped growing.
+struct Grown {
+    /// The joint hypothesis.
+    h: Hypothesis,
+    /// The force's terms.
+    terms: Vec<Term>,
+    /// The signals its rows were built from.
+    sigs: Vec<RunSignals>,
+    /// The CM velocities in those signals.
+    v_cm: Vec<Option<Vec<Vec2>>>,
+}
+
+/// The vocabulary selected with the force's `terms` always fitted, its CM
+/// velocity propagated with the force when a drag is chosen, and the terms
+/// grown by what the joint model still leaves, for at most
+/// [`MAX_GROW_ROUNDS`].
+fn grow(
+    s: &Setup,
+    best: &Hypothesis,
+    signals: &[RunSignals],
+    mut terms: Vec<Term>,
+    models: &[&Model],
+    form: &RowForm,
+    ncand: usize,
+) -> Grown {
     let mut sigs: Vec<RunSignals> = signals.to_vec();
     let mut plain: Vec<RunRows> = best.rows.clone();
     let mut v_cm: Vec<Option<Vec<Vec2>>> = s.v_cm.to_vec();
     let mut rounds = 0;
-    let mut h = loop {
+    let h = loop {
         rounds += 1;
         let forced: Vec<usize> = (ncand..ncand + terms.iter().map(|t| t.columns()).sum::<usize>()).collect();
         let mut h = joint_selection(
             s.cands,
-            extend(&plain, &sigs, &models, &terms, &form),
+            extend(&plain, &sigs, models, &terms, form),
             s.thresholds,
             &forced,
             best,
@@ -165,10 +235,10 @@ pub fn explain(s: &Setup, best: &Hypothesis, signals: &[RunSignals], outside: &[
         if h.chosen.iter().any(|&c| s.cands[c].kind == Kind::PuckDrag) && !base_cols.is_empty() {
             v_cm = joint_cm_velocity(s, &h, &terms, &base_cols);
             sigs = (s.sig_with)(best.delay, best.clip, &v_cm);
-            plain = (s.build)(&sigs, &form);
+            plain = (s.build)(&sigs, form);
             h = joint_selection(
                 s.cands,
-                extend(&plain, &sigs, &models, &terms, &form),
+                extend(&plain, &sigs, models, &terms, form),
                 s.thresholds,
                 &forced,
                 best,
@@ -188,7 +258,7 @@ pub fn explain(s: &Setup, best: &Hypothesis, signals: &[RunSignals], outside: &[
             &view,
             s.cands,
             &sigs,
-            &models,
+            models,
             s.row_noise,
             s.thresholds,
             s.any_thrust,
@@ -209,90 +279,25 @@ pub fn explain(s: &Setup, best: &Hypothesis, signals: &[RunSignals], outside: &[
         }
         terms = grown;
     };
-    let nlib: usize = terms.iter().map(|t| t.columns()).sum();
-    let forced: Vec<usize> = (ncand..ncand + nlib).collect();
-    h.delay = best.delay;
-    h.clip = best.clip;
-    // The whole alternatives (an encoder delay, a clip) chosen without the
-    // force are judged again beside it, as they were chosen: the joint fit
-    // with them against the joint fit without, each with its own noise
-    // levels, and on held-out runs.
-    let mut whole: Vec<Found> = Vec::new();
-    let mut whole_ambiguous: Vec<Ambiguous> = Vec::new();
-    if h.delay > 0 || h.clip.is_some() {
-        let sig0 = (s.sig_with)(0, None, &v_cm);
-        let rows0 = extend(&(s.build)(&sig0, &form), &sig0, &models, &terms, &form);
-        let n_rows: usize = rows0.iter().map(|r| r.rows.len()).sum();
-        let h0 = joint_selection(
-            s.cands,
-            rows0,
-            s.thresholds,
-            &forced,
-            &Hypothesis {
-                delay: 0,
-                clip: None,
-                ..best.clone()
-            },
-        );
-        let gain = (h0.log_var_per_row - h.log_var_per_row) * n_rows as f64;
-        let (cv0, cv1) = (
-            crate::diagnose::select::forward::held_out_score(&h0, s.cands) * n_rows as f64,
-            crate::diagnose::select::forward::held_out_score(&h, s.cands) * n_rows as f64,
-        );
-        let effect = if h.delay > 0 {
-            crate::effects::Effect::EncoderDelay {
-                samples: h.delay as u32,
-            }
-        } else {
-            let c = h.clip.expect("a clip");
-            crate::effects::Effect::CurrentClip { i_max: c.i_max }
-        };
-        let unc = match (h.clip, h.delay) {
-            (Some(c), 0) => {
-                let lsb = crate::diagnose::adc_step(&s.runs[0].0.current[free[0] - 1]);
-                BTreeMap::from([("i_max".to_string(), (c.i_max - c.threshold).max(0.5 * lsb) / 3.0)])
-            }
-            _ => BTreeMap::new(),
-        };
-        let f = Found {
-            effect,
-            uncertainty: unc,
-            z: f64::NAN,
-            delta_chi2: gain.max(0.0),
-            cv: (cv0, cv1),
-            label: if h.delay > 0 {
-                "encoder delay"
-            } else {
-                "clipped current readings"
-            }
-            .into(),
-            evidence: Evidence::default(),
-            between_runs: None,
-        };
-        if gain > 2.0 * s.thresholds.min_delta_chi2 && cv1 < cv0 {
-            whole.push(f);
-        } else {
-            whole_ambiguous.push(Ambiguous {
-                found: f,
-                reasons: vec![format!(
-                    "beside the force outside the vocabulary, the whole fit with it is likelier by {gain:.1} (needs {:.1}) and predicts held-out runs {} (−2 ln L {cv0:.1} without, {cv1:.1} with)",
-                    2.0 * s.thresholds.min_delta_chi2,
-                    if cv1 < cv0 { "better" } else { "no better" }
-                )],
-                alternatives: Vec::new(),
-            });
-            h = h0;
-            sigs = sig0;
-        }
-    }
+    Grown { h, terms, sigs, v_cm }
+}
 
-    // ---------------------------------------------------------------- evidence
-    let build_ext = |sg: &[RunSignals], f: &RowForm| extend(&(s.build)(sg, f), sg, &models, &terms, f);
+/// The evidence of the joint hypothesis's effects: its rows in the other
+/// forms extended with the force's columns, and the exact refit's veto with
+/// the force in the propagation.
+fn joint_evidence(
+    s: &Setup,
+    h: &Hypothesis,
+    sigs: &[RunSignals],
+    models: &[&Model],
+    terms: &[Term],
+) -> BTreeMap<usize, Evidence> {
+    let build_ext = |sg: &[RunSignals], f: &RowForm| extend(&(s.build)(sg, f), sg, models, terms, f);
     let forcings: Vec<Vec<Forcing>> = s
         .runs
         .iter()
         .zip(s.paths)
-        .map(|((_, m), p)| forcing::base_forcings(m, p, &terms))
+        .map(|((_, m), p)| forcing::base_forcings(m, p, terms))
         .collect();
     let no_v: Vec<Option<Vec<Vec2>>> = vec![None; s.runs.len()];
     let ctx = evidence::Context {
@@ -302,146 +307,26 @@ pub fn explain(s: &Setup, best: &Hypothesis, signals: &[RunSignals], outside: &[
         cands: s.cands,
         paths: s.paths,
         thrusters: s.thrusters,
-        hypothesis: &h,
-        signals: &sigs,
+        hypothesis: h,
+        signals: sigs,
         build: &build_ext,
         sig_with: s.sig_with,
         v_cm: &no_v,
         thresholds: s.thresholds,
     };
     let mut ev = evidence::evidence_for(&ctx, &evidence::alternative_forms());
-    veto(s, &h, &forcings, &mut ev);
-    let ncol = h.beta_full.len();
-    let normals = h.normals(ncol);
-    let cols = h.cols(s.cands);
-    let cv_with = select::cv_chi2(&normals, &cols);
-    let mut named = Vec::new();
-    let mut ambiguous = Vec::new();
-    let mut found = Vec::new();
-    let corr = correlation_matrix(&h.fit.cov);
-    for (idx, &ci) in h.chosen.iter().enumerate() {
-        let c = &s.cands[ci];
-        let mine = select::columns(s.cands, &[ci]);
-        let pos: Vec<usize> = mine
-            .iter()
-            .map(|m| cols.iter().position(|x| x == m).expect("chosen"))
-            .collect();
-        let beta: Vec<f64> = pos.iter().map(|&p| h.fit.beta[p]).collect();
-        let e = ev.get(&ci).cloned().unwrap_or_default();
-        let size = beta.iter().map(|b| b * b).sum::<f64>().sqrt();
-        let floor = e.floor.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let without: Vec<usize> = cols.iter().copied().filter(|x| !mine.contains(x)).collect();
-        let cv_without = select::cv_chi2(&normals, &without);
-        let mut reasons = Vec::new();
-        if !c.admissible(&beta) {
-            reasons.push("fitted beside the force outside the vocabulary its value is physically impossible".into());
-        }
-        if e.z_honest < evidence::MIN_Z_HONEST {
-            reasons.push(format!(
-                "beside the force outside the vocabulary, its significance with the honest uncertainty is {:.1}σ, below {:.0}σ",
-                e.z_honest,
-                evidence::MIN_Z_HONEST
-            ));
-        }
-        if size < evidence::FLOOR_FACTOR * floor {
-            reasons.push(format!(
-                "beside the force outside the vocabulary, its size is within {:.0}× the change that {} makes to it",
-                evidence::FLOOR_FACTOR,
-                e.floor_cause
-            ));
-        }
-        if cv_with >= cv_without * (1.0 - s.thresholds.min_cv_gain) {
-            reasons.push(format!(
-                "beside the force outside the vocabulary, it does not predict held-out runs better (χ² {cv_without:.1} without it, {cv_with:.1} with it)"
-            ));
-        }
-        if e.survives_exact == Some(false) {
-            reasons.push("the exact refit of its companions, with the force outside the vocabulary in the propagation, does as well without it on held-out runs".into());
-        }
-        let effect = c.effect(&beta, s.params.file.imu.at);
-        let mut unc = BTreeMap::new();
-        for (name, sd) in parameter_names(&effect).into_iter().zip(&e.sigma_honest) {
-            unc.insert(name.clone(), if name == "bias" { sd.to_degrees() } else { *sd });
-        }
-        let step = h.log.iter().find(|st| st.candidate == ci);
-        let f = Found {
-            effect,
-            uncertainty: unc,
-            z: e.z_honest,
-            delta_chi2: step.map(|st| st.delta_chi2).unwrap_or(f64::NAN),
-            cv: (cv_without, cv_with),
-            label: c.label.clone(),
-            evidence: e,
-            between_runs: None,
-        };
-        if reasons.is_empty() {
-            named.push(ci);
-            found.push(f);
-        } else {
-            let mut alternatives: Vec<String> = Vec::new();
-            for (jdx, &cj) in h.chosen.iter().enumerate() {
-                let r = corr[(first_pos(&cols, s.cands, ci), first_pos(&cols, s.cands, cj))];
-                if jdx != idx && r.abs() > OVERLAP {
-                    alternatives.push(format!("{} (correlation {r:+.2})", s.cands[cj].label));
-                }
-            }
-            let mut off = ncand;
-            for t in &terms {
-                let p = cols.iter().position(|&x| x == off).expect("forced");
-                let r = corr[(first_pos(&cols, s.cands, ci), p)];
-                if r.abs() > OVERLAP {
-                    alternatives.push(format!(
-                        "{} (outside the vocabulary; correlation {r:+.2})",
-                        t.name(&free)
-                    ));
-                }
-                off += t.columns();
-            }
-            ambiguous.push(Ambiguous {
-                found: f,
-                reasons,
-                alternatives,
-            });
-        }
-    }
-    found.extend(whole);
-    ambiguous.extend(whole_ambiguous);
-    let checks = group_checks(&h.rows, &[&h.beta_full], s.row_noise, &free, s.any_thrust, true);
-    let failing: Vec<&Check> = checks.iter().filter(|c| !c.pass).collect();
-    let mut verdict = String::new();
-    if !failing.is_empty() && !found.is_empty() {
-        verdict = format!(
-            "beside the force outside the vocabulary, physics checks still fail ({}): nothing is named",
-            failing.iter().map(|c| c.what.as_str()).collect::<Vec<_>>().join(", ")
-        );
-        named.clear();
-        for f in found.drain(..) {
-            ambiguous.push(Ambiguous {
-                found: f,
-                reasons: vec![verdict.clone()],
-                alternatives: Vec::new(),
-            });
-        }
-    } else if found.is_empty() {
-        verdict = "no effect of the vocabulary holds up beside the force outside the vocabulary".into();
-    }
-    let outside = refit_outside(&h, &terms, &free, ncand, checks.clone());
-    let told_apart = told_apart(s.cands, &h, &named, &terms, &free, ncand);
-    Some(Mixed {
-        terms,
-        hypothesis: h,
-        named,
-        found,
-        ambiguous,
-        checks,
-        outside,
-        told_apart,
-        verdict,
-    })
+    veto(s, h, &forcings, &mut ev);
+    ev
 }
 
 /// Rows with the library's columns of `terms` appended.
-fn extend(rows: &[RunRows], sigs: &[RunSignals], models: &[&Model], terms: &[Term], f: &RowForm) -> Vec<RunRows> {
+pub(super) fn extend(
+    rows: &[RunRows],
+    sigs: &[RunSignals],
+    models: &[&Model],
+    terms: &[Term],
+    f: &RowForm,
+) -> Vec<RunRows> {
     crate::diagnose::rows::library::extended(rows, sigs, models, terms, f.ramp)
 }
 
@@ -459,13 +344,8 @@ fn joint_cm_velocity(s: &Setup, h: &Hypothesis, terms: &[Term], base_cols: &[usi
         .collect()
 }
 
-/// Position in `cols` of a candidate's first column.
-fn first_pos(cols: &[usize], cands: &[Candidate], ci: usize) -> usize {
-    let c = select::columns(cands, &[ci])[0];
-    cols.iter().position(|&x| x == c).expect("a chosen candidate")
-}
-
-fn correlation_matrix(cov: &nalgebra::DMatrix<f64>) -> nalgebra::DMatrix<f64> {
+/// The correlations of a covariance.
+pub(super) fn correlation_matrix(cov: &nalgebra::DMatrix<f64>) -> nalgebra::DMatrix<f64> {
     let k = cov.nrows();
     nalgebra::DMatrix::from_fn(k, k, |i, j| {
         cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).max(1e-300).sqrt()
@@ -517,7 +397,7 @@ fn joint_external(
 /// from two starts (the levels with the force alone fitted, and with
 /// every candidate beside it), the likelier kept; then the friction law
 /// completed as in the selection.
-fn joint_selection(
+pub(super) fn joint_selection(
     cands: &[Candidate],
     rows: Vec<RunRows>,
     th: &Thresholds,
