@@ -53,6 +53,34 @@ pub(super) fn column(
     used: &mut HashSet<usize>,
 ) -> Result<Column, ColumnMapError> {
     let key = |k: &str| format!("column[{i}].{k}");
+    field_index(err, &key, c, used)?;
+    let quantity = quantity_of(err, &key, c)?;
+    let unit = unit_for(err, &key, c, quantity)?;
+    let frame = frame_of(err, &key, c, quantity)?;
+    let sign = sign_of(err, &key, c, quantity)?;
+    let (factor, offset) = scale_and_offset(err, &key, c, quantity, unit)?;
+    let joint = joint_of(err, &key, c, quantity, joints)?;
+    let limit = limit_of(err, &key, c, quantity, unit)?;
+    Ok(Column {
+        index: c.index,
+        quantity,
+        unit,
+        frame,
+        sign,
+        factor,
+        offset,
+        joint,
+        limit,
+    })
+}
+
+/// The column's 1-based field, not yet mapped or ignored (marked used).
+fn field_index(
+    err: &Err,
+    key: &dyn Fn(&str) -> String,
+    c: &ColumnFile,
+    used: &mut HashSet<usize>,
+) -> Result<(), ColumnMapError> {
     if c.index == 0 || c.index > MAX_FIELDS {
         return Err(err(
             key("index"),
@@ -67,7 +95,12 @@ pub(super) fn column(
             "this field is already mapped or ignored".into(),
         ));
     }
-    let quantity = Quantity::from_name(&c.quantity).ok_or_else(|| {
+    Ok(())
+}
+
+/// The quantity by name.
+fn quantity_of(err: &Err, key: &dyn Fn(&str) -> String, c: &ColumnFile) -> Result<Quantity, ColumnMapError> {
+    Quantity::from_name(&c.quantity).ok_or_else(|| {
         err(
             key("quantity"),
             format!("\"{}\"", c.quantity),
@@ -76,8 +109,18 @@ pub(super) fn column(
                 ALL_QUANTITIES.iter().map(|q| q.name()).collect::<Vec<_>>().join(", ")
             ),
         )
-    })?;
-    let unit = match (quantity.dimension(), &c.unit) {
+    })
+}
+
+/// The unit, which a quantity with a dimension needs and the others (the
+/// commands and their mode) cannot have.
+fn unit_for(
+    err: &Err,
+    key: &dyn Fn(&str) -> String,
+    c: &ColumnFile,
+    quantity: Quantity,
+) -> Result<Option<Unit>, ColumnMapError> {
+    Ok(match (quantity.dimension(), &c.unit) {
         (Some(dim), Some(name)) => Some(unit_of(err, key("unit"), name, dim, quantity.name())?),
         (Some(dim), None) => {
             return Err(err(
@@ -102,8 +145,18 @@ pub(super) fn column(
             ));
         }
         (None, None) => None,
-    };
-    let frame = match c.frame.as_deref() {
+    })
+}
+
+/// The frame: link 0 unless given; table or link0 for the base force, imu
+/// or link0 for the inertial sensors, none for the rest.
+fn frame_of(
+    err: &Err,
+    key: &dyn Fn(&str) -> String,
+    c: &ColumnFile,
+    quantity: Quantity,
+) -> Result<Frame, ColumnMapError> {
+    Ok(match c.frame.as_deref() {
         None => Frame::Link0,
         Some(name) if quantity.is_base_force() => match name {
             "link0" => Frame::Link0,
@@ -137,7 +190,11 @@ pub(super) fn column(
                 ),
             ));
         }
-    };
+    })
+}
+
+/// The sign, 1 or -1 (never -1 on the time).
+fn sign_of(err: &Err, key: &dyn Fn(&str) -> String, c: &ColumnFile, quantity: Quantity) -> Result<f64, ColumnMapError> {
     let sign = match &c.sign {
         None => 1.0,
         Some(v) => {
@@ -160,6 +217,18 @@ pub(super) fn column(
             "time cannot be negated (time stamps must increase)".into(),
         ));
     }
+    Ok(sign)
+}
+
+/// The factor (non-zero; positive on the time) and the offset, finite, in
+/// the column's unit; neither on a column without a unit.
+fn scale_and_offset(
+    err: &Err,
+    key: &dyn Fn(&str) -> String,
+    c: &ColumnFile,
+    quantity: Quantity,
+    unit: Option<Unit>,
+) -> Result<(f64, f64), ColumnMapError> {
     let factor = match c.scale {
         None => 1.0,
         Some(s) => finite(
@@ -194,7 +263,18 @@ pub(super) fn column(
             ),
         ));
     }
-    let joint = match (quantity.per_joint(), c.joint) {
+    Ok((factor, offset))
+}
+
+/// The 1-based joint of a per-joint quantity (and none for the others).
+fn joint_of(
+    err: &Err,
+    key: &dyn Fn(&str) -> String,
+    c: &ColumnFile,
+    quantity: Quantity,
+    joints: usize,
+) -> Result<Option<usize>, ColumnMapError> {
+    Ok(match (quantity.per_joint(), c.joint) {
         (true, Some(j)) if (1..=joints).contains(&j) => Some(j),
         (true, Some(j)) => {
             return Err(err(
@@ -218,8 +298,19 @@ pub(super) fn column(
             ));
         }
         (false, None) => None,
-    };
-    let limit = match c.limit {
+    })
+}
+
+/// The bound on the value's magnitude, positive, in the column's unit (none
+/// on the time or a column without a unit).
+fn limit_of(
+    err: &Err,
+    key: &dyn Fn(&str) -> String,
+    c: &ColumnFile,
+    quantity: Quantity,
+    unit: Option<Unit>,
+) -> Result<Option<f64>, ColumnMapError> {
+    Ok(match c.limit {
         None => None,
         Some(_) if quantity == Quantity::Time => {
             return Err(err(
@@ -247,17 +338,6 @@ pub(super) fn column(
                 ),
             ));
         }
-    };
-    Ok(Column {
-        index: c.index,
-        quantity,
-        unit,
-        frame,
-        sign,
-        factor,
-        offset,
-        joint,
-        limit,
     })
 }
 

@@ -15,7 +15,47 @@ use crate::recording::quantity::ALL_QUANTITIES;
 /// Check a parsed file and build the map.
 pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, ColumnMapError> {
     let err = err_fn(path);
-    let delimiter = match &f.delimiter {
+    let delimiter = delimiter_of(&err, &f)?;
+    if f.joints > MAX_JOINTS {
+        return Err(err(
+            "joints".into(),
+            f.joints.to_string(),
+            format!("expected at most {MAX_JOINTS} joints"),
+        ));
+    }
+    let missing = missing_marker(&err, &f, delimiter)?;
+    let mut used: HashSet<usize> = HashSet::new();
+    let mut ignore = ignored_fields(&err, &f, &mut used)?;
+    let mut columns = mapped_columns(&err, &f, &mut used)?;
+    let field_counts = layouts(&err, &f, &used, &columns)?;
+    let steps = step_limits(&err, &f)?;
+    let glitch = glitch_limits(&err, &f)?;
+    let runs = run_pattern(&err, &f)?;
+    let time = time_policy(&err, f.time.as_ref())?;
+    let align = align_rule(&err, f.align.as_ref(), f.joints)?;
+    let command = command_of(&err, &f, &columns)?;
+    columns.sort_by_key(|c| c.index);
+    ignore.sort_unstable();
+    Ok(ColumnMap {
+        delimiter,
+        header_lines: f.header_lines,
+        missing,
+        joints: f.joints,
+        field_counts,
+        columns,
+        ignore,
+        steps,
+        glitch,
+        runs,
+        time,
+        align,
+        command,
+    })
+}
+
+/// The delimiter named in the file (tab when none is).
+fn delimiter_of(err: &Err, f: &ColumnMapFile) -> Result<Delimiter, ColumnMapError> {
+    Ok(match &f.delimiter {
         None => Delimiter::Tab,
         Some(d) => Delimiter::from_name(d).ok_or_else(|| {
             err(
@@ -24,14 +64,12 @@ pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, Colum
                 "expected one of tab, comma, semicolon, whitespace".into(),
             )
         })?,
-    };
-    if f.joints > MAX_JOINTS {
-        return Err(err(
-            "joints".into(),
-            f.joints.to_string(),
-            format!("expected at most {MAX_JOINTS} joints"),
-        ));
-    }
+    })
+}
+
+/// The missing-value marker ("NaN" when none is given), which the
+/// delimiter and a line break cannot be part of.
+fn missing_marker(err: &Err, f: &ColumnMapFile, delimiter: Delimiter) -> Result<String, ColumnMapError> {
     let missing = f.missing.clone().unwrap_or_else(|| "NaN".into());
     if missing
         .bytes()
@@ -53,7 +91,11 @@ pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, Colum
         ));
     }
 
-    let mut used: HashSet<usize> = HashSet::new();
+    Ok(missing)
+}
+
+/// The fields to skip, each a 1-based field number named once, marked used.
+fn ignored_fields(err: &Err, f: &ColumnMapFile, used: &mut HashSet<usize>) -> Result<Vec<usize>, ColumnMapError> {
     let mut ignore = Vec::with_capacity(f.ignore.len());
     for (i, &idx) in f.ignore.iter().enumerate() {
         if idx == 0 || idx > MAX_FIELDS {
@@ -73,10 +115,16 @@ pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, Colum
         ignore.push(idx);
     }
 
+    Ok(ignore)
+}
+
+/// The `[[column]]`s, each quantity (per joint) mapped once, the base
+/// force's two components in one frame; their fields marked used.
+fn mapped_columns(err: &Err, f: &ColumnMapFile, used: &mut HashSet<usize>) -> Result<Vec<Column>, ColumnMapError> {
     let mut seen: HashSet<(Quantity, Option<usize>)> = HashSet::new();
     let mut columns = Vec::with_capacity(f.columns.len());
     for (i, c) in f.columns.iter().enumerate() {
-        let col = column(&err, i, c, f.joints, &mut used)?;
+        let col = column(err, i, c, f.joints, used)?;
         if !seen.insert((col.quantity, col.joint)) {
             return Err(err(
                 format!("column[{i}].quantity"),
@@ -102,6 +150,18 @@ pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, Colum
         ));
     }
 
+    Ok(columns)
+}
+
+/// The layouts' field counts, sorted (the largest field used when none are
+/// listed): every field up to the largest mapped or ignored, and each
+/// layout a complete map.
+fn layouts(
+    err: &Err,
+    f: &ColumnMapFile,
+    used: &HashSet<usize>,
+    columns: &[Column],
+) -> Result<Vec<usize>, ColumnMapError> {
     let largest = used.iter().copied().max().unwrap_or(0);
     let field_counts = match &f.field_counts {
         None => vec![largest],
@@ -153,9 +213,14 @@ pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, Colum
     }
     for &n in &field_counts {
         let present: Vec<&Column> = columns.iter().filter(|c| c.index <= n).collect();
-        complete(&err, &present, f.joints, n, field_counts.len() > 1)?;
+        complete(err, &present, f.joints, n, field_counts.len() > 1)?;
     }
 
+    Ok(field_counts)
+}
+
+/// `[limits]` on the time steps.
+fn step_limits(err: &Err, f: &ColumnMapFile) -> Result<StepLimits, ColumnMapError> {
     let mut steps = StepLimits::default();
     if let Some(l) = &f.limits {
         let positive = |k: &str, v: f64, min: f64, what: &str| {
@@ -182,6 +247,11 @@ pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, Colum
             )?;
         }
     }
+    Ok(steps)
+}
+
+/// `[limits]` of the glitch checks.
+fn glitch_limits(err: &Err, f: &ColumnMapFile) -> Result<super::GlitchLimits, ColumnMapError> {
     let mut glitch = super::GlitchLimits::default();
     if let Some(l) = &f.limits {
         for (k, v, slot, what) in [
@@ -218,7 +288,12 @@ pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, Colum
             }
         }
     }
-    let runs = match &f.runs {
+    Ok(glitch)
+}
+
+/// `[runs] pattern`, the files of a folder that are runs.
+fn run_pattern(err: &Err, f: &ColumnMapFile) -> Result<Option<RunPattern>, ColumnMapError> {
+    Ok(match &f.runs {
         None => None,
         Some(r) => Some(RunPattern::new(&r.pattern).ok_or_else(|| {
             err(
@@ -227,9 +302,11 @@ pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, Colum
                 "expected a file-name pattern (`*` any characters, `?` one), without a path separator".into(),
             )
         })?),
-    };
-    let time = time_policy(&err, f.time.as_ref())?;
-    let align = align_rule(&err, f.align.as_ref(), f.joints)?;
+    })
+}
+
+/// `[command]`: present exactly when joint_command columns are.
+fn command_of(err: &Err, f: &ColumnMapFile, columns: &[Column]) -> Result<Option<CommandMap>, ColumnMapError> {
     let has_commands = columns.iter().any(|c| c.quantity == Quantity::JointCommand);
     let has_mode = columns.iter().any(|c| c.quantity == Quantity::CommandMode);
     let command = match (&f.command, has_commands) {
@@ -248,25 +325,9 @@ pub(super) fn validate(f: ColumnMapFile, path: &Path) -> Result<ColumnMap, Colum
                 "there is no joint_command column for [command] to describe; remove it or map the commands".into(),
             ));
         }
-        (Some(c), true) => Some(command_map(&err, c, has_mode)?),
+        (Some(c), true) => Some(command_map(err, c, has_mode)?),
     };
-    columns.sort_by_key(|c| c.index);
-    ignore.sort_unstable();
-    Ok(ColumnMap {
-        delimiter,
-        header_lines: f.header_lines,
-        missing,
-        joints: f.joints,
-        field_counts,
-        columns,
-        ignore,
-        steps,
-        glitch,
-        runs,
-        time,
-        align,
-        command,
-    })
+    Ok(command)
 }
 
 /// Check that the columns `present` in a layout of `n` fields make a

@@ -13,7 +13,7 @@ use std::path::Path;
 
 pub use error::RecordingError;
 
-use super::columns::{ColumnMap, CommandKind, Conversion, Delimiter, Frame, Quantity};
+use super::columns::{ColumnMap, CommandKind, CommandMap, Conversion, Delimiter, Frame, Quantity};
 use super::{BaseWrench, JointCommands, Recording};
 
 /// Longest field text quoted in an error message.
@@ -204,133 +204,38 @@ fn parse_lines(bytes: &[u8], path: &Path, map: &ColumnMap) -> Result<RawRun, Rec
         }
         // The first data line's field count selects the layout.
         if layout.is_none() {
-            let found = Fields::new(line, delimiter).count();
-            if !map.field_counts().contains(&found) {
-                return Err(RecordingError::FieldCount {
-                    path: path.to_path_buf(),
-                    line: line_number,
-                    expected: map.field_count(),
-                    found,
-                    hint: field_count_hint(line, map, found, None),
-                });
-            }
-            layout = Some((Layout::new(map, found), line_number));
+            layout = Some((first_layout(line, line_number, path, map)?, line_number));
         }
         let (lay, first_line) = layout.as_ref().expect("set above");
-        // One pass: parse the mapped fields while counting all of them; a
-        // wrong count is reported before any error inside the line.
-        let mut found = 0;
-        let mut vision_missing = 0;
-        let mut first_error: Option<(usize, Field, &str)> = None;
-        let mut time_raw = f64::NAN;
-        for raw_field in Fields::new(line, delimiter) {
-            let k = found;
-            found += 1;
-            if first_error.is_some() {
-                continue;
-            }
-            let Some(&Slot::Value {
-                target,
-                conversion,
-                vision,
-                bound,
-            }) = lay.slots.get(k)
-            else {
-                continue;
-            };
-            let field = raw_field.trim_matches(pad);
-            match parse_field(field, missing) {
-                Field::Finite(v) => {
-                    let si = conversion.to_si(v);
-                    if si.is_finite() && si.abs() <= bound {
-                        values[target] = si;
-                        if target == T {
-                            time_raw = v;
-                        }
-                    } else {
-                        first_error = Some((k, Field::OutOfRange, field));
-                    }
-                }
-                Field::Missing if vision => {
-                    values[target] = f64::NAN;
-                    vision_missing += 1;
-                }
-                bad => first_error = Some((k, bad, field)),
-            }
-        }
-        if found != lay.fields {
-            let hint = field_count_hint(line, map, found, Some((lay.fields, *first_line)));
+        let scan = scan_line(line, lay, delimiter, pad, missing, &mut values);
+        if scan.found != lay.fields {
+            let hint = field_count_hint(line, map, scan.found, Some((lay.fields, *first_line)));
             return Err(RecordingError::FieldCount {
                 path: path.to_path_buf(),
                 line: line_number,
                 expected: lay.fields,
-                found,
+                found: scan.found,
                 hint,
             });
         }
-        if let Some((k, kind, field)) = first_error {
-            return Err(match kind {
-                Field::OutOfRange => out_of_range(path, line_number, k + 1, field, map),
-                Field::Bad => RecordingError::NotNumeric {
-                    path: path.to_path_buf(),
-                    line: line_number,
-                    field: k + 1,
-                    value: quote(field),
-                },
-                _ => RecordingError::UnexpectedNan {
-                    path: path.to_path_buf(),
-                    line: line_number,
-                    field: k + 1,
-                    value: quote(field),
-                },
-            });
+        if let Some(bad) = scan.first_error {
+            return Err(field_error(path, line_number, bad, map));
         }
-        if vision_missing != 0 && vision_missing != lay.vision_fields {
+        if scan.vision_missing != 0 && scan.vision_missing != lay.vision_fields {
             return Err(RecordingError::PartialDropout {
                 path: path.to_path_buf(),
                 line: line_number,
             });
         }
         if let (true, Some(cm)) = (lay.commands, commands) {
-            let mode = match lay.mode_field {
-                None => &cm.fallback,
-                Some(field) => cm.mode(values[MODE]).ok_or_else(|| RecordingError::UnknownMode {
-                    path: path.to_path_buf(),
-                    line: line_number,
-                    field,
-                    value: significant(values[MODE]),
-                    known: cm.describe_modes(),
-                })?,
-            };
-            for (j, v) in cmd.value.iter_mut().enumerate() {
-                let raw = values[SCALARS + 3 * n + j];
-                v.push(match mode.kind {
-                    CommandKind::None => f64::NAN,
-                    _ => mode.conversion.to_si(raw),
-                });
-            }
-            cmd.kind.push(mode.kind);
+            push_commands(&mut cmd, cm, lay, &values, n, path, line_number)?;
         }
         if let Some(frame) = lay.wrench {
-            let (fx, fy) = (values[FX], values[FY]);
-            let (fx, fy) = if frame == Frame::Table {
-                (fx, fy)
-            } else {
-                // Link 0 → Table: by the line's attitude, or the last one
-                // reported during a dropout.
-                if values[THETA].is_finite() {
-                    last_theta = values[THETA];
-                }
-                let (s, c) = last_theta.sin_cos();
-                (c * fx - s * fy, s * fx + c * fy)
-            };
-            wrench.fx.push(fx);
-            wrench.fy.push(fy);
-            wrench.tz.push(values[TZ]);
+            push_wrench(&mut wrench, frame, &values, &mut last_theta);
         }
         push(&mut rec, &values, n);
         line_no.push(line_number);
-        raw_t.push(time_raw);
+        raw_t.push(scan.time_raw);
     }
 
     if rec.is_empty() {
@@ -352,6 +257,164 @@ fn parse_lines(bytes: &[u8], path: &Path, map: &ColumnMap) -> Result<RawRun, Rec
         rec.wrench = Some(wrench);
     }
     Ok(RawRun { rec, line_no, raw_t })
+}
+
+/// The layout the first data line's field count selects.
+fn first_layout(line: &str, line_number: usize, path: &Path, map: &ColumnMap) -> Result<Layout, RecordingError> {
+    let found = Fields::new(line, map.delimiter()).count();
+    if !map.field_counts().contains(&found) {
+        return Err(RecordingError::FieldCount {
+            path: path.to_path_buf(),
+            line: line_number,
+            expected: map.field_count(),
+            found,
+            hint: field_count_hint(line, map, found, None),
+        });
+    }
+    Ok(Layout::new(map, found))
+}
+
+/// One line read into the value buffer: its field count, its missing
+/// vision fields, its first bad field (0-based, kind, text) and the raw
+/// time field.
+struct Scan<'l> {
+    found: usize,
+    vision_missing: usize,
+    first_error: Option<(usize, Field, &'l str)>,
+    time_raw: f64,
+}
+
+/// One pass over a line: parse the mapped fields into `values` (SI) while
+/// counting all of them, so that a wrong count is reported before any
+/// error inside the line.
+#[inline]
+fn scan_line<'l>(
+    line: &'l str,
+    lay: &Layout,
+    delimiter: Delimiter,
+    pad: &[char],
+    missing: &str,
+    values: &mut [f64],
+) -> Scan<'l> {
+    let mut found = 0;
+    let mut vision_missing = 0;
+    let mut first_error: Option<(usize, Field, &str)> = None;
+    let mut time_raw = f64::NAN;
+    for raw_field in Fields::new(line, delimiter) {
+        let k = found;
+        found += 1;
+        if first_error.is_some() {
+            continue;
+        }
+        let Some(&Slot::Value {
+            target,
+            conversion,
+            vision,
+            bound,
+        }) = lay.slots.get(k)
+        else {
+            continue;
+        };
+        let field = raw_field.trim_matches(pad);
+        match parse_field(field, missing) {
+            Field::Finite(v) => {
+                let si = conversion.to_si(v);
+                if si.is_finite() && si.abs() <= bound {
+                    values[target] = si;
+                    if target == T {
+                        time_raw = v;
+                    }
+                } else {
+                    first_error = Some((k, Field::OutOfRange, field));
+                }
+            }
+            Field::Missing if vision => {
+                values[target] = f64::NAN;
+                vision_missing += 1;
+            }
+            bad => first_error = Some((k, bad, field)),
+        }
+    }
+    Scan {
+        found,
+        vision_missing,
+        first_error,
+        time_raw,
+    }
+}
+
+/// The error of a line's first bad field (`k` 0-based).
+fn field_error(
+    path: &Path,
+    line_number: usize,
+    (k, kind, field): (usize, Field, &str),
+    map: &ColumnMap,
+) -> RecordingError {
+    match kind {
+        Field::OutOfRange => out_of_range(path, line_number, k + 1, field, map),
+        Field::Bad => RecordingError::NotNumeric {
+            path: path.to_path_buf(),
+            line: line_number,
+            field: k + 1,
+            value: quote(field),
+        },
+        _ => RecordingError::UnexpectedNan {
+            path: path.to_path_buf(),
+            line: line_number,
+            field: k + 1,
+            value: quote(field),
+        },
+    }
+}
+
+/// The line's joint commands, in the SI unit of the line's mode (the map's
+/// fallback mode when the layout has no mode field).
+fn push_commands(
+    cmd: &mut JointCommands,
+    cm: &CommandMap,
+    lay: &Layout,
+    values: &[f64],
+    n: usize,
+    path: &Path,
+    line_number: usize,
+) -> Result<(), RecordingError> {
+    let mode = match lay.mode_field {
+        None => &cm.fallback,
+        Some(field) => cm.mode(values[MODE]).ok_or_else(|| RecordingError::UnknownMode {
+            path: path.to_path_buf(),
+            line: line_number,
+            field,
+            value: significant(values[MODE]),
+            known: cm.describe_modes(),
+        })?,
+    };
+    for (j, v) in cmd.value.iter_mut().enumerate() {
+        let raw = values[SCALARS + 3 * n + j];
+        v.push(match mode.kind {
+            CommandKind::None => f64::NAN,
+            _ => mode.conversion.to_si(raw),
+        });
+    }
+    cmd.kind.push(mode.kind);
+    Ok(())
+}
+
+/// The line's base wrench in the Table frame: a link-0 force turned by the
+/// line's attitude, or the last one reported during a dropout.
+fn push_wrench(wrench: &mut BaseWrench, frame: Frame, values: &[f64], last_theta: &mut f64) {
+    let (fx, fy) = (values[FX], values[FY]);
+    let (fx, fy) = if frame == Frame::Table {
+        (fx, fy)
+    } else {
+        if values[THETA].is_finite() {
+            *last_theta = values[THETA];
+        }
+        let (s, c) = last_theta.sin_cos();
+        (c * fx - s * fy, s * fx + c * fy)
+    };
+    wrench.fx.push(fx);
+    wrench.fy.push(fy);
+    wrench.tz.push(values[TZ]);
 }
 
 /// A parsed field.
