@@ -137,6 +137,157 @@ pub enum JointSource {
     Locked(f64),
 }
 
+/// The logger's random streams and the state its sensors carry from line
+/// to line (a vision dropout, each joint's last rate report).
+struct Logger<'a> {
+    sensors: &'a Sensors,
+    fx: &'a SensorEffects,
+    noisy: bool,
+    vision_rng: Rng,
+    gyro_rng: Rng,
+    accel_rng: Rng,
+    cur_rng: Rng,
+    cur_after_rng: Rng,
+    rate_rng: Rng,
+    /// The chance that a dropout starts on a line, and that one goes on.
+    p_start: f64,
+    p_continue: f64,
+    in_dropout: bool,
+    last_rate: Vec<f64>,
+}
+
+impl<'a> Logger<'a> {
+    fn new(
+        sensors: &'a Sensors,
+        fx: &'a SensorEffects,
+        noisy: bool,
+        n_full: usize,
+        seed_rng: impl Fn(u64) -> Rng,
+    ) -> Self {
+        let p_start = if sensors.vision_dropout_rate > 0.0 {
+            sensors.vision_dropout_rate / (sensors.vision_dropout_mean_length * (1.0 - sensors.vision_dropout_rate))
+        } else {
+            0.0
+        };
+        Logger {
+            sensors,
+            fx,
+            noisy,
+            vision_rng: seed_rng(stream::VISION),
+            gyro_rng: seed_rng(stream::GYRO),
+            accel_rng: seed_rng(stream::ACCEL),
+            cur_rng: seed_rng(stream::CURRENT),
+            cur_after_rng: seed_rng(stream::CURRENT_AFTER),
+            rate_rng: seed_rng(stream::RATE),
+            p_start,
+            p_continue: 1.0 - 1.0 / sensors.vision_dropout_mean_length.max(1.0),
+            in_dropout: false,
+            last_rate: vec![0.0; n_full],
+        }
+    }
+
+    /// ARToolkit: the tracked point and the attitude, with noise, or NaN
+    /// during a dropout.
+    fn vision(&mut self, rec: &mut Recording, base: Vec2, theta: f64) {
+        let sensors = self.sensors;
+        let dropout = if self.noisy {
+            self.in_dropout = if self.in_dropout {
+                self.vision_rng.chance(self.p_continue)
+            } else {
+                self.vision_rng.chance(self.p_start)
+            };
+            self.in_dropout
+        } else {
+            false
+        };
+        let (nx, ny, nt) = if self.noisy {
+            (
+                self.vision_rng.normal() * sensors.vision_m,
+                self.vision_rng.normal() * sensors.vision_m,
+                self.vision_rng.normal() * sensors.vision_rad,
+            )
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        if dropout {
+            rec.base_x.push(f64::NAN);
+            rec.base_y.push(f64::NAN);
+            rec.theta.push(f64::NAN);
+        } else {
+            rec.base_x.push(base.x + nx);
+            rec.base_y.push(base.y + ny);
+            rec.theta.push(wrap_angle(theta + nt));
+        }
+    }
+
+    /// Gyro: field 5 = −θ̇ (deg/s) + bias; the recording holds θ̇ about +z.
+    fn gyro(&mut self, rec: &mut Recording, rate: f64) {
+        let gyro_noise = if self.noisy {
+            self.gyro_rng.normal() * self.sensors.gyro_dps
+        } else {
+            0.0
+        };
+        rec.gyro_rate
+            .push(rate - (self.fx.gyro_bias_dps + gyro_noise).to_radians());
+    }
+
+    /// Accelerometer: the specific force `f` (link 0 axes) with noise.
+    fn accel(&mut self, rec: &mut Recording, f: Vec2) {
+        let g = crate::recording::units::STANDARD_GRAVITY;
+        let (ax, ay) = if self.noisy {
+            (
+                self.accel_rng.normal() * self.sensors.accel_g * g,
+                self.accel_rng.normal() * self.sensors.accel_g * g,
+            )
+        } else {
+            (0.0, 0.0)
+        };
+        rec.accel_x.push(f.x + ax);
+        rec.accel_y.push(f.y + ay);
+    }
+
+    /// Current sensor: noise, saturation (effect), noise after the
+    /// saturation (form), 10-bit ADC.
+    fn current(&mut self, current: f64) -> f64 {
+        let (sensors, fx, noisy) = (self.sensors, self.fx, self.noisy);
+        let mut c = current
+            + if noisy {
+                self.cur_rng.normal() * sensors.current_noise
+            } else {
+                0.0
+            };
+        if let Some(m) = fx.current_clip {
+            c = c.clamp(-m, m);
+        }
+        if noisy && fx.current_noise_after > 0.0 {
+            c += self.cur_after_rng.normal() * fx.current_noise_after;
+        }
+        if noisy {
+            c = (c / sensors.current_lsb).round() * sensors.current_lsb + 0.0; // count 0 reads as +0 A
+        }
+        c
+    }
+
+    /// Motor controller speed report of joint `j` on line `i`: lagging
+    /// (`rate`), under-reading, noisy, sometimes stale; `exact` without noise.
+    fn rate_report(&mut self, j: usize, i: usize, source: JointSource, rate: f64, exact: f64) -> f64 {
+        let sensors = self.sensors;
+        let r = match (self.noisy, source) {
+            (_, JointSource::Locked(_)) => 0.0,
+            (false, JointSource::Free(_)) => exact,
+            (true, JointSource::Free(_)) => {
+                if i > 0 && self.rate_rng.chance(sensors.rate_report_stale) {
+                    self.last_rate[j]
+                } else {
+                    rate * sensors.rate_report_scale + self.rate_rng.normal() * sensors.rate_report_noise
+                }
+            }
+        };
+        self.last_rate[j] = r;
+        r
+    }
+}
+
 /// Turn the true trajectory into a recording.
 #[allow(clippy::too_many_arguments)]
 pub fn record(
@@ -167,24 +318,10 @@ pub fn record(
         None => model.imu(),
     };
     let mut ws = Workspace::new();
-    let mut vision_rng = seed_rng(stream::VISION);
-    let mut gyro_rng = seed_rng(stream::GYRO);
-    let mut accel_rng = seed_rng(stream::ACCEL);
-    let mut cur_rng = seed_rng(stream::CURRENT);
-    let mut cur_after_rng = seed_rng(stream::CURRENT_AFTER);
-    let mut rate_rng = seed_rng(stream::RATE);
-    let g = crate::recording::units::STANDARD_GRAVITY;
+    let mut logger = Logger::new(sensors, fx, noisy, n_full, seed_rng);
     let enc_step = TAU / sensors.encoder_counts as f64;
-    let p_start = if sensors.vision_dropout_rate > 0.0 {
-        sensors.vision_dropout_rate / (sensors.vision_dropout_mean_length * (1.0 - sensors.vision_dropout_rate))
-    } else {
-        0.0
-    };
-    let p_continue = 1.0 - 1.0 / sensors.vision_dropout_mean_length.max(1.0);
-    let mut in_dropout = false;
     let mean_dt = (t[t.len() - 1] - t[0]) / (t.len().max(2) - 1) as f64;
     let lag_lines = (sensors.rate_report_lag / mean_dt).round() as usize;
-    let mut last_rate = vec![0.0; n_full];
 
     let joint_angle = |s: &Instant, j: usize| -> f64 {
         match joints[j] {
@@ -199,56 +336,12 @@ pub fn record(
         ws.update(model, &y[3..d], &y[d + 2..2 * d]);
         // ARToolkit: the link 0 frame origin and attitude.
         let base = Vec2::new(y[0], y[1]) + rotate(theta, ws.position(model, &origin));
-        let dropout = if noisy {
-            in_dropout = if in_dropout {
-                vision_rng.chance(p_continue)
-            } else {
-                vision_rng.chance(p_start)
-            };
-            in_dropout
-        } else {
-            false
-        };
-        let (nx, ny, nt) = if noisy {
-            (
-                vision_rng.normal() * sensors.vision_m,
-                vision_rng.normal() * sensors.vision_m,
-                vision_rng.normal() * sensors.vision_rad,
-            )
-        } else {
-            (0.0, 0.0, 0.0)
-        };
-        if dropout {
-            rec.base_x.push(f64::NAN);
-            rec.base_y.push(f64::NAN);
-            rec.theta.push(f64::NAN);
-        } else {
-            rec.base_x.push(base.x + nx);
-            rec.base_y.push(base.y + ny);
-            rec.theta.push(wrap_angle(theta + nt));
-        }
-        // Gyro: field 5 = −θ̇ (deg/s) + bias; the recording holds θ̇ about +z.
-        let gyro_noise = if noisy {
-            gyro_rng.normal() * sensors.gyro_dps
-        } else {
-            0.0
-        };
-        rec.gyro_rate
-            .push(y[d + 2] - (fx.gyro_bias_dps + gyro_noise).to_radians());
+        logger.vision(&mut rec, base, theta);
+        logger.gyro(&mut rec, y[d + 2]);
         // Accelerometer: specific force at the IMU point, link 0 axes; the
         // in-plane gravity of a tilted table is not sensed.
         let a_imu = s.cm_acc0 + ws.acceleration(model, &imu, &s.rot_acc[..d - 2]);
-        let f = (a_imu - s.gravity0) * fx.accel_scale;
-        let (ax, ay) = if noisy {
-            (
-                accel_rng.normal() * sensors.accel_g * g,
-                accel_rng.normal() * sensors.accel_g * g,
-            )
-        } else {
-            (0.0, 0.0)
-        };
-        rec.accel_x.push(f.x + ax);
-        rec.accel_y.push(f.y + ay);
+        logger.accel(&mut rec, (a_imu - s.gravity0) * fx.accel_scale);
         rec.thrust.push(thrust_n);
         rec.t.push(clock0 + t[i]);
         // Joints.
@@ -256,44 +349,15 @@ pub fn record(
         for j in 0..n_full {
             let q = joint_angle(delayed, j) - fx.joint_offset[j];
             rec.q[j].push(if noisy { (q / enc_step).round() * enc_step } else { q });
-            let (current, rate) = match joints[j] {
+            let (current, rate, exact) = match joints[j] {
                 JointSource::Free(k) => {
                     let lagged = &samples[i.saturating_sub(lag_lines)];
-                    (s.current[k], lagged.y[d + 3 + k])
+                    (s.current[k], lagged.y[d + 3 + k], s.y[d + 3 + k])
                 }
-                JointSource::Locked(_) => (0.0, 0.0),
+                JointSource::Locked(_) => (0.0, 0.0, 0.0),
             };
-            // Current sensor: noise, saturation (effect), noise after the
-            // saturation (form), 10-bit ADC.
-            let mut c = current
-                + if noisy {
-                    cur_rng.normal() * sensors.current_noise
-                } else {
-                    0.0
-                };
-            if let Some(m) = fx.current_clip {
-                c = c.clamp(-m, m);
-            }
-            if noisy && fx.current_noise_after > 0.0 {
-                c += cur_after_rng.normal() * fx.current_noise_after;
-            }
-            if noisy {
-                c = (c / sensors.current_lsb).round() * sensors.current_lsb + 0.0; // count 0 reads as +0 A
-            }
-            rec.current[j].push(c);
-            // Motor controller speed report: lagging, under-reading, noisy, sometimes stale.
-            let r = match (noisy, joints[j]) {
-                (_, JointSource::Locked(_)) => 0.0,
-                (false, JointSource::Free(k)) => s.y[d + 3 + k],
-                (true, JointSource::Free(_)) => {
-                    if i > 0 && rate_rng.chance(sensors.rate_report_stale) {
-                        last_rate[j]
-                    } else {
-                        rate * sensors.rate_report_scale + rate_rng.normal() * sensors.rate_report_noise
-                    }
-                }
-            };
-            last_rate[j] = r;
+            rec.current[j].push(logger.current(current));
+            let r = logger.rate_report(j, i, joints[j], rate, exact);
             rec.q_rate_reported[j].push(r);
         }
     }

@@ -15,6 +15,7 @@
 //! ([`sensors`], [`writer`]) and the truth ([`truth`]).
 
 pub mod controller;
+mod flight;
 pub mod plant;
 pub mod scenario;
 pub mod sensors;
@@ -29,11 +30,11 @@ use crate::ode::{self, Stats, Tolerances};
 use crate::params::Params;
 use crate::rng::Rng;
 use crate::sim::extras::Extra;
-use crate::thrusters::allocation::{Layout as ThrusterLayout, MAX_THRUSTERS};
-use crate::thrusters::pwm::{Period, Valves};
+use crate::thrusters::allocation::Layout as ThrusterLayout;
+use crate::thrusters::pwm::Valves;
 use anyhow::{Context, bail};
-use controller::LabPd;
-use plant::{Drive, SpotInstant, SpotPlant};
+use flight::Flight;
+use plant::{Drive, SpotPlant};
 use scenario::{ArmForm, SpotForms, SpotScenario};
 use sensors::{FrameLog, LineLog, SensorSetup, stream};
 use std::path::Path;
@@ -235,6 +236,43 @@ struct Frames {
 }
 
 impl Frames {
+    /// The camera's frames of a run: the timeline's frames less the camera
+    /// lag, the tracked point, the black target's drift drawn from
+    /// `rngs[0]` and the camera's noise from `rngs[1]`.
+    fn new(
+        sc: &SpotScenario,
+        tl: &Timeline,
+        lag: f64,
+        tracked: crate::model::BodyPoint,
+        rngs: [Rng; 2],
+        noisy: bool,
+    ) -> Frames {
+        let [mut other, camera] = rngs;
+        let bs = &sc.black;
+        let black0 = [
+            other.range(bs.x[0], bs.x[1]),
+            other.range(bs.y[0], bs.y[1]),
+            other.range(bs.attitude[0], bs.attitude[1]),
+        ];
+        let black_v = [
+            other.normal() * 5e-4,
+            other.normal() * 5e-4,
+            other.range(-bs.rate, bs.rate),
+        ];
+        Frames {
+            at: tl.frames.iter().map(|s| s - lag).collect(),
+            logs: Vec::with_capacity(tl.frames.len()),
+            next: 0,
+            rng: camera,
+            tracked,
+            black: (black0, black_v),
+            t_on: tl.t[tl.k_on],
+            sd: (sc.camera.position_noise, sc.camera.attitude_noise),
+            noisy,
+            ws: Workspace::new(),
+        }
+    }
+
     fn sample(&mut self, model: &Model, t: f64, y: &[f64]) {
         let n = model.n_joints();
         let d = n + 3;
@@ -297,27 +335,15 @@ fn advance(
     Ok(())
 }
 
-/// Simulate run `index` (0-based).
-pub fn simulate_run(cfg: &SpotConfig, index: usize) -> anyhow::Result<SpotRun> {
-    cfg.check()?;
-    let sc = &cfg.scenario;
-    let arm = cfg.arm();
-    let noisy = !cfg.noise_free;
-    let effects = cfg.effects_for_run(index)?;
-    let seed = crate::sim::run_seed(cfg.seed, index);
-    let rng = |s: u64| Rng::derive(seed, s);
-    let tl = Timeline::draw(sc, &mut rng(stream::TIMING), noisy).map_err(anyhow::Error::msg)?;
-    let n = cfg.params.n_joints();
-    let plan = Plan::draw(sc, arm, n, &mut rng(stream::PLAN));
-    let lag = rng(stream::LAG).range(sc.camera.lag[0], sc.camera.lag[1]);
-    let impulse = cfg.extras.iter().find_map(|x| match *x {
+/// The power-on impulse of the extras, drawn: (angular impulse, duration).
+fn power_on_impulse(extras: &[Extra], r: &mut Rng) -> Option<(f64, f64)> {
+    extras.iter().find_map(|x| match *x {
         Extra::PowerOnImpulse {
             impulse,
             spread,
             duration,
             random_sign,
         } => {
-            let mut r = rng(stream::IMPULSE);
             let mut j = impulse + spread * r.normal();
             if random_sign && r.chance(0.5) {
                 j = -j;
@@ -325,13 +351,13 @@ pub fn simulate_run(cfg: &SpotConfig, index: usize) -> anyhow::Result<SpotRun> {
             Some((j, duration))
         }
         _ => None,
-    });
+    })
+}
 
-    // The true plant.
-    let truep = true_params(&cfg.params, &effects);
-    let model = Model::new(&truep, &Assembly::default())?;
-    let layout = ThrusterLayout::from_params(&cfg.params).map_err(anyhow::Error::msg)?;
-    let valves = valves(sc, &layout, &effects);
+/// The true plant: the true vehicle's model with the layout's thrusters,
+/// the extras and the effects.
+fn true_plant(cfg: &SpotConfig, model: Model, layout: &ThrusterLayout, effects: &[Effect]) -> SpotPlant {
+    let sc = &cfg.scenario;
     let thrusters = layout
         .ids
         .iter()
@@ -351,14 +377,14 @@ pub fn simulate_run(cfg: &SpotConfig, index: usize) -> anyhow::Result<SpotRun> {
         base_friction: (0.0, 0.0),
         puck_drag: 0.0,
     };
-    plant.apply_effects(&effects);
-    let model = &plant.model;
-    let d = n + 3;
+    plant.apply_effects(effects);
+    plant
+}
 
-    // At rest: the base CM at the plan's pose, the joints at rest.
-    let mut ws = Workspace::new();
+/// The state at rest: the base CM where the plan's pose puts it (`cm0` the
+/// base link's CM in link 0), the joints at the rest pose, no velocity.
+fn rest_state(model: &Model, ws: &mut Workspace, plan: &Plan, cm0: Vec2, d: usize) -> Vec<f64> {
     ws.set_configuration(model, &plan.rest);
-    let cm0 = v2(truep.file.links[0].cm);
     let base_cm = ws.position(model, &model.point_on_link(0, cm0));
     let theta0 = plan.base[2];
     let r_cm = Vec2::new(plan.base[0], plan.base[1]) - rotate(theta0, base_cm);
@@ -367,36 +393,97 @@ pub fn simulate_run(cfg: &SpotConfig, index: usize) -> anyhow::Result<SpotRun> {
     y[1] = r_cm.y;
     y[2] = theta0;
     y[3..d].copy_from_slice(&plan.rest);
+    y
+}
 
-    let tracked = effects.iter().find_map(|e| match *e {
+/// The point the camera tracks, from the base CM, when an effect moves it.
+fn tracked_point(effects: &[Effect]) -> Option<Vec2> {
+    effects.iter().find_map(|e| match *e {
         Effect::TrackedPoint { x, y } => Some(Vec2::new(x, y)),
         _ => None,
-    });
-    let mut other = rng(stream::OTHERS);
-    let bs = &sc.black;
-    let black0 = [
-        other.range(bs.x[0], bs.x[1]),
-        other.range(bs.y[0], bs.y[1]),
-        other.range(bs.attitude[0], bs.attitude[1]),
-    ];
-    let black_v = [
-        other.normal() * 5e-4,
-        other.normal() * 5e-4,
-        other.range(-bs.rate, bs.rate),
-    ];
+    })
+}
+
+/// What the logger writes a run from.
+struct Log<'a> {
+    cfg: &'a SpotConfig,
+    plant: &'a SpotPlant,
+    effects: &'a [Effect],
+    arm: ArmForm,
+    noisy: bool,
+    tl: &'a Timeline,
+    lines: &'a [LineLog],
+    frames: &'a [FrameLog],
+}
+
+impl Log<'_> {
+    /// The log's rows and its text in the configured layout.
+    fn write(&self, rng: &dyn Fn(u64) -> Rng) -> (String, Vec<[f64; writer::FIELDS]>) {
+        let (cfg, effects, arm, noisy, tl, lines) = (self.cfg, self.effects, self.arm, self.noisy, self.tl, self.lines);
+        let sc = &cfg.scenario;
+        let model = &self.plant.model;
+        let plant = self.plant;
+        let fx = sensor_effects(&effects, &cfg.extras);
+        let imu_at = fx.imu.unwrap_or_else(|| v2(cfg.params.file.imu.at));
+        let setup = SensorSetup {
+            sc,
+            model,
+            imu: model.point_on_link(0, imu_at),
+            arm,
+            noisy,
+            gyro_bias: fx.gyro_bias,
+            accel_scale: fx.accel_scale,
+            encoder_delay: fx.encoder_delay,
+            joint_offset: plant.joint_offset,
+        };
+        let rows = sensors::rows(&setup, &tl, &lines, self.frames, sc.controller.command_lag_lines, rng);
+
+        let mut text = String::with_capacity(rows.len() * 700);
+        for r in &rows {
+            writer::format_line(r, cfg.layout, &mut text);
+        }
+        (text, rows)
+    }
+}
+
+/// Simulate run `index` (0-based).
+pub fn simulate_run(cfg: &SpotConfig, index: usize) -> anyhow::Result<SpotRun> {
+    cfg.check()?;
+    let sc = &cfg.scenario;
+    let arm = cfg.arm();
+    let noisy = !cfg.noise_free;
+    let effects = cfg.effects_for_run(index)?;
+    let seed = crate::sim::run_seed(cfg.seed, index);
+    let rng = |s: u64| Rng::derive(seed, s);
+    let tl = Timeline::draw(sc, &mut rng(stream::TIMING), noisy).map_err(anyhow::Error::msg)?;
+    let n = cfg.params.n_joints();
+    let plan = Plan::draw(sc, arm, n, &mut rng(stream::PLAN));
+    let lag = rng(stream::LAG).range(sc.camera.lag[0], sc.camera.lag[1]);
+    let impulse = power_on_impulse(&cfg.extras, &mut rng(stream::IMPULSE));
+
+    // The true plant.
+    let truep = true_params(&cfg.params, &effects);
+    let model = Model::new(&truep, &Assembly::default())?;
+    let layout = ThrusterLayout::from_params(&cfg.params).map_err(anyhow::Error::msg)?;
+    let valves = valves(sc, &layout, &effects);
+    let plant = true_plant(cfg, model, &layout, &effects);
+    let model = &plant.model;
+    let d = n + 3;
+
+    // At rest: the base CM at the plan's pose, the joints at rest.
+    let mut ws = Workspace::new();
+    let cm0 = v2(truep.file.links[0].cm);
+    let mut y = rest_state(model, &mut ws, &plan, cm0, d);
+
     let t_on = tl.t[tl.k_on];
-    let mut frames = Frames {
-        at: tl.frames.iter().map(|s| s - lag).collect(),
-        logs: Vec::with_capacity(tl.frames.len()),
-        next: 0,
-        rng: rng(stream::CAMERA),
-        tracked: model.point_on_link(0, cm0 + tracked.unwrap_or_else(Vec2::zeros)),
-        black: (black0, black_v),
-        t_on,
-        sd: (sc.camera.position_noise, sc.camera.attitude_noise),
+    let mut frames = Frames::new(
+        sc,
+        &tl,
+        lag,
+        model.point_on_link(0, cm0 + tracked_point(&effects).unwrap_or_else(Vec2::zeros)),
+        [rng(stream::OTHERS), rng(stream::CAMERA)],
         noisy,
-        ws: Workspace::new(),
-    };
+    );
 
     // Lines before the power-on: resting.
     let rest = Drive::resting();
@@ -417,161 +504,54 @@ pub fn simulate_run(cfg: &SpotConfig, index: usize) -> anyhow::Result<SpotRun> {
     }
 
     // Afloat.
-    y[d] = plan.kick[0];
-    y[d + 1] = plan.kick[1];
-    y[d + 2] = plan.kick[2];
-    // The servos engage after their first powered reading, as in the lab's
-    // logs: the line of the power-on reads 0, the next one the resting
-    // pose (servo rate 0, the gyro still), and the motion shows from the
-    // line after (ExperimentData_RED_2023_4_7_11_26/ExpLog1, lines 294-297).
-    let engage_after = (tl.k_on + 1).min(tl.len() - 1);
-    let mut drive = Drive {
-        floating: true,
-        powered: false,
-        command: arm_cmd,
-        thrust: [0.0; MAX_THRUSTERS],
-        base_torque: impulse.map_or(0.0, |(j, dur)| j / dur),
+    let flight = Flight {
+        cfg,
+        plant: &plant,
+        layout: &layout,
+        valves: &valves,
+        tl: &tl,
+        plan: &plan,
+        arm,
+        index,
     };
-    let mut impulse_end = impulse.map_or(f64::INFINITY, |(_, dur)| t_on + dur);
+    let (edges, stats) = flight.fly(&mut ws, &mut y, &mut frames, &mut lines, arm_cmd, impulse)?;
     let t_ctrl = tl.t[tl.k_ctrl];
-    let mut pd = LabPd::new(&sc.controller, sc.timing.line_period);
-    let mut next_pwm = t_ctrl;
-    let mut pieces: Vec<(f64, f64, [f64; MAX_THRUSTERS])> = Vec::with_capacity(MAX_THRUSTERS + 2);
-    let mut piece = 0usize;
-    let mut latest: Option<([f64; 3], f64)> = None;
-    let (mut periods, mut saturated) = (0usize, 0usize);
-    let mut t_cur = t_on;
-    let mut h = None;
-    let mut stats = Stats::default();
-    let fail = |e: ode::IntegrationError| anyhow::anyhow!("run {}: integration failed: {e}", index + 1);
-    for k in tl.k_on..tl.len() {
-        let t_k = tl.t[k];
-        loop {
-            let piece_end = pieces.get(piece).map_or(f64::INFINITY, |p| p.1);
-            let edge = impulse_end.min(next_pwm).min(piece_end);
-            if edge >= t_k {
-                break;
-            }
-            advance(
-                &plant,
-                &mut ws,
-                &drive,
-                &mut y,
-                t_cur,
-                edge,
-                &mut h,
-                &cfg.tol,
-                &mut frames,
-                &mut stats,
-            )
-            .map_err(fail)?;
-            t_cur = edge;
-            if edge == impulse_end {
-                drive.base_torque = 0.0;
-                impulse_end = f64::INFINITY;
-            }
-            if edge == piece_end {
-                piece += 1;
-                drive.thrust = pieces.get(piece).map_or([0.0; MAX_THRUSTERS], |p| p.2);
-            }
-            if edge == next_pwm {
-                // A PWM period: the latest command, in the body frame of the
-                // attitude it was computed with, allocated at nominal force.
-                let (cmd, th) = latest.unwrap_or(([0.0; 3], 0.0));
-                let fb = rotate(-th, Vec2::new(cmd[0], cmd[1]));
-                let a = layout.allocate([fb.x, fb.y, cmd[2]]);
-                periods += 1;
-                saturated += usize::from(a.saturated);
-                let p = Period::new(&a.duty, layout.len(), &valves);
-                pieces.clear();
-                p.pieces(&layout, &valves, |s0, s1, f| pieces.push((edge + s0, edge + s1, *f)));
-                piece = 0;
-                drive.thrust = pieces[0].2;
-                next_pwm = edge + valves.period;
-            }
-        }
-        advance(
-            &plant,
-            &mut ws,
-            &drive,
-            &mut y,
-            t_cur,
-            t_k,
-            &mut h,
-            &cfg.tol,
-            &mut frames,
-            &mut stats,
-        )
-        .map_err(fail)?;
-        t_cur = t_k;
-        let inst: SpotInstant = plant.evaluate(&mut ws, &y, &drive);
-        // The lab's software on this line.
-        let command = match tl.frame_of_line[k] {
-            Some(j) if k >= tl.k_ctrl => {
-                let meas = frames.logs[j].red;
-                let c = pd.step(meas, plan.setpoint(t_k));
-                latest = Some((c, meas[2]));
-                Some(c)
-            }
-            _ => None,
-        };
-        if drive.powered {
-            plan.arm_command(&sc.servos.start_pose, t_k, &mut arm_cmd);
-        }
-        lines.push(LineLog {
-            inst,
-            command,
-            arm_command: arm_cmd,
-        });
-        if k == engage_after {
-            drive.powered = arm == ArmForm::Powered;
-        }
-        drive.command = arm_cmd;
-    }
 
     // The log.
-    let fx = sensor_effects(&effects, &cfg.extras);
-    let imu_at = fx.imu.unwrap_or_else(|| v2(cfg.params.file.imu.at));
-    let setup = SensorSetup {
-        sc,
-        model,
-        imu: model.point_on_link(0, imu_at),
+    let log = Log {
+        cfg,
+        plant: &plant,
+        effects: &effects,
         arm,
         noisy,
-        gyro_bias: fx.gyro_bias,
-        accel_scale: fx.accel_scale,
-        encoder_delay: fx.encoder_delay,
-        joint_offset: plant.joint_offset,
+        tl: &tl,
+        lines: &lines,
+        frames: &frames.logs,
     };
-    let rows = sensors::rows(&setup, &tl, &lines, &frames.logs, sc.controller.command_lag_lines, rng);
-    let mut text = String::with_capacity(rows.len() * 700);
-    for r in &rows {
-        writer::format_line(r, cfg.layout, &mut text);
-    }
-    let file = format!("{}/{}", session_name(cfg.seed), log_name(index));
+    let (text, rows) = log.write(&rng);
     let truth = SpotRunTruth {
-        file,
+        file: format!("{}/{}", session_name(cfg.seed), log_name(index)),
         seed,
-        lines: tl.len(),
-        lead_lines: tl.lead,
-        unstamped_lines: tl.frame_of_line.iter().take_while(|f| f.is_none()).count(),
-        first_frame: tl.frames.first().copied().unwrap_or(f64::NAN),
         camera_lag: lag,
-        power_on_line: tl.k_on + 1,
-        power_on_time: t_on,
-        control_start_line: tl.k_ctrl + 1,
-        control_start_time: t_ctrl,
         rest_pose: plan.rest.clone(),
         base_rest: plan.base,
         air_kick: plan.kick,
         setpoints: plan.setpoints.clone(),
         arm_moves: plan.arm_moves.clone(),
         power_on_impulse: impulse.map(|(j, _)| j),
-        pwm_periods: periods,
-        pwm_saturated: saturated,
+        pwm_periods: edges.periods,
+        pwm_saturated: edges.saturated,
         rhs_evaluations: stats.evals,
         steps_accepted: stats.accepted,
         steps_rejected: stats.rejected,
+        lines: tl.len(),
+        lead_lines: tl.lead,
+        unstamped_lines: tl.frame_of_line.iter().take_while(|f| f.is_none()).count(),
+        first_frame: tl.frames.first().copied().unwrap_or(f64::NAN),
+        power_on_line: tl.k_on + 1,
+        power_on_time: t_on,
+        control_start_line: tl.k_ctrl + 1,
+        control_start_time: t_ctrl,
     };
     Ok(SpotRun {
         text,
