@@ -1,7 +1,7 @@
 //! The audit of one run: the quiet-line fit of the recorded/predicted
 //! rotation and translation ratios with the run's initial state.
 
-use super::{BasePath, ExternalModel, R, Response, Span, find_span, held_joints, origin_offsets, propagate};
+use super::{BasePath, ExternalModel, R, Response, Responses, Span, SpanData, find_span, origin_offsets};
 use crate::math::Vec2;
 use crate::model::{Model, Workspace};
 use crate::stats::linfit::{LinFit, difference_noise, lstsq};
@@ -166,6 +166,15 @@ pub(super) struct Design {
     pub(super) n_theta: usize,
 }
 
+/// A run the audit cannot use: why, and its span when it has one.
+fn nothing(p: &BasePath, reason: String, span: Option<Span>) -> Box<Fitted> {
+    Box::new(Fitted {
+        audit: RunAudit::nothing(&p.name, reason, span),
+        fit: empty_fit(),
+        n_theta: 0,
+    })
+}
+
 /// Build the audit's problem. Unknowns θ0, L0, r0x, r0y, v0x, v0y, ρ, κ;
 /// the quiet lines leave `margin` lines out on either side of the motion.
 pub(super) fn design(
@@ -176,66 +185,25 @@ pub(super) fn design(
     margin: usize,
 ) -> Result<Design, Box<Fitted>> {
     let Some(span) = find_span(p) else {
-        return Err(Box::new(Fitted {
-            audit: RunAudit::nothing(&p.name, "no free-floating line with known joint angles".into(), None),
-            fit: empty_fit(),
-            n_theta: 0,
-        }));
+        return Err(nothing(p, "no free-floating line with known joint angles".into(), None));
     };
-    let q = held_joints(p, &span);
-    let t: Vec<f64> = p.t[span.start..span.end].to_vec();
+    let SpanData { q, t, pose, thrust } = SpanData::of(p, &span);
     let len = t.len();
-    if q.iter().any(|v| v.iter().any(|x| !x.is_finite())) || len < 10 {
-        return Err(Box::new(Fitted {
-            audit: RunAudit::nothing(&p.name, format!("only {len} usable lines"), Some(span)),
-            fit: empty_fit(),
-            n_theta: 0,
-        }));
+    if !SpanData::joints_known_in(&q) || len < 10 {
+        return Err(nothing(p, format!("only {len} usable lines"), Some(span)));
     }
-    let pose: [Vec<f64>; 3] = [0, 1, 2].map(|c| p.pose[c][span.start..span.end].to_vec());
-    let thrust = p.thrust[span.start..span.end].to_vec();
     let theta_ref = crate::integrate::fill_gaps(&pose[2]).0;
     if theta_ref.iter().any(|x| !x.is_finite()) {
-        return Err(Box::new(Fitted {
-            audit: RunAudit::nothing(&p.name, "the camera saw no attitude in the span".into(), Some(span)),
-            fit: empty_fit(),
-            n_theta: 0,
-        }));
+        return Err(nothing(p, "the camera saw no attitude in the span".into(), Some(span)));
     }
-    let zero = (0.0, 0.0, Vec2::zeros(), Vec2::zeros());
     // The path and known forces from rest, and the responses to a unit
     // initial angular momentum and CM velocity.
-    let forced = propagate(model, ext, &t, &q, &thrust, &theta_ref, zero, true);
-    let resp_l = propagate(
-        model,
-        ext,
-        &t,
-        &q,
-        &thrust,
-        &theta_ref,
-        (0.0, 1.0, Vec2::zeros(), Vec2::zeros()),
-        false,
-    );
-    let resp_vx = propagate(
-        model,
-        ext,
-        &t,
-        &q,
-        &thrust,
-        &theta_ref,
-        (0.0, 0.0, Vec2::zeros(), Vec2::new(1.0, 0.0)),
-        false,
-    );
-    let resp_vy = propagate(
-        model,
-        ext,
-        &t,
-        &q,
-        &thrust,
-        &theta_ref,
-        (0.0, 0.0, Vec2::zeros(), Vec2::new(0.0, 1.0)),
-        false,
-    );
+    let Responses {
+        forced,
+        l: resp_l,
+        vx: resp_vx,
+        vy: resp_vy,
+    } = Responses::of(model, ext, &t, &q, &thrust, &theta_ref);
     let offs = origin_offsets(model, &q);
     let m0 = span.motion_start - span.start;
     let m1 = span.motion_end - span.start;
@@ -252,19 +220,15 @@ pub(super) fn design(
     };
     let predicted_translation = (moved(m1.min(len - 1)) - moved(m0.min(len - 1))).norm();
     if predicted_rotation.abs() < MIN_ROTATION || m1 <= m0 {
-        return Err(Box::new(Fitted {
-            audit: RunAudit::nothing(
-                &p.name,
-                format!(
-                    "the arm's motion is too small to measure: it turns the base by {:.2} mrad under the model (at least {:.1} mrad is audited)",
-                    1e3 * predicted_rotation.abs(),
-                    1e3 * MIN_ROTATION
-                ),
-                Some(span),
+        return Err(nothing(
+            p,
+            format!(
+                "the arm's motion is too small to measure: it turns the base by {:.2} mrad under the model (at least {:.1} mrad is audited)",
+                1e3 * predicted_rotation.abs(),
+                1e3 * MIN_ROTATION
             ),
-            fit: empty_fit(),
-            n_theta: 0,
-        }));
+            Some(span),
+        ));
     }
     // The camera's noise from the scatter of consecutive readings on the
     // quiet lines (the base moves slowly there; in motion it does not).
@@ -281,51 +245,13 @@ pub(super) fn design(
         Lines::Quiet => i + margin < m0 || i >= m1 + margin,
         Lines::All => true,
     };
-    // Unknowns: θ0, L0, r0x, r0y, v0x, v0y, ρ, κ.
-    let mut xs = Vec::new();
-    let mut ys = Vec::new();
-    let mut brk = Vec::new();
-    let (wt, wp) = (1.0 / noise_theta, 1.0 / noise_position);
-    let mut last = usize::MAX;
-    for i in 0..len {
-        if !use_line(i) || !pose[2][i].is_finite() {
-            continue;
-        }
-        xs.push(vec![
-            wt,
-            wt * resp_l.theta[i],
-            0.0,
-            0.0,
-            wt * resp_vx.theta[i],
-            wt * resp_vy.theta[i],
-            wt * forced.theta[i],
-            0.0,
-        ]);
-        ys.push(wt * pose[2][i]);
-        brk.push(last == usize::MAX || i != last + 1);
-        last = i;
-    }
-    let n_theta = ys.len();
-    for c in 0..2 {
-        let comp = |v: Vec2| if c == 0 { v.x } else { v.y };
-        let mut last = usize::MAX;
-        for i in 0..len {
-            if !use_line(i) || !pose[c][i].is_finite() || !pose[2][i].is_finite() {
-                continue;
-            }
-            let arm = comp(R(pose[2][i], offs[i]));
-            let mut x = vec![0.0; 8];
-            x[2 + c] = wp;
-            x[1] = wp * comp(resp_l.cm[i]);
-            x[4] = wp * comp(resp_vx.cm[i]);
-            x[5] = wp * comp(resp_vy.cm[i]);
-            x[7] = wp * arm;
-            xs.push(x);
-            ys.push(wp * (pose[c][i] - comp(forced.cm[i])));
-            brk.push(last == usize::MAX || i != last + 1);
-            last = i;
-        }
-    }
+    let rows = Rows::build(
+        &pose,
+        &offs,
+        [&forced, &resp_l, &resp_vx, &resp_vy],
+        (1.0 / noise_theta, 1.0 / noise_position),
+        &use_line,
+    );
     let before = (0..m0.saturating_sub(margin))
         .filter(|&i| pose[2][i].is_finite())
         .count();
@@ -352,11 +278,83 @@ pub(super) fn design(
         noise_position,
         predicted_rotation,
         predicted_translation,
-        xs,
-        ys,
-        brk,
-        n_theta,
+        xs: rows.xs,
+        ys: rows.ys,
+        brk: rows.brk,
+        n_theta: rows.n_theta,
     })
+}
+
+/// The audit's weighted rows: the attitude's, then the position's x and y,
+/// on the lines `use_line` keeps where the camera saw the pose.
+struct Rows {
+    xs: Vec<Vec<f64>>,
+    ys: Vec<f64>,
+    /// A row starts a new stretch of consecutive lines.
+    brk: Vec<bool>,
+    /// Rows of the attitude.
+    n_theta: usize,
+}
+
+impl Rows {
+    /// Unknowns θ0, L0, r0x, r0y, v0x, v0y, ρ, κ; `resp` the forced and the
+    /// unit responses (L, v_x, v_y), `w` the attitude's and the position's
+    /// weights.
+    fn build(
+        pose: &[Vec<f64>; 3],
+        offs: &[Vec2],
+        resp: [&Response; 4],
+        w: (f64, f64),
+        use_line: &dyn Fn(usize) -> bool,
+    ) -> Rows {
+        let [forced, resp_l, resp_vx, resp_vy] = resp;
+        let (wt, wp) = w;
+        let len = pose[2].len();
+        let mut xs = Vec::new();
+        let mut ys = Vec::new();
+        let mut brk = Vec::new();
+        let mut last = usize::MAX;
+        for i in 0..len {
+            if !use_line(i) || !pose[2][i].is_finite() {
+                continue;
+            }
+            xs.push(vec![
+                wt,
+                wt * resp_l.theta[i],
+                0.0,
+                0.0,
+                wt * resp_vx.theta[i],
+                wt * resp_vy.theta[i],
+                wt * forced.theta[i],
+                0.0,
+            ]);
+            ys.push(wt * pose[2][i]);
+            brk.push(last == usize::MAX || i != last + 1);
+            last = i;
+        }
+        let n_theta = ys.len();
+        for c in 0..2 {
+            let comp = |v: Vec2| if c == 0 { v.x } else { v.y };
+            let mut last = usize::MAX;
+            for i in 0..len {
+                if !use_line(i) || !pose[c][i].is_finite() || !pose[2][i].is_finite() {
+                    continue;
+                }
+                let arm = comp(R(pose[2][i], offs[i]));
+                let mut x = vec![0.0; 8];
+                x[2 + c] = wp;
+                x[1] = wp * comp(resp_l.cm[i]);
+                x[4] = wp * comp(resp_vx.cm[i]);
+                x[5] = wp * comp(resp_vy.cm[i]);
+                x[7] = wp * arm;
+                xs.push(x);
+                ys.push(wp * (pose[c][i] - comp(forced.cm[i])));
+                brk.push(last == usize::MAX || i != last + 1);
+                last = i;
+            }
+        }
+        Rows { xs, ys, brk, n_theta }
+    }
 }
 
 /// Audit one run with the model and the external forces `ext`.

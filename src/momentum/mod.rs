@@ -33,9 +33,9 @@ pub use audit::{AuditStatus, Fitted, Lines, MIN_ROTATION, PROPAGATION_PRECISION,
 pub use folder::{FolderAudit, audit_folder, audit_with_effects, audit_with_effects_per_run, from_runs, pool};
 pub use misfit::{Misfit, misfit};
 pub use path::{BasePath, Span, find_span};
-pub(crate) use path::{held_joints, origin_offsets};
+pub(crate) use path::{SpanData, held_joints, origin_offsets};
 pub use propagate::{Added, cm_velocity, cm_velocity_with};
-pub(crate) use propagate::{Response, propagate};
+pub(crate) use propagate::{Response, Responses, propagate};
 
 use crate::math::{Vec2, rotate};
 

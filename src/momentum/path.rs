@@ -122,6 +122,33 @@ pub fn find_span(p: &BasePath) -> Option<Span> {
     best.map(|(_, s)| s)
 }
 
+/// A span's signals for an audit: the held joint angles, the times, the
+/// camera's pose (x, y, θ) and the thrust, each from the span's start to
+/// its end.
+pub(crate) struct SpanData {
+    pub(crate) q: Vec<Vec<f64>>,
+    pub(crate) t: Vec<f64>,
+    pub(crate) pose: [Vec<f64>; 3],
+    pub(crate) thrust: Vec<f64>,
+}
+
+impl SpanData {
+    /// The signals of `p` over `span`.
+    pub(crate) fn of(p: &BasePath, span: &Span) -> SpanData {
+        SpanData {
+            q: held_joints(p, span),
+            t: p.t[span.start..span.end].to_vec(),
+            pose: [0, 1, 2].map(|c| p.pose[c][span.start..span.end].to_vec()),
+            thrust: p.thrust[span.start..span.end].to_vec(),
+        }
+    }
+
+    /// Whether every joint angle of `q` is known.
+    pub(crate) fn joints_known_in(q: &[Vec<f64>]) -> bool {
+        !q.iter().any(|v| v.iter().any(|x| !x.is_finite()))
+    }
+}
+
 /// Joint angles with unknown lines before the first known one held at it.
 pub(crate) fn held_joints(p: &BasePath, span: &Span) -> Vec<Vec<f64>> {
     p.q.iter()

@@ -15,6 +15,37 @@ pub(crate) struct Response {
     pub(crate) v: Vec<Vec2>,
 }
 
+/// A span's responses: the path and known forces from rest, and the
+/// responses to a unit initial angular momentum and to a unit initial CM
+/// velocity along x and y (the joints' velocities left out of those).
+pub(crate) struct Responses {
+    pub(crate) forced: Response,
+    pub(crate) l: Response,
+    pub(crate) vx: Response,
+    pub(crate) vy: Response,
+}
+
+impl Responses {
+    /// The four responses along the joint path `q` at times `t`.
+    pub(crate) fn of(
+        model: &Model,
+        ext: &ExternalModel,
+        t: &[f64],
+        q: &[Vec<f64>],
+        thrust: &[f64],
+        theta_ref: &[f64],
+    ) -> Responses {
+        let zero = (0.0, 0.0, Vec2::zeros(), Vec2::zeros());
+        let unit = |l: f64, v: Vec2| propagate(model, ext, t, q, thrust, theta_ref, (0.0, l, Vec2::zeros(), v), false);
+        Responses {
+            forced: propagate(model, ext, t, q, thrust, theta_ref, zero, true),
+            l: unit(1.0, Vec2::zeros()),
+            vx: unit(0.0, Vec2::new(1.0, 0.0)),
+            vy: unit(0.0, Vec2::new(0.0, 1.0)),
+        }
+    }
+}
+
 /// Propagate the base along the span's joint path from the initial state
 /// (θ, L, r_cm, v_cm), with the external model's forces. `path` false
 /// leaves the joints' velocities out. The system is linear in the initial

@@ -25,7 +25,7 @@
 
 use crate::math::{Vec2, rotate};
 use crate::model::{MAX_JOINTS, Model, Workspace};
-use crate::momentum::{BasePath, ExternalModel, Span, find_span, held_joints, origin_offsets, propagate};
+use crate::momentum::{BasePath, ExternalModel, Responses, Span, SpanData, find_span, origin_offsets};
 use crate::stats::linfit::difference_noise;
 
 /// The model form of the audit: where the quiet windows lie and which
@@ -221,35 +221,22 @@ pub fn design(
     tracked: Vec2,
 ) -> Result<Design, NoDesign> {
     let span = find_span(p).ok_or(NoDesign::NoSpan)?;
-    let q = held_joints(p, &span);
-    let t: Vec<f64> = p.t[span.start..span.end].to_vec();
+    let SpanData { q, t, pose, thrust } = SpanData::of(p, &span);
     let len = t.len();
-    if q.iter().any(|v| v.iter().any(|x| !x.is_finite())) || len < 2 * MIN_WINDOW_LINES {
+    if !SpanData::joints_known_in(&q) || len < 2 * MIN_WINDOW_LINES {
         return Err(NoDesign::TooShort(span, len));
     }
-    let pose: [Vec<f64>; 3] = [0, 1, 2].map(|c| p.pose[c][span.start..span.end].to_vec());
-    let thrust = p.thrust[span.start..span.end].to_vec();
     let theta_ref = crate::integrate::fill_gaps(&pose[2]).0;
     if theta_ref.iter().any(|x| !x.is_finite()) {
         return Err(NoDesign::NoAttitude(span));
     }
-    let zero = (0.0, 0.0, Vec2::zeros(), Vec2::zeros());
-    let forced = propagate(model, ext, &t, &q, &thrust, &theta_ref, zero, true);
-    let unit = |l: f64, v: Vec2| {
-        propagate(
-            model,
-            ext,
-            &t,
-            &q,
-            &thrust,
-            &theta_ref,
-            (0.0, l, Vec2::zeros(), v),
-            false,
-        )
-    };
-    let resp_l = unit(1.0, Vec2::zeros());
-    let resp_vx = unit(0.0, Vec2::new(1.0, 0.0));
-    let resp_vy = unit(0.0, Vec2::new(0.0, 1.0));
+    let resp = Responses::of(model, ext, &t, &q, &thrust, &theta_ref);
+    let Responses {
+        forced,
+        l: resp_l,
+        vx: resp_vx,
+        vy: resp_vy,
+    } = &resp;
     let offs: Vec<Vec2> = origin_offsets(model, &q).into_iter().map(|o| o + tracked).collect();
     let m0 = span.motion_start - span.start;
     let m1 = (span.motion_end - span.start).min(len - 1);
@@ -302,7 +289,85 @@ pub fn design(
         u[col::AY] = d.slope;
         u
     };
-    let (wt, wp) = (1.0 / noise_theta, 1.0 / noise_position);
+    let w = (1.0 / noise_theta, 1.0 / noise_position);
+    let mids = Midpoint {
+        t: t_mid,
+        l: l_mid,
+        vx: vx_mid,
+        vy: vy_mid,
+    };
+    let rows = quiet_rows(&t, &pose, &offs, &resp, &mids, w, &quiet, &after);
+    let moved = |i: usize| rotate(theta_ref[i], offs[i]);
+    let predicted_translation = (moved(m1) - moved(m0)).norm();
+    let h_end = {
+        let mut ws = Workspace::new();
+        let mut qq = [0.0; MAX_JOINTS];
+        for (k, v) in q.iter().enumerate() {
+            qq[k] = v[len - 1];
+        }
+        ws.set_configuration(model, &qq[..q.len()]);
+        ws.h_rot(0, 0)
+    };
+    Ok(Design {
+        span,
+        xs: rows.xs,
+        ys: rows.ys,
+        model_part: rows.model_part,
+        breaks: rows.breaks,
+        n_theta: rows.n_theta,
+        used,
+        noise: (noise_theta, noise_position),
+        predicted_rotation,
+        predicted_translation,
+        motion_duration: t[m1] - t[m0],
+        h_end,
+        lines,
+        midpoint: (table_position(&pose, &offs, m0), t_mid),
+    })
+}
+
+/// The unit responses' values at the motion's start, the time the state
+/// changes are counted from.
+struct Midpoint {
+    t: f64,
+    l: f64,
+    vx: [f64; 2],
+    vy: [f64; 2],
+}
+
+/// The two-state problem's weighted rows on the quiet lines: the
+/// attitude's, then the position's x and y.
+struct QuietRows {
+    xs: Vec<[f64; col::ALL]>,
+    ys: Vec<f64>,
+    model_part: Vec<f64>,
+    breaks: Vec<bool>,
+    n_theta: usize,
+}
+
+/// The rows of the quiet lines (`quiet`), the state changes on those
+/// `after` the motion as step responses from the midpoint `mid`; `w` the
+/// attitude's and the position's weights.
+#[allow(clippy::too_many_arguments)]
+fn quiet_rows(
+    t: &[f64],
+    pose: &[Vec<f64>; 3],
+    offs: &[Vec2],
+    resp: &Responses,
+    mid: &Midpoint,
+    w: (f64, f64),
+    quiet: &dyn Fn(usize) -> bool,
+    after: &dyn Fn(usize) -> bool,
+) -> QuietRows {
+    let (wt, wp) = w;
+    let len = t.len();
+    let Responses {
+        forced,
+        l: resp_l,
+        vx: resp_vx,
+        vy: resp_vy,
+    } = resp;
+    let (t_mid, l_mid, vx_mid, vy_mid) = (mid.t, mid.l, mid.vx, mid.vy);
     let mut xs = Vec::new();
     let mut ys = Vec::new();
     let mut model_part = Vec::new();
@@ -363,33 +428,13 @@ pub fn design(
             last = i;
         }
     }
-    let moved = |i: usize| rotate(theta_ref[i], offs[i]);
-    let predicted_translation = (moved(m1) - moved(m0)).norm();
-    let h_end = {
-        let mut ws = Workspace::new();
-        let mut qq = [0.0; MAX_JOINTS];
-        for (k, v) in q.iter().enumerate() {
-            qq[k] = v[len - 1];
-        }
-        ws.set_configuration(model, &qq[..q.len()]);
-        ws.h_rot(0, 0)
-    };
-    Ok(Design {
-        span,
+    QuietRows {
         xs,
         ys,
         model_part,
         breaks,
         n_theta,
-        used,
-        noise: (noise_theta, noise_position),
-        predicted_rotation,
-        predicted_translation,
-        motion_duration: t[m1] - t[m0],
-        h_end,
-        lines,
-        midpoint: (table_position(&pose, &offs, m0), t_mid),
-    })
+    }
 }
 
 /// The system CM's Table-frame position at line `i` or the nearest line
