@@ -174,6 +174,150 @@ where
     integrate_from(f, t0, y, t_end, tol, None, on_step).map(|(s, _)| s)
 }
 
+/// The seven stages of a Dormand–Prince step, the trial solution and its
+/// error estimate, on the stack.
+struct Stages {
+    k1: V,
+    k2: V,
+    k3: V,
+    k4: V,
+    k5: V,
+    k6: V,
+    k7: V,
+    ytmp: V,
+    y1: V,
+    err: V,
+}
+
+impl Stages {
+    fn new() -> Stages {
+        Stages {
+            k1: [0.0; MAX_STATE],
+            k2: [0.0; MAX_STATE],
+            k3: [0.0; MAX_STATE],
+            k4: [0.0; MAX_STATE],
+            k5: [0.0; MAX_STATE],
+            k6: [0.0; MAX_STATE],
+            k7: [0.0; MAX_STATE],
+            ytmp: [0.0; MAX_STATE],
+            y1: [0.0; MAX_STATE],
+            err: [0.0; MAX_STATE],
+        }
+    }
+
+    /// A trial step of size `h` from (t, y0) with k1 = f(t, y0): the stages,
+    /// the 5th-order solution `y1`, k7 = f(t + h, y1) and the error.
+    #[inline(always)]
+    fn attempt<F>(&mut self, f: &mut F, n: usize, t: f64, h: f64, y0: &V)
+    where
+        F: FnMut(f64, &[f64], &mut [f64]),
+    {
+        let Stages {
+            k1,
+            k2,
+            k3,
+            k4,
+            k5,
+            k6,
+            k7,
+            ytmp,
+            y1,
+            err,
+        } = self;
+        macro_rules! stage {
+            ($k:ident, $c:expr, $($a:expr, $kk:ident),+) => {{
+                for i in 0..n {
+                    ytmp[i] = y0[i] + h * (0.0 $(+ $a * $kk[i])+);
+                }
+                f(t + $c * h, &ytmp[..n], &mut $k[..n]);
+            }};
+        }
+        stage!(k2, C2, A21, k1);
+        stage!(k3, C3, A31, k1, A32, k2);
+        stage!(k4, C4, A41, k1, A42, k2, A43, k3);
+        stage!(k5, C5, A51, k1, A52, k2, A53, k3, A54, k4);
+        stage!(k6, 1.0, A61, k1, A62, k2, A63, k3, A64, k4, A65, k5);
+        for i in 0..n {
+            y1[i] = y0[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+        }
+        f(t + h, &y1[..n], &mut k7[..n]);
+        for i in 0..n {
+            err[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        }
+    }
+
+    /// The continuous extension of the accepted step (t, h) from `y0`.
+    #[inline(always)]
+    fn interpolant(&self, n: usize, t: f64, h: f64, y0: &V) -> Step {
+        let Stages {
+            k1,
+            k3,
+            k4,
+            k5,
+            k6,
+            k7,
+            y1,
+            ..
+        } = self;
+        let mut step = Step {
+            n,
+            t0: t,
+            h,
+            r1: [0.0; MAX_STATE],
+            r2: [0.0; MAX_STATE],
+            r3: [0.0; MAX_STATE],
+            r4: [0.0; MAX_STATE],
+            r5: [0.0; MAX_STATE],
+        };
+        for i in 0..n {
+            let dy = y1[i] - y0[i];
+            let bspl = h * k1[i] - dy;
+            step.r1[i] = y0[i];
+            step.r2[i] = dy;
+            step.r3[i] = bspl;
+            step.r4[i] = dy - h * k7[i] - bspl;
+            step.r5[i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+        }
+        step
+    }
+}
+
+/// Hairer's initial step (hinit) from (t0, y0) with k1 = f(t0, y0) over
+/// `span`; uses `ytmp` and `k2` as scratch and counts its evaluation.
+#[allow(clippy::too_many_arguments)]
+fn initial_step<F>(
+    f: &mut F,
+    n: usize,
+    t0: f64,
+    y0: &V,
+    span: f64,
+    tol: &Tolerances,
+    st: &mut Stages,
+    stats: &mut Stats,
+) -> f64
+where
+    F: FnMut(f64, &[f64], &mut [f64]),
+{
+    let Stages { k1, k2, ytmp, .. } = st;
+    let sc = |i: usize| tol.atol + tol.rtol * y0[i].abs();
+    let d0 = (0..n).map(|i| (y0[i] / sc(i)).powi(2)).sum::<f64>().sqrt() / (n as f64).sqrt();
+    let d1 = (0..n).map(|i| (k1[i] / sc(i)).powi(2)).sum::<f64>().sqrt() / (n as f64).sqrt();
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+    let h0 = h0.min(span).min(tol.h_max);
+    for i in 0..n {
+        ytmp[i] = y0[i] + h0 * k1[i];
+    }
+    f(t0 + h0, &ytmp[..n], &mut k2[..n]);
+    stats.evals += 1;
+    let d2 = (0..n).map(|i| ((k2[i] - k1[i]) / sc(i)).powi(2)).sum::<f64>().sqrt() / (n as f64).sqrt() / h0;
+    let h1 = if d1.max(d2) <= 1e-15 {
+        (h0 * 1e-3).max(1e-6)
+    } else {
+        (0.01 / d1.max(d2)).powf(0.2)
+    };
+    (100.0 * h0).min(h1).min(span).min(tol.h_max)
+}
+
 /// As [`integrate`], starting with step `h0` when given (for a sequence of
 /// short segments, each continuing with the step the previous one ended
 /// with); also returns the step size it would take next.
@@ -198,20 +342,9 @@ where
     }
     let mut y0: V = [0.0; MAX_STATE];
     y0[..n].copy_from_slice(y);
-    let mut k1: V = [0.0; MAX_STATE];
-    let (mut k2, mut k3, mut k4, mut k5, mut k6, mut k7) = (
-        [0.0; MAX_STATE],
-        [0.0; MAX_STATE],
-        [0.0; MAX_STATE],
-        [0.0; MAX_STATE],
-        [0.0; MAX_STATE],
-        [0.0; MAX_STATE],
-    );
-    let mut ytmp: V = [0.0; MAX_STATE];
-    let mut y1: V = [0.0; MAX_STATE];
-    let mut err: V = [0.0; MAX_STATE];
+    let mut st = Stages::new();
 
-    f(t0, &y0[..n], &mut k1[..n]);
+    f(t0, &y0[..n], &mut st.k1[..n]);
     stats.evals += 1;
 
     // Initial step (Hairer's hinit), unless the caller knows one.
@@ -219,23 +352,7 @@ where
     let mut h = if let Some(h0) = h0.filter(|h| *h > 0.0 && h.is_finite()) {
         h0.min(tol.h_max)
     } else {
-        let sc = |i: usize| tol.atol + tol.rtol * y0[i].abs();
-        let d0 = (0..n).map(|i| (y0[i] / sc(i)).powi(2)).sum::<f64>().sqrt() / (n as f64).sqrt();
-        let d1 = (0..n).map(|i| (k1[i] / sc(i)).powi(2)).sum::<f64>().sqrt() / (n as f64).sqrt();
-        let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
-        let h0 = h0.min(span).min(tol.h_max);
-        for i in 0..n {
-            ytmp[i] = y0[i] + h0 * k1[i];
-        }
-        f(t0 + h0, &ytmp[..n], &mut k2[..n]);
-        stats.evals += 1;
-        let d2 = (0..n).map(|i| ((k2[i] - k1[i]) / sc(i)).powi(2)).sum::<f64>().sqrt() / (n as f64).sqrt() / h0;
-        let h1 = if d1.max(d2) <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            (0.01 / d1.max(d2)).powf(0.2)
-        };
-        (100.0 * h0).min(h1).min(span).min(tol.h_max)
+        initial_step(&mut f, n, t0, &y0, span, tol, &mut st, &mut stats)
     };
 
     let mut t = t0;
@@ -253,28 +370,9 @@ where
         if h.abs() <= 10.0 * f64::EPSILON * t.abs().max(1.0) {
             return Err(IntegrationError::StepUnderflow { t, h });
         }
-        macro_rules! stage {
-            ($k:ident, $c:expr, $($a:expr, $kk:ident),+) => {{
-                for i in 0..n {
-                    ytmp[i] = y0[i] + h * (0.0 $(+ $a * $kk[i])+);
-                }
-                f(t + $c * h, &ytmp[..n], &mut $k[..n]);
-            }};
-        }
-        stage!(k2, C2, A21, k1);
-        stage!(k3, C3, A31, k1, A32, k2);
-        stage!(k4, C4, A41, k1, A42, k2, A43, k3);
-        stage!(k5, C5, A51, k1, A52, k2, A53, k3, A54, k4);
-        stage!(k6, 1.0, A61, k1, A62, k2, A63, k3, A64, k4, A65, k5);
-        for i in 0..n {
-            y1[i] = y0[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
-        }
-        f(t + h, &y1[..n], &mut k7[..n]);
+        st.attempt(&mut f, n, t, h, &y0);
         stats.evals += 6;
-        for i in 0..n {
-            err[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-        }
-        let e = norm(n, &err, &y0, &y1, tol);
+        let e = norm(n, &st.err, &y0, &st.y1, tol);
         if !e.is_finite() {
             // A non-finite trial is treated as a failed step; shrink hard.
             if !(0..n).all(|i| y0[i].is_finite()) {
@@ -293,30 +391,11 @@ where
             }
             next_h = (h * fac).min(tol.h_max);
             // Accept; build the continuous extension.
-            let mut step = Step {
-                n,
-                t0: t,
-                h,
-                r1: [0.0; MAX_STATE],
-                r2: [0.0; MAX_STATE],
-                r3: [0.0; MAX_STATE],
-                r4: [0.0; MAX_STATE],
-                r5: [0.0; MAX_STATE],
-            };
-            for i in 0..n {
-                let dy = y1[i] - y0[i];
-                let bspl = h * k1[i] - dy;
-                step.r1[i] = y0[i];
-                step.r2[i] = dy;
-                step.r3[i] = bspl;
-                step.r4[i] = dy - h * k7[i] - bspl;
-                step.r5[i] = h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
-            }
-            on_step(&step);
+            on_step(&st.interpolant(n, t, h, &y0));
             stats.accepted += 1;
             t = if last { t_end } else { t + h };
-            y0[..n].copy_from_slice(&y1[..n]);
-            k1[..n].copy_from_slice(&k7[..n]); // FSAL
+            y0[..n].copy_from_slice(&st.y1[..n]);
+            st.k1[..n].copy_from_slice(&st.k7[..n]); // FSAL
             if last {
                 break;
             }

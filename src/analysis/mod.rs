@@ -362,7 +362,6 @@ pub fn analyze_run_with(
 ) -> Result<RunAnalysis, AnalysisError> {
     check_run(model, locks.len(), thrusters, rec)?;
     let mut notes = Vec::new();
-    let n = model.n_joints();
     let len = rec.len();
     if opt.filter.kind != FilterKind::None && opt.filter.window > len {
         return Err(AnalysisError::WindowTooLong {
@@ -395,9 +394,89 @@ pub fn analyze_run_with(
     if thrusters.is_empty() && rec.thrust.iter().any(|f| *f != 0.0) {
         notes.push("field 8 records thrust but the experiment names no thruster; the thrust was left out of the calculated accelerations (give --thrusters)".into());
     }
-    let point = if opt.lever_arm { model.imu() } else { model.body_cm(0) };
 
     // Per sample: observed CM acceleration and the calculated accelerations.
+    let Compared {
+        mut obs,
+        mut calc,
+        origin_rel,
+    } = compare(
+        model, thrusters, rec, &free, &qd_use, &qdd_use, &thdd_use, &torque, opt, extra,
+    );
+    if !by_derivative {
+        for v in obs.iter_mut().chain(calc.iter_mut()) {
+            *v = filt(v);
+        }
+    }
+
+    // Vision-derived signals (for the CSV and the diagnosis).
+    let (theta_dot_vision, cm_velocity_vision) = vision_signals(rec, &st, &origin_rel);
+    let channels = channels(&mut obs, &mut calc, &free);
+    if let Some(c) = channels.iter().find(|c| {
+        !c.observed
+            .iter()
+            .zip(&c.calculated)
+            .any(|(o, k)| o.is_finite() && k.is_finite())
+    }) {
+        return Err(AnalysisError::NothingCompared {
+            path: rec.source.display().to_string(),
+            channel: c.id.clone(),
+            filter: format!("{:?}", opt.filter.kind).to_lowercase(),
+            window: opt.filter.window,
+        });
+    }
+    let q_dot = if by_derivative {
+        qd_use
+    } else {
+        qd_raw.iter().map(|v| filt(v)).collect()
+    };
+    Ok(RunAnalysis {
+        name: rec.name.clone(),
+        source: rec.source.display().to_string(),
+        t,
+        q: rec.q.clone(),
+        free_joints: free,
+        locks: locks.to_vec(),
+        q_dot,
+        theta_dot: rec.gyro_rate.clone(),
+        torque,
+        thrust: rec.thrust.clone(),
+        theta_dot_vision,
+        cm_velocity_vision,
+        channels,
+        notes,
+    })
+}
+
+/// Observed and calculated accelerations per channel (CM x, y, θ̈, then
+/// each free joint's q̈; NaN where a sample has no rates), and the base
+/// origin relative to the system CM per sample.
+struct Compared {
+    obs: Vec<Vec<f64>>,
+    calc: Vec<Vec<f64>>,
+    origin_rel: Vec<Vec2>,
+}
+
+/// The forward dynamics per sample with the recorded torques (and thrust,
+/// and `extra`), beside the observed accelerations: the differentiated
+/// rates and, for the CM, the accelerometer less the rotation's part at its
+/// point.
+#[allow(clippy::too_many_arguments)]
+fn compare(
+    model: &Model,
+    thrusters: &[u32],
+    rec: &Recording,
+    free: &[usize],
+    qd_use: &[Vec<f64>],
+    qdd_use: &[Vec<f64>],
+    thdd_use: &[f64],
+    torque: &[Vec<f64>],
+    opt: &AnalysisOptions,
+    extra: Option<ExtraForces>,
+) -> Compared {
+    let n = model.n_joints();
+    let len = rec.len();
+    let point = if opt.lever_arm { model.imu() } else { model.body_cm(0) };
     let mut obs = vec![vec![f64::NAN; len]; n + 3];
     let mut calc = vec![vec![f64::NAN; len]; n + 3];
     let mut ws = Workspace::new();
@@ -448,16 +527,15 @@ pub fn analyze_run_with(
             obs[1][i] = cm.y;
         }
     }
-    if !by_derivative {
-        for v in obs.iter_mut().chain(calc.iter_mut()) {
-            *v = filt(v);
-        }
-    }
+    Compared { obs, calc, origin_rel }
+}
 
-    // Vision-derived signals (for the CSV and the diagnosis).
+/// θ̇ of the camera's attitude and the system CM's velocity from ARToolkit:
+/// r_cm = r_O0 − T₀ ⁰ρ_O0(q) (Table frame), differenced by `st`.
+fn vision_signals(rec: &Recording, st: &Stencil, origin_rel: &[Vec2]) -> (Vec<f64>, [Vec<f64>; 2]) {
+    let len = rec.len();
     let theta_vis = unwrap_angles(&rec.theta);
     let theta_dot_vision = st.apply(&theta_vis);
-    // The system CM from ARToolkit: r_cm = r_O0 − T₀ ⁰ρ_O0(q) (Table frame).
     let mut cm_pos = [vec![f64::NAN; len], vec![f64::NAN; len]];
     for i in 0..len {
         if rec.vision_ok(i) {
@@ -468,6 +546,11 @@ pub fn analyze_run_with(
     }
     let cm_velocity_vision = [st.apply(&cm_pos[0]), st.apply(&cm_pos[1])];
 
+    (theta_dot_vision, cm_velocity_vision)
+}
+
+/// The compared channels, taking the series out of `obs` and `calc`.
+fn channels(obs: &mut [Vec<f64>], calc: &mut [Vec<f64>], free: &[usize]) -> Vec<Channel> {
     let mut channels = vec![
         Channel {
             id: "cm_x".into(),
@@ -500,40 +583,7 @@ pub fn analyze_run_with(
             calculated: std::mem::take(&mut calc[3 + k]),
         });
     }
-    if let Some(c) = channels.iter().find(|c| {
-        !c.observed
-            .iter()
-            .zip(&c.calculated)
-            .any(|(o, k)| o.is_finite() && k.is_finite())
-    }) {
-        return Err(AnalysisError::NothingCompared {
-            path: rec.source.display().to_string(),
-            channel: c.id.clone(),
-            filter: format!("{:?}", opt.filter.kind).to_lowercase(),
-            window: opt.filter.window,
-        });
-    }
-    let q_dot = if by_derivative {
-        qd_use
-    } else {
-        qd_raw.iter().map(|v| filt(v)).collect()
-    };
-    Ok(RunAnalysis {
-        name: rec.name.clone(),
-        source: rec.source.display().to_string(),
-        t,
-        q: rec.q.clone(),
-        free_joints: free,
-        locks: locks.to_vec(),
-        q_dot,
-        theta_dot: rec.gyro_rate.clone(),
-        torque,
-        thrust: rec.thrust.clone(),
-        theta_dot_vision,
-        cm_velocity_vision,
-        channels,
-        notes,
-    })
+    channels
 }
 
 /// A run's default display name: the file stem, or the folder name for

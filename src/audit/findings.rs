@@ -45,6 +45,43 @@ fn vec_m(v: Vec2) -> String {
     format!("({:.4}, {:.4}) m", v.x, v.y)
 }
 
+/// What the audit's checks read: the printed tables and table 3.2's
+/// masses with the totals the thesis states.
+#[derive(Clone, Copy)]
+struct Tables<'a> {
+    p: &'a Published,
+    m: &'a [f64],
+    nb: usize,
+    sum_m: f64,
+    m_lb: f64,
+    m_45: f64,
+}
+
+impl<'a> Tables<'a> {
+    fn new(p: &'a Published) -> Tables<'a> {
+        let m = &p.table_3_2.mass;
+        Tables {
+            p,
+            m,
+            nb: m.len(),
+            sum_m: m.iter().sum(),
+            m_lb: p.total_mass.section_3_1_2_lb * LB,
+            m_45: p.total_mass.section_4_5_kg,
+        }
+    }
+
+    /// μ from table 3.2's masses with the total `total` (the last is 1).
+    fn mu_from(&self, total: f64) -> Vec<f64> {
+        let mut acc = 0.0;
+        let mut v = vec![0.0];
+        for k in 0..self.nb {
+            acc += self.m[k];
+            v.push(if k + 1 == self.nb { 1.0 } else { acc / total });
+        }
+        v
+    }
+}
+
 pub(super) fn audit(
     p: &Published,
     home: &PoseDynamics,
@@ -52,16 +89,30 @@ pub(super) fn audit(
     derived: &Barycentric,
     printed: &Barycentric,
 ) -> Vec<Finding> {
-    let mut out = Vec::new();
-    let m = &p.table_3_2.mass;
-    let nb = m.len();
-    let sum_m: f64 = m.iter().sum();
-    let m_lb = p.total_mass.section_3_1_2_lb * LB;
-    let m_45 = p.total_mass.section_4_5_kg;
+    let t = Tables::new(p);
+    let mut out = vec![
+        total_mass(&t),
+        mu_vs_masses(&t),
+        barycenter_condition(&t, printed),
+        implied_mu(&t, printed),
+        implied_geometry(&t, printed),
+        table_3_4_reproduction(t.nb, derived, printed),
+        base_cm_table_3_1(&t),
+        thruster_force(&t),
+        base_inertia(&t),
+        dh_out_of_plane(p),
+    ];
+    if let Some(hp) = home_printed {
+        out.push(printed_vectors_h_plus(home, hp));
+    }
+    out
+}
 
-    // ------------------------------------------------------------ total mass
+/// The stated totals against the sum of table 3.2's masses.
+fn total_mass(t: &Tables) -> Finding {
+    let (p, m, sum_m, m_lb, m_45) = (t.p, t.m, t.sum_m, t.m_lb, t.m_45);
     let ok = (m_lb - sum_m).abs() / sum_m < 0.005 && (m_45 - sum_m).abs() / sum_m < 0.005;
-    out.push(f(
+    f(
         "total-mass",
         "table 3.2, §3.1.2, §4.5",
         ok,
@@ -72,25 +123,23 @@ pub(super) fn audit(
             100.0 * (m_45 - sum_m) / sum_m
         ),
         vec![
-            format!("Σ m_k = {} = {sum_m:.3} kg = {:.3} lb", m.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(" + "), sum_m / LB),
+            format!(
+                "Σ m_k = {} = {sum_m:.3} kg = {:.3} lb",
+                m.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(" + "),
+                sum_m / LB
+            ),
             format!("§3.1.2: {m_lb:.3} kg, {:+.3} kg from the table", m_lb - sum_m),
             format!("§4.5: {m_45:.3} kg, {:+.3} kg from the table", m_45 - sum_m),
         ],
         "The stated totals disagree with each other; at most one of them is the sum of the listed parts. spacearm uses the sum of the link masses, so that M = Σ m_k holds exactly, as the barycentric derivation requires.",
-    ));
+    )
+}
 
-    // ------------------------------------------------------------ μ vs masses
-    let mu_from = |total: f64| -> Vec<f64> {
-        let mut acc = 0.0;
-        let mut v = vec![0.0];
-        for k in 0..nb {
-            acc += m[k];
-            v.push(if k + 1 == nb { 1.0 } else { acc / total });
-        }
-        v
-    };
-    let mu_sum = mu_from(sum_m);
-    let mu_lb = mu_from(m_lb);
+/// Table 3.3's μ against the μ table 3.2's masses give with either total.
+fn mu_vs_masses(t: &Tables) -> Finding {
+    let (p, m, nb, sum_m, m_lb) = (t.p, t.m, t.nb, t.sum_m, t.m_lb);
+    let mu_sum = t.mu_from(sum_m);
+    let mu_lb = t.mu_from(m_lb);
     let mu_t = &p.table_3_3.mu;
     let mut detail = vec![
         format!(
@@ -114,7 +163,7 @@ pub(super) fn audit(
         m.iter().map(|x| format!("{x}")).collect::<Vec<_>>().join(", ")
     ));
     let mu_ok = (1..nb).all(|i| (mu_t[i] - mu_sum[i]).abs() < 0.0051);
-    out.push(f(
+    f(
         "mu-vs-masses",
         "table 3.3, table 3.2",
         mu_ok,
@@ -124,9 +173,12 @@ pub(super) fn audit(
         ),
         detail,
         "The printed μ would misplace every barycenter. spacearm derives μ from the masses; the barycentric vectors printed in table 3.4 were themselves computed with these derived μ (see implied-mu), not with table 3.3.",
-    ));
+    )
+}
 
-    // ------------------------------------------------------------ barycenter condition
+/// Each augmented body's CM at its barycenter with the printed vectors.
+fn barycenter_condition(t: &Tables, printed: &Barycentric) -> Finding {
+    let (nb, sum_m) = (t.nb, t.sum_m);
     let mut detail = Vec::new();
     let mut all_ok = true;
     let mut failing = Vec::new();
@@ -146,7 +198,7 @@ pub(super) fn audit(
             if ok { "(consistent)" } else { "(inconsistent)" }
         ));
     }
-    out.push(f(
+    f(
         "barycenter-condition",
         "table 3.4, table 3.2",
         all_ok,
@@ -160,9 +212,14 @@ pub(super) fn audit(
         },
         detail,
         "Where the condition fails, the printed vectors of that link cannot all be right: its barycenter is not the CM of its augmented body. The thesis's dyadic formulas D_ij = −M l*_j·r*_i assume the condition, so H⁺ from the printed table differs from the direct sum (see printed-vectors-h-plus).",
-    ));
+    )
+}
 
-    // ------------------------------------------------------------ implied μ
+/// The μ the printed barycentric vectors imply.
+fn implied_mu(t: &Tables, printed: &Barycentric) -> Finding {
+    let nb = t.nb;
+    let mu_sum = t.mu_from(t.sum_m);
+    let mu_t = &t.p.table_3_3.mu;
     let mut detail = Vec::new();
     // Link 0: r*_0 = r_0 μ_1 and c*_0 = −r_0 (1 − μ_1) ⇒ μ_1 = r* / (r* − c*).
     let r0 = printed.r_star[0];
@@ -197,7 +254,7 @@ pub(super) fn audit(
         mu_sum[1], mu_sum[2], mu_t[1], mu_t[2]
     ));
     let implied_ok = (0.5 * (mu1_x + mu1_y) - mu_t[1]).abs() < 0.005 && (mun - mu_t[nb - 1]).abs() < 0.005;
-    out.push(f(
+    f(
         "implied-mu",
         "table 3.4, table 3.3",
         implied_ok,
@@ -210,9 +267,12 @@ pub(super) fn audit(
         ),
         detail,
         "Table 3.4 and table 3.3 were not computed from the same μ; table 3.4 agrees with the masses. Link 1's vectors give a μ pair far from both, another sign that they are inconsistent (see barycenter-condition).",
-    ));
+    )
+}
 
-    // ------------------------------------------------------------ implied geometry
+/// The joint offsets and link geometry the printed vectors imply.
+fn implied_geometry(t: &Tables, printed: &Barycentric) -> Finding {
+    let (p, nb) = (t.p, t.nb);
     let a = &p.table_2_1.a;
     let cm = &p.table_3_2.cm;
     let mut detail = Vec::new();
@@ -254,7 +314,7 @@ pub(super) fn audit(
     let span1 = printed.r_star[1] - printed.l_star[1];
     let geometry_ok =
         (joint1.x - a[0]).abs() <= REPRODUCE_TOL && (span1 - Vec2::new(a[1], 0.0)).norm() <= REPRODUCE_TOL;
-    out.push(f(
+    f(
         "implied-geometry",
         "table 3.4, table 2.1, table 3.2",
         geometry_ok,
@@ -263,14 +323,19 @@ pub(super) fn audit(
             joint1.x,
             a[0],
             (printed.r_star[1] - printed.l_star[1]).norm(),
-            (printed.r_star[1] - printed.l_star[1]).y.atan2((printed.r_star[1] - printed.l_star[1]).x).to_degrees(),
+            (printed.r_star[1] - printed.l_star[1])
+                .y
+                .atan2((printed.r_star[1] - printed.l_star[1]).x)
+                .to_degrees(),
             a[1]
         ),
         detail,
         "Table 3.4 was computed from joint offsets other than table 2.1's (the base offset by about 13 mm) and from a link 1 CM and joint location that table 3.2 does not hold. spacearm follows conventions.md: table 2.1's offsets and table 3.2's CMs. The variant `offsets implied by table 3.4` in params/variants-thesis.toml lets the recordings decide.",
-    ));
+    )
+}
 
-    // ------------------------------------------------------------ reproduction of table 3.4
+/// Table 3.4 reproduced component by component from tables 3.2 and 2.1.
+fn table_3_4_reproduction(nb: usize, derived: &Barycentric, printed: &Barycentric) -> Finding {
     let mut detail = Vec::new();
     let mut reproduced = Vec::new();
     let mut not_reproduced = Vec::new();
@@ -298,7 +363,7 @@ pub(super) fn audit(
     }
     detail.push(format!("reproduced within 0.5 mm: {}", reproduced.join(", ")));
     detail.push(format!("not reproduced: {}", not_reproduced.join("; ")));
-    out.push(f(
+    f(
         "table-3-4-reproduction",
         "table 3.4 from tables 3.1, 3.2, 2.1",
         not_reproduced.is_empty(),
@@ -309,9 +374,13 @@ pub(super) fn audit(
         ),
         detail,
         "The base's y components and link 2's vectors follow from the tables (link 2's c*, r* to within 0.7 mm: the printed 0.128 and 0.185 are low by about 0.6 mm, whereas l* = −0.0243 fits exactly, so the printed c* cannot be a rounding of the same μ_2). The base's x components differ by the joint-offset discrepancy and link 1's by its different geometry (implied-geometry).",
-    ));
+    )
+}
 
-    // ------------------------------------------------------------ table 3.1
+/// The base CM of table 3.1's puck loads against table 3.2's.
+fn base_cm_table_3_1(t: &Tables) -> Finding {
+    let (p, m) = (t.p, t.m);
+    let cm = &p.table_3_2.cm;
     let pucks = &p.table_3_1.puck;
     let wsum: f64 = pucks.iter().map(|p| p.weight_kg).sum();
     let cm31 = pucks
@@ -323,7 +392,7 @@ pub(super) fn audit(
     let shift = v2(cm[0]) - cm31;
     let lever = shift.norm() * m[0] / removed;
     let half = 0.5 * p.base_size.side_in * INCH;
-    out.push(f(
+    f(
         "base-cm-table-3-1",
         "table 3.1, table 3.2, §3.1.1",
         lever <= half,
@@ -339,16 +408,22 @@ pub(super) fn audit(
                 100.0 * (wsum - base_kg) / base_kg,
                 100.0 * p.table_3_1.stated_agreement
             ),
-            format!("removing the Link-1 parts ({removed:.3} kg) moves the CM by {} to table 3.2's value", vec_mm(shift)),
+            format!(
+                "removing the Link-1 parts ({removed:.3} kg) moves the CM by {} to table 3.2's value",
+                vec_mm(shift)
+            ),
             format!(
                 "that shift needs the removed parts {lever:.2} m from the CM on the side opposite the shift; the base is {:.3} m across, and the parts sit at joint 1 (+x), which would move the CM to −x",
                 2.0 * half
             ),
         ],
         "Table 3.2's base CM cannot be the corrected result of table 3.1 as described. The base CM drives c*_0, r*_0 and every dyadic; treat it as uncertain to about 3 cm and let a sweep over it (params/variants-thesis.toml) show what the recordings support.",
-    ));
+    )
+}
 
-    // ------------------------------------------------------------ thruster
+/// The thruster's force and CM acceleration in their units.
+fn thruster_force(t: &Tables) -> Finding {
+    let (p, m_lb, m_45) = (t.p, t.m_lb, t.m_45);
     let g = 9.806_65;
     let force = p.thruster.scale_reading_g * 1e-3 * g;
     let lbf = force / (LB * g);
@@ -356,7 +431,7 @@ pub(super) fn audit(
     let ok = (force - p.thruster.force_n).abs() < 0.0006
         && (lbf - p.thruster.force_lbf).abs() < 0.0006
         && (acc - p.thruster.cm_acceleration).abs() < 0.0006;
-    out.push(f(
+    f(
         "thruster-force",
         "§3.1.5, §4.5",
         ok,
@@ -365,17 +440,23 @@ pub(super) fn audit(
             p.thruster.scale_reading_g
         ),
         vec![
-            format!("printed: {} N, {} lbf, {} m/s²", p.thruster.force_n, p.thruster.force_lbf, p.thruster.cm_acceleration),
+            format!(
+                "printed: {} N, {} lbf, {} m/s²",
+                p.thruster.force_n, p.thruster.force_lbf, p.thruster.cm_acceleration
+            ),
             format!("with M = 50.36 lb the acceleration would be {:.4} m/s²", force / m_lb),
         ],
         "The thruster's expected CM acceleration (0.017 m/s², about 1.8 mg) is below the accelerometer noise of one sample; only averaging over many samples can show it.",
-    ));
+    )
+}
 
-    // ------------------------------------------------------------ base inertia plausibility
+/// The base inertia against a uniform square plate.
+fn base_inertia(t: &Tables) -> Finding {
+    let (p, m) = (t.p, t.m);
     let side = p.base_size.side_in * INCH;
     let plate = m[0] * 2.0 * side * side / 12.0;
     let i0 = p.table_3_5.inertia[0];
-    out.push(f(
+    f(
         "base-inertia",
         "table 3.5, §2.1",
         (i0 - plate).abs() / plate < 0.15,
@@ -387,10 +468,12 @@ pub(super) fn audit(
         ),
         vec![format!("uniform square plate: m (a² + b²)/12 = {plate:.4} kg m²")],
         "The base inertia is an estimate from an assumed mass distribution (§3.1.4); its order of magnitude is right, but a ±20 % error would be unremarkable. A grid sweep over link[0].inertia tests it against the recordings.",
-    ));
+    )
+}
 
-    // ------------------------------------------------------------ DH d
-    out.push(f(
+/// Table 2.1's out-of-plane offset.
+fn dh_out_of_plane(p: &Published) -> Finding {
+    f(
         "dh-out-of-plane",
         "table 2.1",
         true,
@@ -400,40 +483,39 @@ pub(super) fn audit(
         ),
         vec![],
         "Nothing to do.",
-    ));
+    )
+}
 
-    // ------------------------------------------------------------ printed vectors into H⁺
-    if let Some(hp) = home_printed {
-        let n = home.h_plus.len();
-        let mut worst = (0.0, 0, 0);
-        let mut detail = Vec::new();
-        for i in 2..n {
-            for j in i..n {
-                let a = home.h_plus[i][j];
-                let b = hp.h_plus[i][j];
-                let rel = (b - a) / a.abs().max(1e-12);
-                detail.push(format!(
-                    "H⁺[{i},{j}]: derived {a:.5}, from printed table 3.4 {b:.5} kg m² ({:+.1} %)",
-                    100.0 * rel
-                ));
-                if rel.abs() > f64::abs(worst.0) {
-                    worst = (rel, i, j);
-                }
+/// H⁺ at the home pose from the printed vectors against the derived one.
+fn printed_vectors_h_plus(home: &PoseDynamics, hp: &PoseDynamics) -> Finding {
+    let n = home.h_plus.len();
+    let mut worst = (0.0, 0, 0);
+    let mut detail = Vec::new();
+    for i in 2..n {
+        for j in i..n {
+            let a = home.h_plus[i][j];
+            let b = hp.h_plus[i][j];
+            let rel = (b - a) / a.abs().max(1e-12);
+            detail.push(format!(
+                "H⁺[{i},{j}]: derived {a:.5}, from printed table 3.4 {b:.5} kg m² ({:+.1} %)",
+                100.0 * rel
+            ));
+            if rel.abs() > f64::abs(worst.0) {
+                worst = (rel, i, j);
             }
         }
-        out.push(f(
-            "printed-vectors-h-plus",
-            "table 3.4, §3.1.4",
-            worst.0.abs() < 0.02,
-            format!(
-                "H⁺ at the home pose from the printed table 3.4 (through the thesis's dyadic formulas) differs from the derived H⁺ by up to {:+.1} % (entry [{},{}]).",
-                100.0 * worst.0,
-                worst.1,
-                worst.2
-            ),
-            detail,
-            "This is how much the table inconsistencies matter to the calculated accelerations: the joint-space inertia, and with it every predicted q̈ and θ̈, scales with these entries.",
-        ));
     }
-    out
+    f(
+        "printed-vectors-h-plus",
+        "table 3.4, §3.1.4",
+        worst.0.abs() < 0.02,
+        format!(
+            "H⁺ at the home pose from the printed table 3.4 (through the thesis's dyadic formulas) differs from the derived H⁺ by up to {:+.1} % (entry [{},{}]).",
+            100.0 * worst.0,
+            worst.1,
+            worst.2
+        ),
+        detail,
+        "This is how much the table inconsistencies matter to the calculated accelerations: the joint-space inertia, and with it every predicted q̈ and θ̈, scales with these entries.",
+    )
 }

@@ -59,32 +59,17 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
     let published = Published::load(&published_path)?;
     let opt = AnalysisOptions::default();
     let formats = [Format::Png, Format::Svg];
-    let mut total = 0;
-    for e in EXPERIMENTS {
-        let what = if a.data.is_some() {
-            "the folder of"
-        } else {
-            "the built-in"
-        };
-        total += spacearm::recording::list_runs(&data.join(e))
-            .with_context(|| format!("{what} {e} recordings ({}) cannot be read", data.join(e).display()))?
-            .len();
-    }
-    let data_words = match &a.data {
-        None => "the bundled recordings (built in)".to_string(),
-        Some(d) => format!("the recordings in {}", d.display()),
-    };
-    let params_words = match &a.params {
-        None => "the bundled vehicle parameters (params/abv.toml, built in)".to_string(),
-        Some(p) => p.display().to_string(),
-    };
+    let total = count_runs(&data, a.data.is_some())?;
+    let (data_words, params_words) = sources_in_words(&a);
     let clean = data.join("clean");
-    let mut clean_total = 0;
-    for e in EXPERIMENTS {
-        clean_total += spacearm::recording::list_runs(&clean.join(e))
-            .map(|v| v.len())
-            .unwrap_or(0);
-    }
+    let clean_total: usize = EXPERIMENTS
+        .iter()
+        .map(|e| {
+            spacearm::recording::list_runs(&clean.join(e))
+                .map(|v| v.len())
+                .unwrap_or(0)
+        })
+        .sum();
     let pb = progress::bar((4 * total + clean_total) as u64, a.quiet, "reproducing");
     let mut lines = Vec::new();
     // Skipped runs and the folders' warnings, each said once.
@@ -111,22 +96,7 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
             sections: Vec::new(),
         };
         // Chapter 3.
-        let ch3 = tmp.join("chapter3");
-        spacearm::io::create_dir_all(&ch3)?;
-        let r = audit::report(&params, &published)?;
-        atomic_write(&ch3.join("params.txt"), audit::render_text(&r).as_bytes())?;
-        atomic_write(&ch3.join("params.md"), audit::render_markdown(&r).as_bytes())?;
-        atomic_write(&ch3.join("params.json"), (serde_json::to_string_pretty(&r)? + "\n").as_bytes())?;
-        let bad = r.findings.iter().filter(|f| !f.consistent).count();
-        lines.push(format!("chapter 3: tables 3.2-3.6 and H⁺; audit: {bad} of {} checks find the printed tables inconsistent", r.findings.len()));
-        let mut sections = vec![
-            report::chapter3::section(
-                &r,
-                &params,
-                vec![("text".into(), "chapter3/params.txt".into()), ("Markdown".into(), "chapter3/params.md".into()), ("JSON".into(), "chapter3/params.json".into())],
-            ),
-            report::chapter3::recording_section(&spacearm::recording::ColumnMap::data_txt()),
-        ];
+        let mut sections = chapter3(tmp, &params, &published, &mut lines)?;
         // Chapter 4.
         let overrides = ExperimentOverrides { params: Some(params_path.clone()), ..Default::default() };
         let mut analyses = Vec::new();
@@ -172,36 +142,7 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
         }
         // §4.6 against the diagnosis: the torque scale fitted on runs with no
         // effect, and with the diagnosed effects but the torque constants.
-        let mut reconciliations = Vec::new();
-        for (k, e) in EXPERIMENTS.iter().enumerate() {
-            let (fi, d) = (&integrations[k], &diagnoses[k].0);
-            let clean_dir = clean.join(e);
-            // The built-in data/clean too (bundled::is_dir, not the disk's).
-            let clean_fit = if spacearm::bundled::is_dir(&clean_dir) { reconcile::scale_on(&clean_dir, &overrides, &params_path)? } else { None };
-            pb.inc(spacearm::recording::list_runs(&clean_dir).map(|v| v.len()).unwrap_or(0) as u64);
-            let others = reconcile::effects_but_torque_constants(d);
-            let with_effects = if others.is_empty() { None } else { reconcile::scale_with(d, &others) };
-            pb.inc(d.runs.len() as u64);
-            let (pd_timing, pd_rms) = reconcile::pd_timing(fi);
-            reconciliations.push(reconcile::Reconciliation {
-                label: spacearm::analysis::folder::experiment_label(&fi.experiment),
-                alternate_id: format!("alternate-{e}"),
-                diagnose_id: format!("diagnose-{e}"),
-                data: reconcile::scale_of(fi),
-                clean: clean_fit,
-                with_effects,
-                effects: d
-                    .identification
-                    .found
-                    .iter()
-                    .filter(|f| !matches!(f.effect, spacearm::effects::Effect::TorqueConstant { .. }))
-                    .map(|f| f.label.clone())
-                    .collect(),
-                k_tau: reconcile::torque_constant_ratios(d),
-                pd_timing,
-                pd_rms,
-            });
-        }
+        let reconciliations = reconcile_all(&integrations, &diagnoses, &clean, &overrides, &params_path, &|n| pb.inc(n))?;
         for (k, e) in EXPERIMENTS.iter().enumerate() {
             let fi = &integrations[k];
             let figs = spacearm::plot::alternate::figures(fi);
@@ -232,25 +173,7 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
                 reconciliation: &reconciliations[k],
             })
             .collect();
-        let sentence = reconcile::sentence(&reconciliations);
-        if let Some(s) = &sentence {
-            lines.push(format!("§4.6 against the diagnosis: {s}"));
-        }
-        page.sections.push(report::findings::section(&experiments, reconcile::ID, reconcile::short_sentence(&reconciliations)));
-        if let Some((line, _)) = &spot
-            && let Some(f) = page.sections.last_mut()
-        {
-            f.blocks.push(report::Block::Rich(vec![
-                report::Inline::Strong("Real recordings (Carleton's SPOT, no truth known): ".into()),
-                report::Inline::Text(line.trim_start_matches("SPOT: ").to_string() + " "),
-                report::Inline::Link("The SPOT section".into(), "#spot".into()),
-            ]));
-        }
-        page.sections.push(reconcile::section(&reconciliations));
-        page.sections.extend(sections);
-        if let Some((_, section)) = spot {
-            page.sections.push(section);
-        }
+        finish_page(&mut page, &experiments, &reconciliations, sections, spot, &mut lines);
         atomic_write(&tmp.join("index.html"), report::render(&page).as_bytes())?;
         Ok(())
     })
@@ -263,6 +186,157 @@ pub fn run(a: ReproduceArgs) -> anyhow::Result<()> {
         println!("open {}", a.out.join("index.html").display());
     }
     Ok(())
+}
+
+/// The page in its order: the findings (with the SPOT line when there is
+/// one), the reconciliation of §4.6 with the diagnosis, the chapters'
+/// `sections`, the SPOT section; the reconciliation's sentence is also a
+/// line of the summary.
+fn finish_page(
+    page: &mut Page,
+    experiments: &[report::findings::Experiment],
+    reconciliations: &[reconcile::Reconciliation],
+    sections: Vec<report::Section>,
+    spot: Option<(String, report::Section)>,
+    lines: &mut Vec<String>,
+) {
+    let sentence = reconcile::sentence(reconciliations);
+    if let Some(s) = &sentence {
+        lines.push(format!("§4.6 against the diagnosis: {s}"));
+    }
+    page.sections.push(report::findings::section(
+        experiments,
+        reconcile::ID,
+        reconcile::short_sentence(reconciliations),
+    ));
+    if let Some((line, _)) = &spot
+        && let Some(f) = page.sections.last_mut()
+    {
+        f.blocks.push(report::Block::Rich(vec![
+            report::Inline::Strong("Real recordings (Carleton's SPOT, no truth known): ".into()),
+            report::Inline::Text(line.trim_start_matches("SPOT: ").to_string() + " "),
+            report::Inline::Link("The SPOT section".into(), "#spot".into()),
+        ]));
+    }
+    page.sections.push(reconcile::section(reconciliations));
+    page.sections.extend(sections);
+    if let Some((_, section)) = spot {
+        page.sections.push(section);
+    }
+}
+
+/// The runs of the three bundled experiments in `data` (`on_disk`: a
+/// folder given with --data, named so in the error).
+fn count_runs(data: &std::path::Path, on_disk: bool) -> anyhow::Result<usize> {
+    let mut total = 0;
+    for e in EXPERIMENTS {
+        let what = if on_disk { "the folder of" } else { "the built-in" };
+        total += spacearm::recording::list_runs(&data.join(e))
+            .with_context(|| format!("{what} {e} recordings ({}) cannot be read", data.join(e).display()))?
+            .len();
+    }
+    Ok(total)
+}
+
+/// Where the recordings and the vehicle come from, in words for the page.
+fn sources_in_words(a: &ReproduceArgs) -> (String, String) {
+    let data_words = match &a.data {
+        None => "the bundled recordings (built in)".to_string(),
+        Some(d) => format!("the recordings in {}", d.display()),
+    };
+    let params_words = match &a.params {
+        None => "the bundled vehicle parameters (params/abv.toml, built in)".to_string(),
+        Some(p) => p.display().to_string(),
+    };
+    (data_words, params_words)
+}
+
+/// Chapter 3: the tables and the audit written into `tmp/chapter3`, its
+/// sections and its line of the summary.
+fn chapter3(
+    tmp: &std::path::Path,
+    params: &Params,
+    published: &Published,
+    lines: &mut Vec<String>,
+) -> anyhow::Result<Vec<report::Section>> {
+    let ch3 = tmp.join("chapter3");
+    spacearm::io::create_dir_all(&ch3)?;
+    let r = audit::report(params, published)?;
+    atomic_write(&ch3.join("params.txt"), audit::render_text(&r).as_bytes())?;
+    atomic_write(&ch3.join("params.md"), audit::render_markdown(&r).as_bytes())?;
+    atomic_write(
+        &ch3.join("params.json"),
+        (serde_json::to_string_pretty(&r)? + "\n").as_bytes(),
+    )?;
+    let bad = r.findings.iter().filter(|f| !f.consistent).count();
+    lines.push(format!(
+        "chapter 3: tables 3.2-3.6 and H⁺; audit: {bad} of {} checks find the printed tables inconsistent",
+        r.findings.len()
+    ));
+    Ok(vec![
+        report::chapter3::section(
+            &r,
+            params,
+            vec![
+                ("text".into(), "chapter3/params.txt".into()),
+                ("Markdown".into(), "chapter3/params.md".into()),
+                ("JSON".into(), "chapter3/params.json".into()),
+            ],
+        ),
+        report::chapter3::recording_section(&spacearm::recording::ColumnMap::data_txt()),
+    ])
+}
+
+/// §4.6 against the diagnosis, per experiment: the torque scale fitted on
+/// runs with no effect (`clean`), and with the diagnosed effects but the
+/// torque constants; `inc` counts the runs read.
+fn reconcile_all(
+    integrations: &[spacearm::integrate::folder::FolderIntegration],
+    diagnoses: &[(spacearm::diagnose::Diagnosis, Vec<spacearm::plot::chapter4::Numbered>)],
+    clean: &std::path::Path,
+    overrides: &ExperimentOverrides,
+    params_path: &std::path::Path,
+    inc: &dyn Fn(u64),
+) -> anyhow::Result<Vec<reconcile::Reconciliation>> {
+    let mut reconciliations = Vec::new();
+    for (k, e) in EXPERIMENTS.iter().enumerate() {
+        let (fi, d) = (&integrations[k], &diagnoses[k].0);
+        let clean_dir = clean.join(e);
+        // The built-in data/clean too (bundled::is_dir, not the disk's).
+        let clean_fit = if spacearm::bundled::is_dir(&clean_dir) {
+            reconcile::scale_on(&clean_dir, &overrides, &params_path)?
+        } else {
+            None
+        };
+        inc(spacearm::recording::list_runs(&clean_dir).map(|v| v.len()).unwrap_or(0) as u64);
+        let others = reconcile::effects_but_torque_constants(d);
+        let with_effects = if others.is_empty() {
+            None
+        } else {
+            reconcile::scale_with(d, &others)
+        };
+        inc(d.runs.len() as u64);
+        let (pd_timing, pd_rms) = reconcile::pd_timing(fi);
+        reconciliations.push(reconcile::Reconciliation {
+            label: spacearm::analysis::folder::experiment_label(&fi.experiment),
+            alternate_id: format!("alternate-{e}"),
+            diagnose_id: format!("diagnose-{e}"),
+            data: reconcile::scale_of(fi),
+            clean: clean_fit,
+            with_effects,
+            effects: d
+                .identification
+                .found
+                .iter()
+                .filter(|f| !matches!(f.effect, spacearm::effects::Effect::TorqueConstant { .. }))
+                .map(|f| f.label.clone())
+                .collect(),
+            k_tau: reconcile::torque_constant_ratios(d),
+            pd_timing,
+            pd_rms,
+        });
+    }
+    Ok(reconciliations)
 }
 
 /// The SPOT section: the excerpt of real logs in `data/spot`, read with the

@@ -24,6 +24,25 @@ pub fn section(r: &Report, params: &crate::params::Params, links: Vec<(String, S
     ))];
     blocks.push(Block::Links(links));
     let f = &params.file;
+    blocks.extend(links_table(f));
+    if !f.thrusters.is_empty() {
+        blocks.extend(thrusters_table(f));
+    }
+    blocks.extend(mu_table(r));
+    blocks.extend(barycentric_table(r));
+    blocks.extend(inertia_table(r));
+    blocks.extend(h_plus_table(r));
+    blocks.extend(audit_list(r));
+    Section {
+        id: "chapter3".into(),
+        heading: "Chapter 3: the model's parameters (tables 3.2–3.6)".into(),
+        blocks,
+    }
+}
+
+/// Table 3.2: the links (the input).
+fn links_table(f: &crate::params::ParamsFile) -> Vec<Block> {
+    let mut blocks = Vec::new();
     blocks.push(Block::Paragraph(
         "Table 3.2: the links' masses and centres of mass, in each link's own frame (the input; table 3.1's puck-load measurements are the thesis's route to the base CM and are not repeated here).".into(),
     ));
@@ -50,31 +69,41 @@ pub fn section(r: &Report, params: &crate::params::Params, links: Vec<(String, S
             })
             .collect(),
     });
-    if !f.thrusters.is_empty() {
-        blocks.push(Block::Paragraph(
-            "Table 3.6: thruster locations and directions of thrust, in the link 0 frame.".into(),
-        ));
-        blocks.push(Block::Table {
-            header: vec![
-                "thruster".into(),
-                "location (m)".into(),
-                "direction".into(),
-                "force (N)".into(),
-            ],
-            rows: f
-                .thrusters
-                .iter()
-                .map(|t| {
-                    vec![
-                        t.id.to_string(),
-                        pair(Some(t.at)),
-                        pair(Some(t.direction)),
-                        format!("{:.3}", t.force),
-                    ]
-                })
-                .collect(),
-        });
-    }
+    blocks
+}
+
+/// Table 3.6: the thrusters.
+fn thrusters_table(f: &crate::params::ParamsFile) -> Vec<Block> {
+    let mut blocks = Vec::new();
+    blocks.push(Block::Paragraph(
+        "Table 3.6: thruster locations and directions of thrust, in the link 0 frame.".into(),
+    ));
+    blocks.push(Block::Table {
+        header: vec![
+            "thruster".into(),
+            "location (m)".into(),
+            "direction".into(),
+            "force (N)".into(),
+        ],
+        rows: f
+            .thrusters
+            .iter()
+            .map(|t| {
+                vec![
+                    t.id.to_string(),
+                    pair(Some(t.at)),
+                    pair(Some(t.direction)),
+                    format!("{:.3}", t.force),
+                ]
+            })
+            .collect(),
+    });
+    blocks
+}
+
+/// Table 3.3: μ, printed and derived.
+fn mu_table(r: &Report) -> Vec<Block> {
+    let mut blocks = Vec::new();
     blocks.push(Block::Paragraph("Table 3.3: mass distribution μᵢ.".into()));
     blocks.push(Block::Table {
         header: vec!["".into(), "thesis".into(), "derived".into(), "difference".into()],
@@ -91,6 +120,12 @@ pub fn section(r: &Report, params: &crate::params::Params, links: Vec<(String, S
             })
             .collect(),
     });
+    blocks
+}
+
+/// Table 3.4: the barycentric vectors, printed and derived.
+fn barycentric_table(r: &Report) -> Vec<Block> {
+    let mut blocks = Vec::new();
     blocks.push(Block::Paragraph(
         "Table 3.4: barycentric vectors (m, in each link's own frame).".into(),
     ));
@@ -120,6 +155,12 @@ pub fn section(r: &Report, params: &crate::params::Params, links: Vec<(String, S
             })
             .collect(),
     });
+    blocks
+}
+
+/// Table 3.5: the inertias about each link CM, printed and derived.
+fn inertia_table(r: &Report) -> Vec<Block> {
+    let mut blocks = Vec::new();
     blocks.push(Block::Paragraph(
         "Table 3.5: moments of inertia about each link CM (kg m²).".into(),
     ));
@@ -138,6 +179,12 @@ pub fn section(r: &Report, params: &crate::params::Params, links: Vec<(String, S
             })
             .collect(),
     });
+    blocks
+}
+
+/// H⁺ at the home pose.
+fn h_plus_table(r: &Report) -> Vec<Block> {
+    let mut blocks = Vec::new();
     let n = r.home.h_plus.len();
     blocks.push(Block::Paragraph(
         "H⁺ at the home pose q = 0 (§3.1.4.2; kg in the x, y block, kg m² elsewhere).".into(),
@@ -158,6 +205,12 @@ pub fn section(r: &Report, params: &crate::params::Params, links: Vec<(String, S
             })
             .collect(),
     });
+    blocks
+}
+
+/// The audit of the printed tables, one line per check.
+fn audit_list(r: &Report) -> Vec<Block> {
+    let mut blocks = Vec::new();
     blocks.push(Block::Paragraph(format!(
         "Audit of the published tables: {} checks, {} inconsistent.",
         r.findings.len(),
@@ -178,11 +231,7 @@ pub fn section(r: &Report, params: &crate::params::Params, links: Vec<(String, S
             })
             .collect(),
     ));
-    Section {
-        id: "chapter3".into(),
-        heading: "Chapter 3: the model's parameters (tables 3.2–3.6)".into(),
-        blocks,
-    }
+    blocks
 }
 
 /// Tables 4.1 and 4.2: the fields of a recording and how each is converted

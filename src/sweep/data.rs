@@ -136,21 +136,16 @@ fn same_locks(a: &[(usize, f64, Option<String>)], b: &[(usize, f64, Option<Strin
             .all(|(x, y)| x.0 == y.0 && x.1.to_bits() == y.1.to_bits() && x.2 == y.2)
 }
 
-/// Read and prepare the folders `dirs` for the acceleration level.
-/// `progress` is called once per run read.
-pub fn load(
+/// The folders that can be used (their experiment resolves, their vehicle
+/// loads and they hold runs), and those left out with why; with `strict`
+/// the first that cannot be used ends the sweep.
+#[allow(clippy::type_complexity)]
+fn usable_folders(
     dirs: &[PathBuf],
     overrides: &ExperimentOverrides,
     default_params: &Path,
-    analysis: &AnalysisOptions,
     strict: bool,
-    progress: &(dyn Fn() + Sync),
-) -> anyhow::Result<SweepData> {
-    if dirs.is_empty() {
-        bail!("no folder of runs given");
-    }
-    // A folder that cannot be used at all is reported and left out (the
-    // others are still compared); with --strict it ends the sweep.
+) -> anyhow::Result<(Vec<PathBuf>, Vec<(PathBuf, String)>)> {
     let mut skipped_folders = Vec::new();
     let mut usable = Vec::new();
     for dir in dirs {
@@ -176,6 +171,100 @@ pub fn load(
                 .join("\n  ")
         );
     }
+    Ok((usable, skipped_folders))
+}
+
+/// The index in `params` of the folder's vehicle file, read and added the
+/// first time a folder names it (files compared by their canonical path).
+fn params_index(params: &mut Vec<ParamsSource>, experiment: &Experiment, dir: &Path) -> anyhow::Result<usize> {
+    let canon = std::fs::canonicalize(&experiment.params_path).unwrap_or_else(|_| experiment.params_path.clone());
+    if let Some(i) = params
+        .iter()
+        .position(|p| std::fs::canonicalize(&p.path).unwrap_or_else(|_| p.path.clone()) == canon)
+    {
+        return Ok(i);
+    }
+    let path = experiment.params_path.clone();
+    let text = crate::bundled::read_to_string(&path).with_context(|| {
+        format!(
+            "{}: cannot read the vehicle parameters {}",
+            dir.display(),
+            path.display()
+        )
+    })?;
+    let nominal = Params::from_str(&text, &path)
+        .with_context(|| format!("{}: cannot load the vehicle parameters", dir.display()))?;
+    let table: toml::Table = text
+        .parse()
+        .with_context(|| format!("{}: cannot parse {}", dir.display(), path.display()))?;
+    params.push(ParamsSource {
+        path,
+        text,
+        table,
+        nominal,
+    });
+    Ok(params.len() - 1)
+}
+
+/// One run read, repaired and prepared for the acceleration level.
+type Prepared = (Recording, Vec<(usize, f64, Option<String>)>, Model, PreparedRun);
+
+/// Read run `p` of folder `dir`, take out its physically impossible
+/// samples, check it against the experiment, build its model (with the
+/// run's lock angles) and prepare it; the error names the run.
+fn prepare_run(
+    dir: &Path,
+    p: &Path,
+    experiment: &Experiment,
+    nominal: &Params,
+    analysis: &AnalysisOptions,
+) -> Result<Prepared, String> {
+    let mut rec = read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
+    // Physically impossible samples are taken out first.
+    crate::recording::glitch::repair_channels(&mut rec, nominal, &experiment.columns).map_err(|e| e.to_string())?;
+    experiment
+        .check_run(&rec)
+        .map_err(|e| crate::recording::run_error(p, e))?;
+    let locks = experiment.lock_angles(&rec);
+    let model = build_model(nominal, &locks).map_err(|e| crate::recording::run_error(p, e))?;
+    crate::recording::glitch::repair_pose(&mut rec, &model, nominal, &experiment.columns).map_err(|e| e.to_string())?;
+    let short_locks: Vec<(usize, f64)> = locks.iter().map(|l| (l.0, l.1)).collect();
+    let prepared = PreparedRun::new(&model, &short_locks, &experiment.thrusters, &rec, analysis)
+        .map_err(|e| crate::recording::run_error(p, e))?;
+    Ok((rec, locks, model, prepared))
+}
+
+/// The index of the group of runs with these locks, added when new.
+fn group_of(groups: &mut Vec<LockGroup>, locks: Vec<(usize, f64, Option<String>)>, model: Model) -> usize {
+    match groups.iter().position(|g| same_locks(&g.locks, &locks)) {
+        Some(g) => g,
+        None => {
+            groups.push(LockGroup {
+                locks,
+                runs: Vec::new(),
+                nominal_model: model,
+            });
+            groups.len() - 1
+        }
+    }
+}
+
+/// Read and prepare the folders `dirs` for the acceleration level.
+/// `progress` is called once per run read.
+pub fn load(
+    dirs: &[PathBuf],
+    overrides: &ExperimentOverrides,
+    default_params: &Path,
+    analysis: &AnalysisOptions,
+    strict: bool,
+    progress: &(dyn Fn() + Sync),
+) -> anyhow::Result<SweepData> {
+    if dirs.is_empty() {
+        bail!("no folder of runs given");
+    }
+    // A folder that cannot be used at all is reported and left out (the
+    // others are still compared); with --strict it ends the sweep.
+    let (usable, skipped_folders) = usable_folders(dirs, overrides, default_params, strict)?;
     let dirs = &usable[..];
     let mut params: Vec<ParamsSource> = Vec::new();
     let mut folders = Vec::new();
@@ -185,58 +274,13 @@ pub fn load(
         let mut experiment = resolve(dir, overrides, default_params)?;
         // The experiment must fit its vehicle (thrusters, locks, braces).
         experiment.load_params(dir)?;
-        let canon = std::fs::canonicalize(&experiment.params_path).unwrap_or_else(|_| experiment.params_path.clone());
-        let pidx = match params
-            .iter()
-            .position(|p| std::fs::canonicalize(&p.path).unwrap_or_else(|_| p.path.clone()) == canon)
-        {
-            Some(i) => i,
-            None => {
-                let path = experiment.params_path.clone();
-                let text = crate::bundled::read_to_string(&path).with_context(|| {
-                    format!(
-                        "{}: cannot read the vehicle parameters {}",
-                        dir.display(),
-                        path.display()
-                    )
-                })?;
-                let nominal = Params::from_str(&text, &path)
-                    .with_context(|| format!("{}: cannot load the vehicle parameters", dir.display()))?;
-                let table: toml::Table = text
-                    .parse()
-                    .with_context(|| format!("{}: cannot parse {}", dir.display(), path.display()))?;
-                params.push(ParamsSource {
-                    path,
-                    text,
-                    table,
-                    nominal,
-                });
-                params.len() - 1
-            }
-        };
+        let pidx = params_index(&mut params, &experiment, dir)?;
         let nominal = &params[pidx].nominal;
         let (paths, copies) = crate::recording::folder::distinct_runs(&list_runs_for(dir, &experiment.columns)?);
-        type Prepared = (Recording, Vec<(usize, f64, Option<String>)>, Model, PreparedRun);
         let read: Vec<(PathBuf, Result<Prepared, String>)> = paths
             .par_iter()
             .map(|p| {
-                let r = (|| -> Result<Prepared, String> {
-                    let mut rec = read_run_in(dir, p, &experiment.columns).map_err(|e| e.to_string())?;
-                    // Physically impossible samples are taken out first.
-                    crate::recording::glitch::repair_channels(&mut rec, nominal, &experiment.columns)
-                        .map_err(|e| e.to_string())?;
-                    experiment
-                        .check_run(&rec)
-                        .map_err(|e| crate::recording::run_error(p, e))?;
-                    let locks = experiment.lock_angles(&rec);
-                    let model = build_model(nominal, &locks).map_err(|e| crate::recording::run_error(p, e))?;
-                    crate::recording::glitch::repair_pose(&mut rec, &model, nominal, &experiment.columns)
-                        .map_err(|e| e.to_string())?;
-                    let short_locks: Vec<(usize, f64)> = locks.iter().map(|l| (l.0, l.1)).collect();
-                    let prepared = PreparedRun::new(&model, &short_locks, &experiment.thrusters, &rec, analysis)
-                        .map_err(|e| crate::recording::run_error(p, e))?;
-                    Ok((rec, locks, model, prepared))
-                })();
+                let r = prepare_run(dir, p, &experiment, nominal, analysis);
                 progress();
                 (p.clone(), r)
             })
@@ -247,17 +291,7 @@ pub fn load(
         for (p, r) in read {
             match r {
                 Ok((rec, locks, model, prepared)) => {
-                    let g = match groups.iter().position(|g| same_locks(&g.locks, &locks)) {
-                        Some(g) => g,
-                        None => {
-                            groups.push(LockGroup {
-                                locks,
-                                runs: Vec::new(),
-                                nominal_model: model,
-                            });
-                            groups.len() - 1
-                        }
-                    };
+                    let g = group_of(&mut groups, locks, model);
                     groups[g].runs.push(runs.len());
                     experiment.glitches.extend(rec.glitches.iter().cloned());
                     runs.push(Run {

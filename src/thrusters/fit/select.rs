@@ -246,6 +246,76 @@ fn empty(skipped: Vec<(String, String)>) -> ThrustFit {
     }
 }
 
+/// What the final stage of the joint fit reads: the runs' series and
+/// delays, their days and the days' reference points, the chosen form's
+/// map and fit, and each run's held-out residual at nominal.
+struct Chosen<'a> {
+    layout: &'a Layout,
+    series: &'a [RunSeries],
+    day: &'a [usize],
+    days: &'a [String],
+    refs: &'a [[f64; 2]],
+    delay: &'a [f64],
+    map: &'a Map,
+    f: &'a FormFit,
+    nom: &'a [f64],
+}
+
+/// Each parameter's honest σ: the jackknife over runs (scaled by Student's
+/// t for few runs) and the change of form (10 s segments, or the delays one
+/// grid step later) in quadrature.
+struct HonestSigma<'a> {
+    th: &'a DVector<f64>,
+    jackknife: Vec<f64>,
+    alt_segments: DVector<f64>,
+    alt_delays: DVector<f64>,
+    t_factor: f64,
+}
+
+impl<'a> HonestSigma<'a> {
+    fn of(c: &Chosen<'a>) -> HonestSigma<'a> {
+        let (layout, series, day, refs, delay, map, f) = (c.layout, c.series, c.day, c.refs, c.delay, c.map, c.f);
+        let nr = series.len();
+        let mi = f.mi;
+        let sj = jackknife_sigma(&f.loo.iter().map(|(_, t)| t.clone()).collect::<Vec<_>>());
+        // The change of form: 10 s segments at the same decay and delays.
+        let alt: Vec<Normal> = series
+            .par_iter()
+            .enumerate()
+            .map(|(r, s)| design(s, layout, decay(mi), delay[r], ALT_SEGMENT_S, refs[day[r]]).total)
+            .collect();
+        let alt_refs: Vec<(&Normal, usize)> = (0..nr).map(|r| (&alt[r], day[r])).collect();
+        let th_alt = map.fit(&alt_refs, &|_| true).unwrap_or_else(|| f.th.clone());
+        // And the delays one grid step later (the delay is searched on a grid).
+        let alt_d: Vec<Normal> = series
+            .par_iter()
+            .enumerate()
+            .map(|(r, s)| design(s, layout, decay(mi), delay[r] + DELAY_STEP_S, SEGMENT_S, refs[day[r]]).total)
+            .collect();
+        let alt_d_refs: Vec<(&Normal, usize)> = (0..nr).map(|r| (&alt_d[r], day[r])).collect();
+        let th_alt_d = map.fit(&alt_d_refs, &|_| true).unwrap_or_else(|| f.th.clone());
+        // The jackknife over few runs: its σ scaled by Student's t over the
+        // normal quantile at 95 % for n − 1 degrees of freedom.
+        let t_factor = student_t95(nr.saturating_sub(1)) / 1.96;
+        HonestSigma {
+            th: &f.th,
+            jackknife: sj,
+            alt_segments: th_alt,
+            alt_delays: th_alt_d,
+            t_factor,
+        }
+    }
+
+    /// Parameter `i`'s (honest, jackknife, form) σ.
+    fn at(&self, i: usize) -> (f64, f64, f64) {
+        let (th, sj, t_factor) = (self.th, &self.jackknife, self.t_factor);
+        let form = (self.alt_segments[i] - th[i])
+            .abs()
+            .max((self.alt_delays[i] - th[i]).abs());
+        ((sj[i] * t_factor).hypot(form), sj[i] * t_factor, form)
+    }
+}
+
 /// Honest σ, the named effects, the runs before and after.
 #[allow(clippy::too_many_arguments)]
 fn finish(
@@ -261,33 +331,21 @@ fn finish(
     f: &FormFit,
     nom: &[f64],
 ) {
+    let c = Chosen {
+        layout,
+        series,
+        day,
+        days,
+        refs,
+        delay,
+        map,
+        f,
+        nom,
+    };
     let nt = layout.len();
     let nr = series.len();
     let mi = f.mi;
-    let sj = jackknife_sigma(&f.loo.iter().map(|(_, t)| t.clone()).collect::<Vec<_>>());
-    // The change of form: 10 s segments at the same decay and delays.
-    let alt: Vec<Normal> = series
-        .par_iter()
-        .enumerate()
-        .map(|(r, s)| design(s, layout, decay(mi), delay[r], ALT_SEGMENT_S, refs[day[r]]).total)
-        .collect();
-    let alt_refs: Vec<(&Normal, usize)> = (0..nr).map(|r| (&alt[r], day[r])).collect();
-    let th_alt = map.fit(&alt_refs, &|_| true).unwrap_or_else(|| f.th.clone());
-    // And the delays one grid step later (the delay is searched on a grid).
-    let alt_d: Vec<Normal> = series
-        .par_iter()
-        .enumerate()
-        .map(|(r, s)| design(s, layout, decay(mi), delay[r] + DELAY_STEP_S, SEGMENT_S, refs[day[r]]).total)
-        .collect();
-    let alt_d_refs: Vec<(&Normal, usize)> = (0..nr).map(|r| (&alt_d[r], day[r])).collect();
-    let th_alt_d = map.fit(&alt_d_refs, &|_| true).unwrap_or_else(|| f.th.clone());
-    // The jackknife over few runs: its σ scaled by Student's t over the
-    // normal quantile at 95 % for n − 1 degrees of freedom.
-    let t_factor = student_t95(nr.saturating_sub(1)) / 1.96;
-    let sig = |i: usize| {
-        let form = (th_alt[i] - f.th[i]).abs().max((th_alt_d[i] - f.th[i]).abs());
-        ((sj[i] * t_factor).hypot(form), sj[i] * t_factor, form)
-    };
+    let sig = HonestSigma::of(&c);
     let m_loo: Vec<DVector<f64>> = f.loo.iter().map(|(m, _)| DVector::from_vec(vec![M_GRID[*m]])).collect();
     let step = M_GRID[1] - M_GRID[0];
     fit.form = form;
@@ -298,7 +356,7 @@ fn finish(
         .iter()
         .enumerate()
         .map(|(g, (label, members))| {
-            let (s, s_jk, s_form) = sig(g);
+            let (s, s_jk, s_form) = sig.at(g);
             GroupScale {
                 group: label.clone(),
                 thrusters: members.iter().map(|&i| layout.ids[i]).collect(),
@@ -311,15 +369,47 @@ fn finish(
         })
         .collect();
     fit.thruster_k = (0..nt).map(|i| (layout.ids[i], f.th[map.group[i]])).collect();
+    (fit.days, fit.table_slope) = day_slopes(&c, &sig);
+    // Runs, before and after (full designs at no decay and at the chosen one).
+    let (rows, figure_runs) = run_rows(&c);
+    fit.chi2_before = chi2(
+        &rows
+            .iter()
+            .map(|r| (r.ratio_before, r.ratio_before_sigma))
+            .collect::<Vec<_>>(),
+    );
+    fit.chi2_after = chi2(
+        &rows
+            .iter()
+            .map(|r| (r.ratio_after, r.ratio_after_sigma))
+            .collect::<Vec<_>>(),
+    );
+    fit.held_out = (rows.iter().filter(|r| r.held_out_improved).count(), nr);
+    fit.runs = rows;
+    fit.status = "fitted".into();
+    let k: Vec<f64> = (0..nt).map(|i| f.th[map.group[i]]).collect();
+    fit.attitude = Some(super::attitude::fit(series, layout, &k, decay(mi), delay, sig.t_factor));
+    name_effects(fit, layout);
+    fit.leftover = Some(super::output::leftover(fit));
+    fit.findings = super::output::findings(fit);
+    fit.figure_runs = figure_runs;
+    fit.figures = super::figures::figure_names(fit);
+}
+
+/// Each day's table slope at its reference point with its honest σ, in
+/// absolute terms (the slope's value at the Table origin), and the days'
+/// mean of those.
+fn day_slopes(c: &Chosen, sig: &HonestSigma) -> (Vec<DaySlope>, [f64; 6]) {
     let mut mean_abs = [0.0; 6];
-    fit.days = days
+    let slopes = c
+        .days
         .iter()
         .enumerate()
         .map(|(d, name)| {
-            let o = map.ng + N_SLOPE * d;
-            let at: [f64; 6] = std::array::from_fn(|l| f.th[o + l]);
-            let sigma: [f64; 6] = std::array::from_fn(|l| sig(o + l).0);
-            let r = refs[d];
+            let o = c.map.ng + N_SLOPE * d;
+            let at: [f64; 6] = std::array::from_fn(|l| c.f.th[o + l]);
+            let sigma: [f64; 6] = std::array::from_fn(|l| sig.at(o + l).0);
+            let r = c.refs[d];
             let abs = [
                 at[0] - at[2] * r[0] - at[3] * r[1],
                 at[1] - at[4] * r[0] - at[5] * r[1],
@@ -329,11 +419,11 @@ fn finish(
                 at[5],
             ];
             for l in 0..6 {
-                mean_abs[l] += abs[l] / days.len() as f64;
+                mean_abs[l] += abs[l] / c.days.len() as f64;
             }
             DaySlope {
                 day: name.clone(),
-                runs: day.iter().filter(|&&x| x == d).count(),
+                runs: c.day.iter().filter(|&&x| x == d).count(),
                 reference: r,
                 at_reference: at,
                 sigma,
@@ -341,9 +431,15 @@ fn finish(
             }
         })
         .collect();
-    fit.table_slope = mean_abs;
-    // Runs, before and after (full designs at no decay and at the chosen one).
-    let (rows, figure_runs): (Vec<RunRow>, Vec<RunFigure>) = (0..nr)
+    (slopes, mean_abs)
+}
+
+/// Each run's residual and ratio before (nominal) and after (the chosen
+/// decay and parameters, and those fitted without it), and its figure.
+fn run_rows(c: &Chosen) -> (Vec<RunRow>, Vec<RunFigure>) {
+    let (layout, series, day, refs, delay, map, f) = (c.layout, c.series, c.day, c.refs, c.delay, c.map, c.f);
+    let (nt, mi) = (layout.len(), f.mi);
+    (0..series.len())
         .into_par_iter()
         .map(|r| {
             let s = &series[r];
@@ -383,33 +479,11 @@ fn finish(
                 ratio_before_sigma: kbs,
                 ratio_after: ka,
                 ratio_after_sigma: kas,
-                held_out_improved: f.held_out[r] < nom[r],
+                held_out_improved: f.held_out[r] < c.nom[r],
             };
             (row, figure)
         })
-        .unzip();
-    fit.chi2_before = chi2(
-        &rows
-            .iter()
-            .map(|r| (r.ratio_before, r.ratio_before_sigma))
-            .collect::<Vec<_>>(),
-    );
-    fit.chi2_after = chi2(
-        &rows
-            .iter()
-            .map(|r| (r.ratio_after, r.ratio_after_sigma))
-            .collect::<Vec<_>>(),
-    );
-    fit.held_out = (rows.iter().filter(|r| r.held_out_improved).count(), nr);
-    fit.runs = rows;
-    fit.status = "fitted".into();
-    let k: Vec<f64> = (0..nt).map(|i| f.th[map.group[i]]).collect();
-    fit.attitude = Some(super::attitude::fit(series, layout, &k, decay(mi), delay, t_factor));
-    name_effects(fit, layout);
-    fit.leftover = Some(super::output::leftover(fit));
-    fit.findings = super::output::findings(fit);
-    fit.figure_runs = figure_runs;
-    fit.figures = super::figures::figure_names(fit);
+        .unzip()
 }
 
 /// The effects a finding may name: ≥ 5σ from nominal, within bounds, on a

@@ -286,24 +286,7 @@ pub fn analyze_run_thrust(model: &Model, rec: &Recording, opt: &ThrustOptions) -
         t,
     };
     // Glitches: poses far from their own window's fit.
-    let pass = windows(&prep.t, &prep.keep, prep.t0, prep.t1, opt.window, opt.min_window_poses);
-    let mut flagged = 0;
-    if !pass.is_empty() {
-        let res: Vec<[f64; 2]> = pass
-            .iter()
-            .map(|w| [0, 1].map(|ax| prep.cm[ax][w.centre] - dot(&w.w0, &w.idx, &prep.cm[ax])))
-            .collect();
-        let sig: [f64; 2] = [0, 1].map(|ax| {
-            let mut v: Vec<f64> = res.iter().map(|r| r[ax]).collect();
-            robust_sigma(&mut v).max(POSITION_FLOOR)
-        });
-        for (w, r) in pass.iter().zip(&res) {
-            if (0..2).any(|ax| r[ax].abs() > opt.outlier_sigmas * sig[ax]) {
-                prep.keep[w.centre] = false;
-                flagged += 1;
-            }
-        }
-    }
+    let flagged = flag_glitches(&mut prep, opt);
     out.rejected_poses = flagged;
     let main = fit_windows(&prep, opt.window, opt, delays.len());
     out.windows = main.t.len();
@@ -364,10 +347,41 @@ pub fn analyze_run_thrust(model: &Model, rec: &Recording, opt: &ThrustOptions) -
         velocity: vel.map(|v| v.1).unwrap_or_default(),
         sensitivity: Vec::new(),
     };
+    sensitivity(&mut out, &mut parts, &prep, opt, &delays);
+    out.parts = parts;
+    out
+}
+
+/// Leave out the poses more than [`ThrustOptions::outlier_sigmas`] robust
+/// σ from their own window's fit (glitches); returns how many.
+fn flag_glitches(prep: &mut Prepared, opt: &ThrustOptions) -> usize {
+    let pass = windows(&prep.t, &prep.keep, prep.t0, prep.t1, opt.window, opt.min_window_poses);
+    let mut flagged = 0;
+    if !pass.is_empty() {
+        let res: Vec<[f64; 2]> = pass
+            .iter()
+            .map(|w| [0, 1].map(|ax| prep.cm[ax][w.centre] - dot(&w.w0, &w.idx, &prep.cm[ax])))
+            .collect();
+        let sig: [f64; 2] = [0, 1].map(|ax| {
+            let mut v: Vec<f64> = res.iter().map(|r| r[ax]).collect();
+            robust_sigma(&mut v).max(POSITION_FLOOR)
+        });
+        for (w, r) in pass.iter().zip(&res) {
+            if (0..2).any(|ax| r[ax].abs() > opt.outlier_sigmas * sig[ax]) {
+                prep.keep[w.centre] = false;
+                flagged += 1;
+            }
+        }
+    }
+    flagged
+}
+
+/// The ratio and the delay refitted with each of the sensitivity windows.
+fn sensitivity(out: &mut RunThrust, parts: &mut Parts, prep: &Prepared, opt: &ThrustOptions, delays: &[f64]) {
     for &wd in &opt.sensitivity_windows {
-        let f = fit_windows(&prep, wd, opt, delays.len());
+        let f = fit_windows(prep, wd, opt, delays.len());
         let r = if f.blocks >= opt.min_blocks {
-            fit_trimmed(&f, &delays, opt, Spread::Jackknife)
+            fit_trimmed(&f, delays, opt, Spread::Jackknife)
         } else {
             None
         };
@@ -378,8 +392,6 @@ pub fn analyze_run_thrust(model: &Model, rec: &Recording, opt: &ThrustOptions) -
         });
         parts.sensitivity.push(r.map(|r| r.0.1).unwrap_or_default());
     }
-    out.parts = parts;
-    out
 }
 
 /// A fit and the sums it was made from.
