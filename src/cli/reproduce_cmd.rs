@@ -304,7 +304,7 @@ fn reconcile_all(
         let clean_dir = clean.join(e);
         // The built-in data/clean too (bundled::is_dir, not the disk's).
         let clean_fit = if spacearm::bundled::is_dir(&clean_dir) {
-            reconcile::scale_on(&clean_dir, &overrides, &params_path)?
+            reconcile::scale_on(&clean_dir, overrides, params_path)?
         } else {
             None
         };

@@ -237,3 +237,80 @@ pub fn locate(runs: &[RunAnalysis], quant: &[f64], floor: &[f64]) -> Vec<Span> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::{Channel, RunAnalysis};
+    use crate::rng::Rng;
+
+    /// A run of one joint from t = −1 s to 2 s at 100 Hz: the channel's
+    /// residual is noise of σ 0.01 plus `planted(t, torque)`; the torque is
+    /// a square wave, the joint rate a sine.
+    fn run(seed: u64, planted: &dyn Fn(f64, f64) -> f64) -> RunAnalysis {
+        let mut rng = Rng::new(seed);
+        let t: Vec<f64> = (0..300).map(|i| -1.0 + 0.01 * i as f64 + 0.001).collect();
+        let torque: Vec<f64> = t
+            .iter()
+            .map(|&s| if (s * 10.0).floor() as i64 % 2 == 0 { 1.0 } else { -1.0 })
+            .collect();
+        let rate: Vec<f64> = t.iter().map(|&s| (3.0 * s).sin()).collect();
+        let calculated: Vec<f64> = t.iter().map(|&s| (5.0 * s).cos()).collect();
+        let observed: Vec<f64> = (0..t.len())
+            .map(|i| calculated[i] + 0.01 * rng.normal() + planted(t[i], torque[i]))
+            .collect();
+        let nan = vec![f64::NAN; t.len()];
+        RunAnalysis {
+            name: format!("run{seed}"),
+            source: String::new(),
+            q: vec![vec![0.0; t.len()]],
+            free_joints: vec![1],
+            locks: Vec::new(),
+            q_dot: vec![rate],
+            theta_dot: vec![0.0; t.len()],
+            torque: vec![torque],
+            thrust: vec![0.0; t.len()],
+            theta_dot_vision: nan.clone(),
+            cm_velocity_vision: [nan.clone(), nan],
+            channels: vec![Channel {
+                id: "q1_dd".into(),
+                label: "joint 1".into(),
+                unit: "rad/s²".into(),
+                observed,
+                calculated,
+            }],
+            notes: Vec::new(),
+            t,
+        }
+    }
+
+    #[test]
+    fn a_mismatch_planted_in_one_window_is_located_there_and_correlates_with_its_cause() {
+        // A torque-proportional error of 0.1 (10σ of the noise) in
+        // 0.6 s ≤ t < 1.0 s: exactly the two windows there are flagged, as one
+        // span at a ratio near 10, correlated with the joint's torque.
+        let planted = |t: f64, tau: f64| if (0.6..1.0).contains(&t) { 0.1 * tau } else { 0.0 };
+        let runs = [run(1, &planted), run(2, &planted)];
+        let spans = locate(&runs, &[0.0], &[0.0]);
+        assert_eq!(spans.len(), 1, "{spans:?}");
+        let s = &spans[0];
+        assert!((s.t0 - 0.6).abs() < 1e-9 && (s.t1 - 1.0).abs() < 1e-9, "{s:?}");
+        assert!((s.ratio - 10.0).abs() < 2.0, "{}", s.ratio);
+        assert_eq!(s.correlates[0].0, "joint 1 torque");
+        assert!(s.correlates[0].1 > 0.9, "{:?}", s.correlates);
+    }
+
+    #[test]
+    fn noise_alone_is_not_located_and_the_quantisation_raises_the_bar() {
+        // Without a planted error no window reaches 4× the quiet noise; an
+        // error of 0.05 (5σ) throughout the motion is flagged against the
+        // quiet noise alone, but not once the quantisation noise of motion
+        // (0.03, so 1.6× in all) is added.
+        let none = [run(3, &|_, _| 0.0), run(4, &|_, _| 0.0)];
+        assert!(locate(&none, &[0.0], &[0.0]).is_empty());
+        let moving = |t: f64, tau: f64| if t >= 0.0 { 0.05 * tau } else { 0.0 };
+        let runs = [run(5, &moving), run(6, &moving)];
+        assert!(!locate(&runs, &[0.0], &[0.0]).is_empty());
+        assert!(locate(&runs, &[0.03], &[0.0]).is_empty());
+    }
+}

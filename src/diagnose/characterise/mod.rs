@@ -403,3 +403,75 @@ fn base_sentence(base: &[&FittedTerm]) -> String {
 pub fn is_cm(g: Group) -> bool {
     matches!(g, Group::Vision(_) | Group::Accel(_))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DMatrix;
+
+    fn term(t: Term, value: Vec<f64>, sigma: Vec<f64>) -> FittedTerm {
+        FittedTerm {
+            term: t,
+            name: t.name(&[1, 2]),
+            z: 10.0,
+            value,
+            sigma,
+        }
+    }
+
+    #[test]
+    fn a_fitted_term_takes_the_larger_sigma_and_its_joint_significance() {
+        // β = (0.3, 0.4) with the fit's σ = 0.1 each and a jackknife σ of
+        // (0.05, 0.2): the honest σ is (0.1, 0.2), so z = √(3² + 2²) = √13.
+        let f = select::Fit {
+            cols: vec![4, 7],
+            beta: vec![0.3, 0.4],
+            cov: DMatrix::from_diagonal_element(2, 2, 0.01),
+            chi2: 0.0,
+            chi2_null: 0.0,
+            n: 100,
+        };
+        let t = fitted_term(Term::TableForce, &[7, 4], &[4, 7], &f, &[0.05, 0.2], &[1]);
+        // (the term's columns in its own order: 7 then 4)
+        assert_eq!(t.value, vec![0.4, 0.3]);
+        assert_eq!(t.sigma, vec![0.2, 0.1]);
+        assert!((t.z - 13f64.sqrt()).abs() < 1e-12, "{}", t.z);
+    }
+
+    #[test]
+    fn a_tether_is_told_by_its_anchor_and_acts_on_the_cm() {
+        // F = −k (r − a): a spring of k = 0.5 N/m to the anchor a = (0.2, −0.1)
+        // fits as the Spring term k and a Table force c = k a = (0.1, −0.05);
+        // the sentence recovers a = c / k, and the force acts on x_cm, y_cm.
+        let fitted = [
+            term(Term::TableForce, vec![0.1, -0.05], vec![0.01, 0.01]),
+            term(Term::Spring, vec![0.5], vec![0.05]),
+        ];
+        let u = group(&fitted, &[1, 2], Vec::new());
+        assert_eq!(u.len(), 1);
+        assert_eq!(u[0].acts_on, vec!["x_cm".to_string(), "y_cm".to_string()]);
+        assert!(u[0].sentence.contains("from (0.20, -0.10) m"), "{}", u[0].sentence);
+        assert!(
+            u[0].sentence.contains("a spring of 0.50 ± 0.05 N/m"),
+            "{}",
+            u[0].sentence
+        );
+    }
+
+    #[test]
+    fn a_joint_spring_is_placed_at_its_rest_angle_on_its_own_joint() {
+        // τ = −κ (q − q0) on free joint 2 (index 1): fitted as κ = 2 N m/rad
+        // and a constant κ q0 = 0.6 N m, so q0 = 0.30 rad; it acts on q2 only,
+        // apart from a base torque, which acts on θ.
+        let fitted = [
+            term(Term::JointSpring(1), vec![2.0], vec![0.1]),
+            term(Term::JointTorque(1), vec![0.6], vec![0.02]),
+            term(Term::BaseTorque, vec![0.01], vec![0.001]),
+        ];
+        let u = group(&fitted, &[1, 2], Vec::new());
+        assert_eq!(u.len(), 2);
+        assert_eq!(u[0].acts_on, vec!["theta".to_string()]);
+        assert_eq!(u[1].acts_on, vec!["q2".to_string()]);
+        assert!(u[1].sentence.contains("about q2 = 0.30 rad"), "{}", u[1].sentence);
+    }
+}

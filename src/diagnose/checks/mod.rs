@@ -284,3 +284,112 @@ pub fn audit_check(a: &crate::momentum::FolderAudit, after: bool) -> Option<Chec
         verdict,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diagnose::rows::Row;
+
+    /// Rows of one group: `n` before the maneuver (t < 0) and `n` during it,
+    /// one column x = u, a joint's rate (zero at rest, a sine in motion),
+    /// and y = `signal(u, t)` + noise of σ `sd`.
+    fn rows(g: Group, n: usize, sd: f64, signal: &dyn Fn(f64, f64) -> f64) -> RunRows {
+        let mut rng = Rng::new(11);
+        let mut out = Vec::new();
+        for moving in [false, true] {
+            for i in 0..n {
+                let t = if moving {
+                    0.01 * i as f64
+                } else {
+                    -1.0 + 0.005 * i as f64
+                };
+                let u = if moving { (7.0 * t).sin() } else { 0.0 };
+                out.push(Row {
+                    group: g,
+                    t: (t, t + 0.01),
+                    y: signal(u, t) + sd * rng.normal(),
+                    x: vec![u],
+                    scale: 0.0,
+                    imputed: false,
+                    extra_var: 0.0,
+                    unknown: Vec::new(),
+                });
+            }
+        }
+        RunRows {
+            run: "r".into(),
+            rows: out,
+        }
+    }
+
+    fn noise(g: Group, sd: f64) -> BTreeMap<NoiseKey, f64> {
+        BTreeMap::from([((g, false), sd), ((g, true), sd)])
+    }
+
+    #[test]
+    fn a_consistent_fit_passes_and_an_unfitted_force_fails() {
+        // The residual against the sensors' noise: with the planted 0.05 of
+        // the rate fitted it is white at the stated σ (passes); without it,
+        // the force is 3.5σ in motion and the check fails, in motion only.
+        let g = Group::Vision(0);
+        let r = rows(g, 200, 0.01, &|u, _| 0.05 * u);
+        let n = noise(g, 0.01);
+        let fitted = group_checks(std::slice::from_ref(&r), &[&[0.05]], &n, &[1], false, true);
+        assert_eq!(fitted.len(), 1);
+        assert!(fitted[0].pass, "{:?}", fitted[0]);
+        assert!((fitted[0].ratio - 1.0).abs() < 0.15, "{}", fitted[0].ratio);
+        let nominal = group_checks(std::slice::from_ref(&r), &[&[0.0]], &n, &[1], false, false);
+        assert!(!nominal[0].pass, "{:?}", nominal[0]);
+        assert!(nominal[0].ratio > 3.0, "{}", nominal[0].ratio);
+        assert!(!nominal[0].verdict.contains("already before the maneuver"));
+    }
+
+    #[test]
+    fn a_force_present_at_rest_too_is_said_to_act_all_the_time() {
+        // A constant force (a tilt, a tether) of 5σ acts before the maneuver
+        // as much as during it: against the sensors' noise the rest rows fail
+        // as well, and the verdict says so.
+        let g = Group::Vision(1);
+        let r = rows(g, 200, 0.01, &|_, _| 0.05);
+        let c = group_checks(&[r], &[&[0.0]], &noise(g, 0.01), &[1], false, false);
+        assert!(!c[0].pass);
+        assert!(c[0].verdict.contains("already before the maneuver"), "{}", c[0].verdict);
+    }
+
+    #[test]
+    fn a_check_against_an_understated_noise_fails() {
+        // The same consistent residual fails when the sensors are said to be
+        // twice as quiet as they are: the check is absolute, not relative.
+        let g = Group::Accel(0);
+        let r = rows(g, 200, 0.02, &|u, _| 0.1 * u);
+        let c = group_checks(&[r], &[&[0.1]], &noise(g, 0.01), &[1], false, true);
+        assert!(!c[0].pass);
+        assert!((c[0].ratio - 2.0).abs() < 0.3, "{}", c[0].ratio);
+    }
+    fn folder_audit(ratio: f64, sigma: f64) -> crate::momentum::FolderAudit {
+        crate::momentum::FolderAudit {
+            runs: Vec::new(),
+            ratio,
+            ratio_sigma: sigma,
+            translation_ratio: f64::NAN,
+            translation_sigma: f64::NAN,
+            audited: 5,
+        }
+    }
+
+    #[test]
+    fn the_momentum_audit_fails_a_ratio_beyond_its_sigma() {
+        // Recorded/predicted rotation 1.01 ± 0.01 is 1σ from conservation
+        // (holds); 1.05 ± 0.01 is 5σ (fails, "more" than predicted).
+        let ok = audit_check(&folder_audit(1.01, 0.01), false).expect("audited");
+        assert!(ok.pass && (ok.ratio - 1.0).abs() < 1e-9);
+        let bad = audit_check(&folder_audit(1.05, 0.01), false).expect("audited");
+        assert!(!bad.pass && (bad.ratio - 5.0).abs() < 1e-9);
+        assert!(
+            bad.verdict.contains("more than conservation predicts"),
+            "{}",
+            bad.verdict
+        );
+        assert!(audit_check(&folder_audit(f64::NAN, 0.01), false).is_none());
+    }
+}

@@ -21,6 +21,8 @@
 //! Otherwise it is ambiguous, and the report says so, with the alternatives.
 
 pub mod found;
+#[cfg(test)]
+mod tests;
 
 use crate::diagnose::candidates::{Candidate, Kind};
 use crate::diagnose::rows::{RowForm, RunRows, RunSignals};

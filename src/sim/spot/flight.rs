@@ -93,7 +93,7 @@ impl Flight<'_> {
             }
             advance(plant, ws, &drive, y, t_cur, t_k, &mut h, &cfg.tol, frames, &mut stats).map_err(fail)?;
             t_cur = t_k;
-            let inst: SpotInstant = plant.evaluate(ws, &y, &drive);
+            let inst: SpotInstant = plant.evaluate(ws, y, &drive);
             // The lab's software on this line.
             let command = match tl.frame_of_line[k] {
                 Some(j) if k >= tl.k_ctrl => {

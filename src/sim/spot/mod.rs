@@ -423,7 +423,7 @@ impl Log<'_> {
         let sc = &cfg.scenario;
         let model = &self.plant.model;
         let plant = self.plant;
-        let fx = sensor_effects(&effects, &cfg.extras);
+        let fx = sensor_effects(effects, &cfg.extras);
         let imu_at = fx.imu.unwrap_or_else(|| v2(cfg.params.file.imu.at));
         let setup = SensorSetup {
             sc,
@@ -436,7 +436,7 @@ impl Log<'_> {
             encoder_delay: fx.encoder_delay,
             joint_offset: plant.joint_offset,
         };
-        let rows = sensors::rows(&setup, &tl, &lines, self.frames, sc.controller.command_lag_lines, rng);
+        let rows = sensors::rows(&setup, tl, lines, self.frames, sc.controller.command_lag_lines, rng);
 
         let mut text = String::with_capacity(rows.len() * 700);
         for r in &rows {

@@ -487,6 +487,7 @@ impl Design {
 mod tests {
     use super::*;
     use crate::model::{Assembly, Model};
+    use crate::momentum::propagate;
     use crate::params::Params;
 
     fn spot() -> Model {
