@@ -150,6 +150,23 @@ pub(crate) fn adc_step(v: &[f64]) -> f64 {
 
 /// ADC counts of the band searched for a clipped plateau.
 pub const CLIP_BAND_COUNTS: f64 = 2.0;
+/// Fewest readings in a plateau's band: a held level, not one spike (a
+/// design bound; samples2's current_clip-2dof holds hundreds per run).
+pub const CLIP_MIN_READINGS: usize = 6;
+/// A plateau's band holds at least this many times the readings of the
+/// band just below it: a pile-up, not the tail of a smooth distribution.
+pub const CLIP_PILE_UP: usize = 2;
+/// A plateau within this many ADC steps of the controller's limit is the
+/// limit (the drive saturating), not a sensor's clip.
+pub const CLIP_LIMIT_MARGIN_COUNTS: f64 = 3.0;
+/// A plateau at or below this many ADC steps is the ADC's rest jitter.
+pub const CLIP_MIN_COUNTS: f64 = 8.0;
+/// The censoring threshold sits this many of the plateau's own σ below
+/// it, and at least [`CLIP_THRESHOLD_COUNTS`] ADC steps: a reading above
+/// is taken as clipped.
+pub const CLIP_THRESHOLD_SIGMAS: f64 = 3.0;
+/// See [`CLIP_THRESHOLD_SIGMAS`].
+pub const CLIP_THRESHOLD_COUNTS: f64 = 1.5;
 
 /// Clipped current readings: a pile-up of readings in a band a few ADC
 /// counts wide at the largest magnitude, at least twice as dense as the
@@ -176,7 +193,11 @@ pub fn detect_clip(model: &Model, recs: &[&Recording]) -> Option<Clip> {
             let top: Vec<f64> = cur.iter().copied().filter(|c| *c >= m - band).collect();
             let below = cur.iter().filter(|c| **c >= m - 2.0 * band && **c < m - band).count();
             let limit = model.drives()[k].current_limit;
-            if top.len() >= 6 && top.len() >= 2 * below.max(1) && m < limit - 3.0 * lsb && m > 8.0 * lsb {
+            if top.len() >= CLIP_MIN_READINGS
+                && top.len() >= CLIP_PILE_UP * below.max(1)
+                && m < limit - CLIP_LIMIT_MARGIN_COUNTS * lsb
+                && m > CLIP_MIN_COUNTS * lsb
+            {
                 let mean = top.iter().sum::<f64>() / top.len() as f64;
                 let sd = (top.iter().map(|c| (c - mean).powi(2)).sum::<f64>() / top.len() as f64).sqrt();
                 levels.push(mean);
@@ -196,9 +217,14 @@ pub fn detect_clip(model: &Model, recs: &[&Recording]) -> Option<Clip> {
     let lsb = median(&mut lsbs);
     Some(Clip {
         i_max,
-        threshold: i_max - (3.0 * sd).max(1.5 * lsb),
+        threshold: i_max - (CLIP_THRESHOLD_SIGMAS * sd).max(CLIP_THRESHOLD_COUNTS * lsb),
     })
 }
+
+/// A located mismatch must exceed this fraction of the channel's RMS
+/// (of the accelerometers' for the CM channels): below it, a window's
+/// excess is the differencing's, not physics (recordings without noise).
+pub const LOCATE_FLOOR: f64 = 0.01;
 
 pub use crate::effects::{parameter_names, term_index, term_name};
 
@@ -483,14 +509,14 @@ fn diagnose_read(
         .map(|c| {
             let id = &nominal_analyses[0].channels[c].id;
             if id.starts_with("cm_") {
-                0.01 * accel_rms
+                LOCATE_FLOOR * accel_rms
             } else {
                 let v: Vec<f64> = nominal_analyses
                     .iter()
                     .flat_map(|a| a.channels[c].observed.iter().copied())
                     .filter(|x| x.is_finite())
                     .collect();
-                0.01 * (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
+                LOCATE_FLOOR * (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
             }
         })
         .collect();

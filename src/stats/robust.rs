@@ -1,7 +1,7 @@
 //! Robust summaries, one of each for every caller: medians (the upper
 //! middle of an even count, or the mean of the two middles), the MAD's
-//! normal-consistent σ, the jackknife σ over leave-one-out estimates, and
-//! the smallest step between readings (a quantised sensor's resolution).
+//! normal-consistent σ, a nearest-rank quantile, the jackknife σ over
+//! leave-one-out estimates, and the smallest step between readings (a quantised sensor's resolution).
 //! Each caller keeps its own convention and threshold, stated where it
 //! calls: these functions only do the arithmetic, the same way everywhere.
 
@@ -65,6 +65,17 @@ pub fn jackknife_sigma(loo: &[f64]) -> f64 {
     ((m - 1.0) / m * loo.iter().map(|x| (x - mean).powi(2)).sum::<f64>()).sqrt()
 }
 
+/// The `p` quantile of `v` by nearest rank (the element of rank
+/// ⌈p n⌉, counted from 1 and clamped to 1..n, in `f64::total_cmp` order),
+/// reordering `v`; NaN when `v` is empty.
+pub fn nearest_rank_quantile_in_place(v: &mut [f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let k = ((p * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1;
+    *v.select_nth_unstable_by(k, f64::total_cmp).1
+}
+
 /// The smallest step |xᵢ₊₁ − xᵢ| between consecutive readings that
 /// `is_step(step, xᵢ₊₁)` accepts, and how many steps it accepted; `None`
 /// when it accepted none (or only infinite ones). With `skip_gaps`,
@@ -106,6 +117,17 @@ mod tests {
         assert!(upper_median_in_place(&mut []).is_nan());
         // The in-place median sees NaN as the largest value.
         assert_eq!(upper_median_in_place(&mut [f64::NAN, 1.0, 2.0]), 2.0);
+    }
+
+    #[test]
+    fn nearest_rank_quantiles_of_a_known_sample() {
+        // 1..=10: the 0.99 quantile is the 10th value, 0.5 the 5th, 0.05 the 1st.
+        let mut v: Vec<f64> = (1..=10).rev().map(f64::from).collect();
+        assert_eq!(nearest_rank_quantile_in_place(&mut v, 0.99), 10.0);
+        assert_eq!(nearest_rank_quantile_in_place(&mut v, 0.5), 5.0);
+        assert_eq!(nearest_rank_quantile_in_place(&mut v, 0.05), 1.0);
+        assert_eq!(nearest_rank_quantile_in_place(&mut v, 0.0), 1.0);
+        assert!(nearest_rank_quantile_in_place(&mut [], 0.5).is_nan());
     }
 
     #[test]

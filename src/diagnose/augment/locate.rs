@@ -74,6 +74,12 @@ fn corr(a: &[f64], b: &[f64]) -> f64 {
 /// resolve about 1e-3 rad; a design bound, not a measured one).
 const MAX_ENCODER_STEP: f64 = 0.05;
 
+/// The quiet lines end this long (s) before the command line: the drives
+/// are off and the arm at rest there, and the five-point stencil and the
+/// default filter, ±2 lines each at the logger's ~10 ms cycle, do not
+/// reach across the switch-on.
+pub const QUIET_BEFORE: f64 = -0.05;
+
 /// Noise that the quiet span cannot show, per channel: what re-quantising
 /// the encoders (a fresh ±½-count error, the size of their quantisation)
 /// changes in the analysed channel during the maneuver. At rest the encoders
@@ -135,7 +141,7 @@ pub fn locate(runs: &[RunAnalysis], quant: &[f64], floor: &[f64]) -> Vec<Span> {
             let c = &r.channels[ci];
             for i in 0..r.t.len() {
                 let e = c.observed[i] - c.calculated[i];
-                if r.t[i] < -0.05 && e.is_finite() {
+                if r.t[i] < QUIET_BEFORE && e.is_finite() {
                     sq += e * e;
                     nq += 1;
                 }

@@ -47,17 +47,31 @@ pub struct Check {
 /// the ratio scatters about 1 by about 1/√(2n) (the RMS of n Gaussian rows);
 /// the limit is a base per row group plus three times that. The base leaves
 /// room for what the noise model does not hold: the windowed rows' heavier
-/// tails where the drives switch, and the camera's few percent. The largest
-/// ratios on clean runs of spacearm's simulator (several model forms) and of
-/// the two independent ones are in BENCHMARKS.md.
+/// tails where the drives switch, and the camera's few percent.
 pub fn adequacy_limit(g: Group, n: usize) -> f64 {
     let base = match g {
-        Group::Vision(_) | Group::Attitude => 1.10,
-        Group::Accel(_) => 1.20,
-        Group::Momentum(_) => 1.30,
+        Group::Vision(_) | Group::Attitude => CAMERA_BASE_LIMIT,
+        Group::Accel(_) => ACCEL_BASE_LIMIT,
+        Group::Momentum(_) => MOMENTUM_BASE_LIMIT,
     };
-    base + 3.0 / (2.0 * n.max(1) as f64).sqrt()
+    base + ADEQUACY_SIGMAS / (2.0 * n.max(1) as f64).sqrt()
 }
+
+// The bases, against the largest ratios measured on clean folders
+// (2026-12-21, `spacearm diagnose` of data/clean/*, ../shared/samples
+// clean-* and noisefree-2dof, ../shared/samples2 clean-*: 10 folders, 27
+// momentum, 20 accelerometer, 30 camera checks; BENCHMARKS.md, "The
+// adequacy limits").
+
+/// Camera rows' base: largest clean ratio 1.09 (samples clean-thruster).
+pub const CAMERA_BASE_LIMIT: f64 = 1.10;
+/// Accelerometer rows' base: largest clean ratio 1.07 (samples clean-2dof).
+pub const ACCEL_BASE_LIMIT: f64 = 1.20;
+/// Momentum rows' base: largest clean ratio 1.19 (samples clean-2dof), the
+/// heavier tails where the drives switch.
+pub const MOMENTUM_BASE_LIMIT: f64 = 1.30;
+/// Standard deviations of the ratio's own scatter, 1/√(2n), above the base.
+pub const ADEQUACY_SIGMAS: f64 = 3.0;
 
 /// Relative precision of a balance's terms below which a residual is not
 /// told from quadrature and differencing error (recordings without sensor

@@ -93,7 +93,7 @@ impl SensorNoise {
         for (k, v) in o.q.iter_mut().enumerate() {
             let lsb = self.encoder_lsb[k];
             let sd = self.encoder[k];
-            if sd > lsb / 12f64.sqrt() * 1.05 {
+            if sd > lsb / 12f64.sqrt() * QUANTISATION_MARGIN {
                 add(v, sd, rng);
             } else if lsb > 0.0 {
                 for x in v.iter_mut().filter(|x| x.is_finite()) {
@@ -107,6 +107,12 @@ impl SensorNoise {
         o
     }
 }
+
+/// An encoder's noise counts as Gaussian only when it exceeds its
+/// quantisation's uniform σ (lsb/√12) by this factor (5 %, a margin for
+/// the noise estimate's own scatter, not a measured value); otherwise the
+/// resampling redraws the quantisation.
+pub const QUANTISATION_MARGIN: f64 = 1.05;
 
 /// The scatter of a series about a local quadratic through each seven
 /// consecutive readings, at the middle one: median absolute residual, as

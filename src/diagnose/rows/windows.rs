@@ -90,8 +90,8 @@ pub(super) fn window_rows(f: &Frame, rows: &mut Vec<Row>) {
     // fast motion: such windows are left out.
     let median_dt = {
         let mut d: Vec<f64> = s.t.windows(2).map(|w| w[1] - w[0]).filter(|x| *x > 0.0).collect();
-        d.sort_by(|a, b| a.total_cmp(b));
-        d.get(d.len() / 2).copied().unwrap_or(0.01)
+        let m = crate::stats::robust::upper_median_in_place(&mut d);
+        if d.is_empty() { 0.01 } else { m }
     };
     while a + window < len {
         let b = a + window;

@@ -81,6 +81,14 @@ const VOCAB: usize = 3;
 
 const NUISANCE: usize = 6;
 
+/// The external refit's grid in the drag c reaches at least this (N s/m),
+/// whatever the selection's estimate (a design bound, so that a zero or
+/// tiny estimate still has a grid to refine).
+pub const DRAG_GRID_MIN: f64 = 0.2;
+/// Steps of the grid in c (refined by a parabola through the best node and
+/// its neighbours).
+pub const DRAG_GRID_STEPS: usize = 8;
+
 /// Build a run's normals for drag `c`, with the forcing columns `forcing`.
 fn run_normals(model: &Model, thrusters: &[u32], p: &BasePath, c: f64, forcing: &[Forcing]) -> Option<RunNormals> {
     let len = p.t.len();
@@ -218,8 +226,10 @@ impl ExternalProblem {
         if forcing.iter().any(|f| f.len() != n_forcing) || (!forcing.is_empty() && forcing.len() != paths.len()) {
             return None;
         }
-        let c_max = c_max.max(0.2);
-        let grid: Vec<f64> = (0..=8).map(|k| c_max * k as f64 / 8.0).collect();
+        let c_max = c_max.max(DRAG_GRID_MIN);
+        let grid: Vec<f64> = (0..=DRAG_GRID_STEPS)
+            .map(|k| c_max * k as f64 / DRAG_GRID_STEPS as f64)
+            .collect();
         let none: Vec<Forcing> = Vec::new();
         let normals: Option<Vec<Vec<RunNormals>>> = models
             .par_iter()

@@ -63,7 +63,7 @@ pub fn select_linear(cands: &[Candidate], rows: Vec<RunRows>, th: &Thresholds, p
                 break;
             };
             let f = f.beta[0].max(0.0);
-            let settled = (f - h[col]).abs() <= 1e-3 * f.max(1e-9);
+            let settled = (f - h[col]).abs() <= select::SETTLE_RTOL * f.max(1e-9);
             h[col] = f;
             sigma = select::noise_levels(&rows, &h);
             if settled {

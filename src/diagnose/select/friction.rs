@@ -59,7 +59,7 @@ pub fn settle(cands: &[Candidate], rows: &[RunRows], set: &[usize], from: &Hypot
         sigma = new_sigma;
         hint = beta;
         fit = Some(f);
-        if change < 1e-3 {
+        if change < crate::diagnose::select::SETTLE_RTOL {
             break;
         }
     }

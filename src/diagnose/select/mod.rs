@@ -44,6 +44,11 @@ pub struct Thresholds {
     pub min_cv_gain: f64,
 }
 
+/// Relative change below which a refit with re-estimated noise levels is
+/// taken as settled (a convergence tolerance: a thousandth of a parameter
+/// is far inside every σ the diagnosis reports).
+pub const SETTLE_RTOL: f64 = 1e-3;
+
 impl Default for Thresholds {
     fn default() -> Self {
         Thresholds {
@@ -107,11 +112,13 @@ pub fn row_residual(row: &crate::diagnose::rows::Row, beta: &[f64]) -> f64 {
 /// maneuver is inside its band on every row), they count unprofiled, with
 /// the variance of a uniform unknown within the bound taken off.
 pub fn noise_levels(runs: &[RunRows], beta: &[f64]) -> BTreeMap<NoiseKey, f64> {
-    let mut res: BTreeMap<NoiseKey, [(f64, f64, usize); 2]> = BTreeMap::new();
+    // Per key: (Σe², Σ extra variance, rows) of the clear rows and of those with an unknown part.
+    type Sums = [(f64, f64, usize); 2];
+    let mut res: BTreeMap<NoiseKey, Sums> = BTreeMap::new();
     // The rows come in runs of one key: the key's sums are found once per
     // run of rows (each sum accumulates in the rows' order, as one lookup
     // per row would).
-    let mut cur: Option<(NoiseKey, [(f64, f64, usize); 2])> = None;
+    let mut cur: Option<(NoiseKey, Sums)> = None;
     for r in runs {
         for row in &r.rows {
             let k = (row.group, row.t.1 < 0.0);

@@ -169,13 +169,8 @@ pub fn jackknife_sigma(samples: &[DVector<f64>]) -> Vec<f64> {
     if n < 2 {
         return vec![f64::NAN; samples.first().map_or(0, |s| s.len())];
     }
-    let p = samples[0].len();
-    (0..p)
-        .map(|i| {
-            let mean = samples.iter().map(|s| s[i]).sum::<f64>() / n as f64;
-            let ss: f64 = samples.iter().map(|s| (s[i] - mean).powi(2)).sum();
-            ((n - 1) as f64 / n as f64 * ss).sqrt()
-        })
+    (0..samples[0].len())
+        .map(|i| crate::stats::robust::jackknife_sigma(&samples.iter().map(|s| s[i]).collect::<Vec<_>>()))
         .collect()
 }
 

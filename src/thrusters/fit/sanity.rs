@@ -62,14 +62,7 @@ pub fn runs(series: &[(RunSeries, f64)], layout: &Layout) -> Vec<RunWrench> {
         .collect()
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.retain(|x| x.is_finite());
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
+use crate::stats::robust::upper_median as median;
 
 /// The warnings the runs' evidence gives, each naming the column-map
 /// fields: on most runs the ratio is negative, or outside the physical

@@ -185,13 +185,21 @@ pub fn diagnose(runs: &[(Recording, Model)], params: &Params) -> Option<ThrustFi
                 .held_out_sse
                 .total_cmp(&fit.candidates[b].held_out_sse)
         })
-        .unwrap();
+        .expect("tried is not empty (checked above)");
     let best_sse = fit.candidates[best].held_out_sse;
     // The simplest form within 1 % of the best is chosen; the others within 1 % are its rivals.
-    let within: Vec<usize> = (0..tried.len())
+    // (With every held-out SSE NaN, no form is within 1 % of another: the
+    // best by the total order stands alone.)
+    let mut within: Vec<usize> = (0..tried.len())
         .filter(|&i| fit.candidates[i].held_out_sse <= best_sse * 1.01)
         .collect();
-    let chosen = *within.iter().min_by_key(|&&i| fit.candidates[i].params).unwrap();
+    if within.is_empty() {
+        within.push(best);
+    }
+    let chosen = *within
+        .iter()
+        .min_by_key(|&&i| fit.candidates[i].params)
+        .expect("within holds at least the best");
     fit.rivals = within
         .iter()
         .filter(|&&i| i != chosen)

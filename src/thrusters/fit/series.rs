@@ -300,8 +300,7 @@ pub fn glitch_free(s: &[f64], cm: &[Vec<f64>; 2]) -> Vec<bool> {
         if a.is_empty() {
             return f64::INFINITY;
         }
-        let mid = a.len() / 2;
-        (1.4826 * *a.select_nth_unstable_by(mid, f64::total_cmp).1).max(1e-5)
+        (crate::stats::robust::MAD_TO_SIGMA * crate::stats::robust::upper_median_in_place(&mut a)).max(1e-5)
     });
     res.iter()
         .map(|r| (0..2).all(|ax| r[ax].is_nan() || r[ax].abs() <= GLITCH_SIGMAS * sig[ax]))

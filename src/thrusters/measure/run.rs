@@ -197,11 +197,8 @@ pub fn system_cm(model: &Model, rec: &Recording) -> [Vec<f64>; 2] {
 
 pub(super) fn median_step(t: &[f64]) -> Option<f64> {
     let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
-    if d.is_empty() {
-        return None;
-    }
-    let mid = d.len() / 2;
-    Some(*d.select_nth_unstable_by(mid, f64::total_cmp).1)
+    let m = crate::stats::robust::upper_median_in_place(&mut d);
+    (!d.is_empty()).then_some(m)
 }
 
 /// A stream of the bootstrap for the run named `name`.

@@ -121,26 +121,7 @@ pub(super) fn dot(w: &[f64], idx: &[usize], x: &[f64]) -> f64 {
     w.iter().zip(idx).map(|(w, &i)| w * x[i]).sum()
 }
 
-/// Median absolute deviation × 1.4826 (a robust σ).
-pub(super) fn robust_sigma(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let mid = v.len() / 2;
-    let med = *v.select_nth_unstable_by(mid, f64::total_cmp).1;
-    let mut d: Vec<f64> = v.iter().map(|x| (x - med).abs()).collect();
-    let m = *d.select_nth_unstable_by(mid, f64::total_cmp).1;
-    1.4826 * m
-}
-
-/// The `p` quantile of `v` (nearest rank; NaN when empty).
-pub(super) fn percentile(v: &mut [f64], p: f64) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let k = ((p * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1;
-    *v.select_nth_unstable_by(k, f64::total_cmp).1
-}
+pub(super) use crate::stats::robust::{mad_sigma as robust_sigma, nearest_rank_quantile_in_place as percentile};
 
 /// The position floor of the robust σ (m): SPOT's logs give positions to
 /// 10 µm, and a still vehicle has a MAD of 0.

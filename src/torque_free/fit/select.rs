@@ -119,9 +119,7 @@ pub fn outliers(prob: &AuditProblem, names: &[String]) -> (Vec<bool>, Vec<Outlie
                 .map_or(f64::NAN, |m| m.chi2() / m.residual.len().max(1) as f64)
         })
         .collect();
-    let mut sorted: Vec<f64> = per_line.iter().copied().filter(|x| x.is_finite()).collect();
-    sorted.sort_by(f64::total_cmp);
-    let median = sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN);
+    let median = crate::stats::robust::upper_median(per_line.clone());
     let mut out = Vec::new();
     let mut keep = vec![false; all.len()];
     for r in all {
