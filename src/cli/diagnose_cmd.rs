@@ -358,6 +358,9 @@ pub fn run(a: DiagnoseArgs) -> anyhow::Result<()> {
                 report::findings(d)
             }
             Outcome::TorqueFree(d) => {
+                for w in d.thrust.iter().flat_map(|t| &t.warnings) {
+                    pb.suspend(|| eprintln!("warning: {}: thrusters: {w}", d.dir.display()));
+                }
                 spacearm::io::build_dir_atomically(&dest, spacearm::io::Contents::Output, |tmp| {
                     json = write_torque_free(d, check.as_ref(), tmp, &a.figures.format, !a.figures.no_figures)?;
                     Ok(())

@@ -610,7 +610,6 @@ fn a_drag_that_differs_between_runs_is_named_with_its_spread() {
 /// of the runs' own standard deviation, `spread` and `per_run` in the JSON
 /// and the spread in the sentence; the same drag in every run claims none.
 #[test]
-#[ignore = "issue 21 unfinished: a drag of 3 N s/m varying by 40 % between runs is fitted (3.51 ± 0.42, spread 1.01) but left unconfirmed: the joint-momentum and vision-CM checks fail at 1.2-2.1x their noise with each run's value, the drag's rows taking the CM velocity propagated with the runs' mean c; at 6.2 N s/m in every run the drag model's form floor (one CM velocity per run) holds it at 4.3 sigma"]
 fn a_strong_drag_that_differs_between_runs_is_named_with_its_spread() {
     drag_spread_case(3.0, 1.2, 0.5);
 }
@@ -618,7 +617,7 @@ fn a_strong_drag_that_differs_between_runs_is_named_with_its_spread() {
 fn drag_spread_case(c0: f64, s0: f64, min_sd: f64) {
     let truth = [Effect::PuckDrag { c: c0 }];
     let spread = vec![spacearm::effects::Spread::from([("c".to_string(), s0)])];
-    let (dir, per_run) = sim_folder_spread("drag-spread", "2dof", &truth, &spread, 905, 6, false);
+    let (dir, per_run) = sim_folder_spread(&format!("drag-spread-{c0}"), "2dof", &truth, &spread, 905, 6, false);
     let d = diagnose(&dir);
     let c: Vec<f64> = per_run
         .iter()
@@ -667,7 +666,7 @@ fn drag_spread_case(c0: f64, s0: f64, min_sd: f64) {
     assert!(report::markdown(&d).contains("varying by ±"));
     let _ = std::fs::remove_dir_all(&dir);
     // The same drag in every run: one value fits all runs.
-    let dir = sim_folder("drag-constant", "2dof", &[Effect::PuckDrag { c: mean }], 905, 6);
+    let dir = sim_folder(&format!("drag-constant-{c0}"), "2dof", &[Effect::PuckDrag { c: mean }], 905, 6);
     let d = diagnose(&dir);
     assert_found(&d, &[Effect::PuckDrag { c: mean }], 0.15);
     let v = d.identification.found[0].between_runs.as_ref().expect("tested");

@@ -115,7 +115,7 @@ fn a_wrong_wrench_map_is_warned_about() {
         let path = tmp.path().join(format!("{name}.toml"));
         std::fs::write(&path, map).unwrap();
         let over = spacearm::recording::ExperimentOverrides {
-            columns: Some(path),
+            columns: Some(path.clone()),
             ..Default::default()
         };
         let f = spacearm::diagnose::read_folder(&out, &over, &repo("params/spot/red.toml"), false).unwrap();
@@ -130,6 +130,27 @@ fn a_wrong_wrench_map_is_warned_about() {
         );
         assert!(t.effects.is_empty(), "{name}: {}", show(&t));
         assert!(t.findings[0].starts_with("Thrusters: warning:"), "{name}: {}", show(&t));
+        // The command line says it on stderr (the library only returns it).
+        if name == "flipped" {
+            let o = assert_cmd::Command::cargo_bin("spacearm")
+                .unwrap()
+                .args(["diagnose", "--quiet", "--no-figures", "--params"])
+                .arg(repo("params/spot/red.toml"))
+                .arg("--columns")
+                .arg(&path)
+                .arg("--out")
+                .arg(tmp.path().join("report"))
+                .arg(&out)
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(o.status.success(), "{err}");
+            assert!(
+                err.lines()
+                    .any(|l| l.starts_with("warning: ") && l.contains("thrusters: ") && l.contains(what)),
+                "{err}"
+            );
+        }
     }
 }
 

@@ -27,7 +27,7 @@ use crate::diagnose::checks::noise::SensorNoise;
 use crate::diagnose::checks::{Check, group_checks, predicted_noise};
 use crate::diagnose::evidence::{self, Evidence, Gate};
 use crate::diagnose::evidence::{Ambiguous, Found};
-use crate::diagnose::rows::{self, RowForm, RunSignals};
+use crate::diagnose::rows::{self, RowForm, RunRows, RunSignals};
 use crate::diagnose::select::hypothesis::{Hypothesis, full_beta};
 use crate::diagnose::select::{self, NoiseKey, Thresholds};
 use crate::diagnose::{adc_step, parameter_names, term_name};
@@ -509,12 +509,38 @@ fn adequacy_checks(
     // One value for all runs, or a value per run: each named effect's
     // columns split by run; the checks with each run's own values where
     // an effect varies.
-    let per_run_beta = vary_between_runs(found, named_ci, best, &s.cands, s.params.file.imu.at);
+    let mut per_run_beta = vary_between_runs(found, named_ci, best, &s.cands, s.params.file.imu.at);
+    // A drag that differs between runs also moves each run's CM velocity,
+    // which the drag's columns read: the runs' rows are rebuilt with the
+    // velocity each run's own drag implies and the values refitted on them,
+    // until no run's drag moves by more than OWN_DRAG_RTOL of the mean.
+    let mut own_drag: Option<Vec<RunRows>> = None;
+    for _ in 0..OWN_DRAG_ROUNDS {
+        let Some((rows, dcol)) = per_run_beta.as_ref().and_then(|b| rows_with_own_drag(s, best, sigs, b)) else {
+            break;
+        };
+        let before: Vec<f64> = per_run_beta.iter().flatten().map(|b| b[dcol]).collect();
+        let mut h = best.clone();
+        h.rows = rows;
+        per_run_beta = vary_between_runs(found, named_ci, &h, &s.cands, s.params.file.imu.at);
+        own_drag = Some(h.rows);
+        let after: Vec<f64> = per_run_beta.iter().flatten().map(|b| b[dcol]).collect();
+        let mean = after.iter().sum::<f64>() / after.len().max(1) as f64;
+        let moved = before
+            .iter()
+            .zip(&after)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        if after.len() != before.len() || moved <= OWN_DRAG_RTOL * mean.abs() {
+            break;
+        }
+    }
     let betas: Vec<&[f64]> = match &per_run_beta {
         Some(b) => b.iter().map(|v| v.as_slice()).collect(),
         None => vec![best.beta_full.as_slice()],
     };
-    let mut adequacy = group_checks(&best.rows, &betas, &row_noise, &free, any_thrust, true);
+    let checked = own_drag.as_deref().unwrap_or(&best.rows);
+    let mut adequacy = group_checks(checked, &betas, &row_noise, &free, any_thrust, true);
     let mut nominal_checks = group_checks(&base.rows, &[&vec![0.0; s.ncol]], &row_noise, &free, any_thrust, false);
     // The momentum audit: the base's rotation and translation along the
     // recorded joint path against conservation, nominal and with the effects.
@@ -534,6 +560,54 @@ fn adequacy_checks(
         audit,
         audit_after,
     }
+}
+
+/// Most rounds of rows rebuilt with each run's own drag (a bound on the
+/// loop). On the suite's folder with c = 3 N s/m ±40 % between runs, the
+/// farthest run's c (truth 6.19) reads 5.33 from the mean's velocity, then
+/// 5.98, 6.17 and 6.23 over three rounds.
+const OWN_DRAG_ROUNDS: usize = 5;
+/// A round that moves no run's drag by more than this fraction of the
+/// runs' mean ends the loop (a convergence tolerance, below the runs' own
+/// σ there, 0.13 N s/m or 3.5 % of the mean).
+const OWN_DRAG_RTOL: f64 = 0.01;
+
+/// Where the puck drag differs between runs, each run's rows with the CM
+/// velocity that run's own drag implies: the selection's rows take the
+/// velocity propagated with the runs' mean c, and the drag's columns read
+/// it, so a run whose c is far from the mean is checked against the wrong
+/// signature. None where no drag is named or it is one value for all;
+/// with the rows, the drag's column.
+fn rows_with_own_drag(
+    s: &Setup,
+    best: &Hypothesis,
+    sigs: &[RunSignals],
+    betas: &[Vec<f64>],
+) -> Option<(Vec<RunRows>, usize)> {
+    use rayon::prelude::*;
+    let drag = *best
+        .chosen
+        .iter()
+        .find(|&&ci| s.cands[ci].kind == crate::diagnose::candidates::Kind::PuckDrag)?;
+    let dcol = select::columns(&s.cands, &[drag])[0];
+    if betas.len() != s.runs.len()
+        || betas.iter().any(|b| b.len() != s.ncol)
+        || betas.iter().all(|b| b[dcol] == best.beta_full[dcol])
+    {
+        return None;
+    }
+    let cols = select::columns(&s.cands, &best.chosen);
+    let rows = (0..s.runs.len())
+        .into_par_iter()
+        .map(|r| {
+            let beta: Vec<f64> = cols.iter().map(|&c| betas[r][c]).collect();
+            let ext = selection::external_of(&s.cands, &best.chosen, &beta, s.thrusters);
+            let mut sg = sigs[r].clone();
+            sg.v_cm = crate::momentum::cm_velocity(&s.runs[r].1, &ext, &s.paths[r]).map(|v| v[..sg.t.len()].to_vec());
+            s.run_rows(r, &sg, &s.form)
+        })
+        .collect();
+    Some((rows, dcol))
 }
 
 /// Each chosen candidate's parameters named `<term>.<parameter>`.

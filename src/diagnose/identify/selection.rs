@@ -129,14 +129,17 @@ impl<'a> Setup<'a> {
     pub fn rows(&self, sigs: &[RunSignals], form: &RowForm) -> Vec<RunRows> {
         use rayon::prelude::*;
         sigs.par_iter()
-            .zip(self.runs.par_iter())
             .enumerate()
-            .map(|(k, (s, (_, m)))| {
-                let mut r = rows::build(m, self.thrusters, s, &self.cands, form);
-                crate::diagnose::rows::numeric::fill(&mut r, k, m, self.thrusters, s, &self.cands, form, &self.steps);
-                r
-            })
+            .map(|(k, s)| self.run_rows(k, s, form))
             .collect()
+    }
+
+    /// Run `k`'s rows in `form` from its signals `s`, with the numerical columns.
+    pub fn run_rows(&self, k: usize, s: &RunSignals, form: &RowForm) -> RunRows {
+        let m = &self.runs[k].1;
+        let mut r = rows::build(m, self.thrusters, s, &self.cands, form);
+        crate::diagnose::rows::numeric::fill(&mut r, k, m, self.thrusters, s, &self.cands, form, &self.steps);
+        r
     }
 
     /// Each run's CM velocity under the external model `ext`.
@@ -218,7 +221,7 @@ pub(super) fn select_settled(s: &Setup) -> Selection {
 }
 
 /// The external model the linear candidates' estimates imply.
-fn external_of(cands: &[Candidate], chosen: &[usize], beta: &[f64], thrusters: &[u32]) -> ExternalModel {
+pub(super) fn external_of(cands: &[Candidate], chosen: &[usize], beta: &[f64], thrusters: &[u32]) -> ExternalModel {
     let mut e = ExternalModel {
         thrusters: thrusters.to_vec(),
         ..Default::default()

@@ -111,13 +111,10 @@ pub fn warnings(ev: &[RunWrench]) -> Vec<String> {
 }
 
 /// Put the warnings into the fit: its `warnings` (the findings' first
-/// lines), no effect named, and stderr.
+/// lines; the command line prints them), and no effect named.
 pub fn apply(fit: &mut ThrustFit, warnings: Vec<String>) {
     if warnings.is_empty() {
         return;
-    }
-    for w in &warnings {
-        eprintln!("warning: thrusters: {w}");
     }
     fit.effects.clear();
     fit.warnings = warnings;
