@@ -1035,7 +1035,7 @@ fn recovery_matrix() {
 
 /// Issue 21's classes alone (mixed worlds, friction split), one seed set
 /// or both: `RECOVERY_MATRIX_SET=tuning cargo test --release --test
-/// recovery_matrix -- --ignored issue21_classes`.
+/// suite -- --ignored recovery_matrix::issue21_classes`.
 #[test]
 #[ignore = "several minutes: a development subset of the matrix"]
 fn issue21_classes() {
