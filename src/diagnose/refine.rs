@@ -44,6 +44,12 @@ const MAX_ITERATIONS: usize = 15;
 /// ... or when a step lowers the cost by less than this fraction.
 const REL_TOL: f64 = 1e-6;
 
+/// Each parameter of the output-error refit is scaled by its value or by
+/// this many of its σ from the equation-error fit, whichever is larger, so
+/// that the refit's steps are of comparable size (a conditioning choice,
+/// not a measured value).
+const SCALE_SIGMAS: f64 = 10.0;
+
 /// The parameters of an effect that act on the motion, in the order of
 /// [`parameter_names`]; `None` for the sensor effects.
 pub fn motion_parameters(e: &Effect) -> Option<Vec<f64>> {
@@ -287,7 +293,7 @@ pub fn refine(
         .zip(&sigma0)
         .map(|(v, s)| {
             let s = if s.is_finite() { *s } else { 0.0 };
-            v.abs().max(10.0 * s).max(1e-6)
+            v.abs().max(SCALE_SIGMAS * s).max(1e-6)
         })
         .collect();
     let mut pb = Problem {

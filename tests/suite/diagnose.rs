@@ -666,7 +666,13 @@ fn drag_spread_case(c0: f64, s0: f64, min_sd: f64) {
     assert!(report::markdown(&d).contains("varying by ±"));
     let _ = std::fs::remove_dir_all(&dir);
     // The same drag in every run: one value fits all runs.
-    let dir = sim_folder(&format!("drag-constant-{c0}"), "2dof", &[Effect::PuckDrag { c: mean }], 905, 6);
+    let dir = sim_folder(
+        &format!("drag-constant-{c0}"),
+        "2dof",
+        &[Effect::PuckDrag { c: mean }],
+        905,
+        6,
+    );
     let d = diagnose(&dir);
     assert_found(&d, &[Effect::PuckDrag { c: mean }], 0.15);
     let v = d.identification.found[0].between_runs.as_ref().expect("tested");

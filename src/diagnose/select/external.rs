@@ -81,6 +81,10 @@ const VOCAB: usize = 3;
 
 const NUISANCE: usize = 6;
 
+/// The camera's noise (m, rad) never reads below this, so that a
+/// noise-free recording still weighs its rows finitely (a guard, far below
+/// the camera noise of any recording here).
+pub const POSE_NOISE_FLOOR: f64 = 1e-7;
 /// The external refit's grid in the drag c reaches at least this (N s/m),
 /// whatever the selection's estimate (a design bound, so that a zero or
 /// tiny estimate still has a grid to refine).
@@ -150,8 +154,8 @@ fn run_normals(model: &Model, thrusters: &[u32], p: &BasePath, c: f64, forcing: 
         .collect();
     let ng = VOCAB + forced.len();
     let offs = origin_offsets(model, &q);
-    let nt = difference_noise(&p.pose[2]).max(1e-7);
-    let np = (0.5 * (difference_noise(&p.pose[0]) + difference_noise(&p.pose[1]))).max(1e-7);
+    let nt = difference_noise(&p.pose[2]).max(POSE_NOISE_FLOOR);
+    let np = (0.5 * (difference_noise(&p.pose[0]) + difference_noise(&p.pose[1]))).max(POSE_NOISE_FLOOR);
     // Rows: nuisance (θ0, L0, r0x, r0y, v0x, v0y), globals (k, gx, gy), y.
     let mut nu: Vec<[f64; NUISANCE]> = Vec::new();
     let mut gl: Vec<Vec<f64>> = Vec::new();

@@ -49,12 +49,31 @@ pub struct Thresholds {
 /// is far inside every σ the diagnosis reports).
 pub const SETTLE_RTOL: f64 = 1e-3;
 
+// The selection's defaults, tuned on the recovery matrix's tuning seeds
+// (tests/suite/recovery_matrix.rs; BENCHMARKS.md, "Recovery matrix": 290 of
+// 300 folders right there, 0 false positives), and scored on its untouched
+// seeds, which were never looked at while tuning.
+
+/// Default [`Thresholds::min_delta_chi2`].
+pub const MIN_DELTA_CHI2: f64 = 60.0;
+/// Default [`Thresholds::min_z`].
+pub const MIN_Z: f64 = 6.0;
+/// Default [`Thresholds::min_cv_gain`] (half a percent of the held-out χ²).
+pub const MIN_CV_GAIN: f64 = 0.005;
+/// A noise key's level is read from its rows clear of an unknown part when
+/// it has at least this many (fewer, and they all count; a design bound).
+pub const MIN_CLEAR_ROWS: usize = 10;
+/// A noise level never falls below this fraction of its rows' raw RMS when
+/// their known extra variance is taken off (a guard against a level of
+/// zero, not a measured value).
+pub const NOISE_FLOOR_FRACTION: f64 = 0.1;
+
 impl Default for Thresholds {
     fn default() -> Self {
         Thresholds {
-            min_delta_chi2: 60.0,
-            min_z: 6.0,
-            min_cv_gain: 0.005,
+            min_delta_chi2: MIN_DELTA_CHI2,
+            min_z: MIN_Z,
+            min_cv_gain: MIN_CV_GAIN,
         }
     }
 }
@@ -148,12 +167,12 @@ pub fn noise_levels(runs: &[RunRows], beta: &[f64]) -> BTreeMap<NoiseKey, f64> {
     }
     res.into_iter()
         .map(|(k, [clear, bounded])| {
-            let (ss, extra, n) = if clear.2 >= 10 {
+            let (ss, extra, n) = if clear.2 >= MIN_CLEAR_ROWS {
                 clear
             } else {
                 (clear.0 + bounded.0, clear.1 + bounded.1, clear.2 + bounded.2)
             };
-            let v = ((ss - extra) / n.max(1) as f64).max(0.1 * ss / n.max(1) as f64);
+            let v = ((ss - extra) / n.max(1) as f64).max(NOISE_FLOOR_FRACTION * ss / n.max(1) as f64);
             (k, v.sqrt().max(1e-300))
         })
         .collect()
