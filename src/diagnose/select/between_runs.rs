@@ -93,63 +93,11 @@ pub fn split_fit(normals: &[Normal], shared: &[usize], split: &[usize]) -> Optio
     Some((f, expanded))
 }
 
-/// The χ² quantile of `dof` degrees of freedom with upper tail `alpha`
-/// (Wilson–Hilferty: 1.2 % above the exact quantile at 5 degrees of
-/// freedom and 10⁻³, closer with more; slightly conservative).
+/// The χ² quantile of `dof` degrees of freedom (at least one) with upper
+/// tail `alpha`: [`crate::stats::dist::chi2_quantile`] (Wilson–Hilferty;
+/// 1.2 % above the exact quantile at 5 degrees of freedom and 10⁻³).
 pub fn chi2_quantile(dof: usize, alpha: f64) -> f64 {
-    let nu = dof.max(1) as f64;
-    let z = normal_upper_quantile(alpha);
-    let a = 2.0 / (9.0 * nu);
-    nu * (1.0 - a + z * a.sqrt()).powi(3)
-}
-
-/// The standard normal's upper-tail quantile (Acklam's rational
-/// approximation, relative error below 1.2·10⁻⁹).
-fn normal_upper_quantile(alpha: f64) -> f64 {
-    let p = (1.0 - alpha).clamp(1e-300, 1.0 - 1e-16);
-    let a = [
-        -3.969683028665376e1,
-        2.209460984245205e2,
-        -2.759285104469687e2,
-        1.383577518672690e2,
-        -3.066479806614716e1,
-        2.506628277459239,
-    ];
-    let b = [
-        -5.447609879822406e1,
-        1.615858368580409e2,
-        -1.556989798598866e2,
-        6.680131188771972e1,
-        -1.328068155288572e1,
-    ];
-    let c = [
-        -7.784894002430293e-3,
-        -3.223964580411365e-1,
-        -2.400758277161838,
-        -2.549732539343734,
-        4.374664141464968,
-        2.938163982698783,
-    ];
-    let d = [
-        7.784695709041462e-3,
-        3.224671290700398e-1,
-        2.445134137142996,
-        3.754408661907416,
-    ];
-    let tail = |q: f64| {
-        (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5])
-            / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0)
-    };
-    if p < 0.02425 {
-        tail((-2.0 * p.ln()).sqrt())
-    } else if p > 1.0 - 0.02425 {
-        -tail((-2.0 * (1.0 - p).ln()).sqrt())
-    } else {
-        let q = p - 0.5;
-        let r = q * q;
-        (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q
-            / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0)
-    }
+    crate::stats::dist::chi2_quantile(1.0 - alpha, dof.max(1) as f64)
 }
 
 /// Cochran's Q, the weighted mean and the DerSimonian–Laird τ of one
