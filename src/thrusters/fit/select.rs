@@ -95,17 +95,6 @@ fn fit_form(map: &Map, normals: &[Vec<Normal>], day: &[usize], fixed_m: Option<u
     })
 }
 
-/// Student's t two-sided 95 % quantile for `dof` degrees of freedom.
-fn student_t95(dof: usize) -> f64 {
-    const T: [f64; 10] = [12.71, 4.30, 3.18, 2.78, 2.57, 2.45, 2.36, 2.31, 2.26, 2.23];
-    match dof {
-        0 => f64::INFINITY,
-        d if d <= 10 => T[d - 1],
-        d if d <= 30 => 2.23 - (d - 10) as f64 * (2.23 - 2.04) / 20.0,
-        _ => 1.96,
-    }
-}
-
 /// χ²/dof of values with σ about their weighted mean.
 fn chi2(v: &[(f64, f64)]) -> f64 {
     let v: Vec<(f64, f64)> = v.iter().cloned().filter(|(x, s)| x.is_finite() && *s > 0.0).collect();
@@ -304,7 +293,7 @@ impl<'a> HonestSigma<'a> {
         let th_alt_d = map.fit(&alt_d_refs, &|_| true).unwrap_or_else(|| f.th.clone());
         // The jackknife over few runs: its σ scaled by Student's t over the
         // normal quantile at 95 % for n − 1 degrees of freedom.
-        let t_factor = student_t95(nr.saturating_sub(1)) / 1.96;
+        let t_factor = crate::stats::dist::student_t95(nr.saturating_sub(1)) / 1.96;
         HonestSigma {
             th: &f.th,
             jackknife: sj,
