@@ -124,6 +124,18 @@ impl Candidate {
     }
 }
 
+/// Each candidate's first column in the list's columns, and the columns
+/// in all.
+pub fn column_offsets(cands: &[Candidate]) -> (Vec<usize>, usize) {
+    let mut offs = Vec::with_capacity(cands.len());
+    let mut o = 0;
+    for c in cands {
+        offs.push(o);
+        o += c.columns();
+    }
+    (offs, o)
+}
+
 /// Every candidate for a model: per free joint viscous and Coulomb
 /// friction, a torque-constant error and a zero offset, puck drag, table
 /// tilt, the IMU offset, a gyro bias, an inertia error per link that is a

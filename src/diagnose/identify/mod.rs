@@ -520,8 +520,7 @@ fn adequacy_checks(
             break;
         };
         let before: Vec<f64> = per_run_beta.iter().flatten().map(|b| b[dcol]).collect();
-        let mut h = best.clone();
-        h.rows = rows;
+        let h = best.with_rows(rows);
         per_run_beta = vary_between_runs(found, named_ci, &h, &s.cands, s.params.file.imu.at);
         own_drag = Some(h.rows);
         let after: Vec<f64> = per_run_beta.iter().flatten().map(|b| b[dcol]).collect();

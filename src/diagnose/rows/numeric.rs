@@ -67,12 +67,7 @@ pub fn fill(
     form: &RowForm,
     steps: &Steps,
 ) {
-    let mut offs = Vec::with_capacity(cands.len());
-    let mut o = 0;
-    for c in cands {
-        offs.push(o);
-        o += c.columns();
-    }
+    let (offs, _) = crate::diagnose::candidates::column_offsets(cands);
     // Only the stepped rows' measurements are read.
     for (&ci, (d, models)) in &steps.steps {
         let stepped = match cands[ci].kind {

@@ -35,12 +35,7 @@ impl<'a> Frame<'a> {
         smp: &'a Samples,
         columns: bool,
     ) -> Frame<'a> {
-        let mut offs = Vec::with_capacity(cands.len());
-        let mut o = 0;
-        for c in cands {
-            offs.push(o);
-            o += c.columns();
-        }
+        let (offs, ncol) = crate::diagnose::candidates::column_offsets(cands);
         // The joints' speed for the friction's sign: a local straight line
         // through each encoder, and where it is too slow to tell. Only a
         // Coulomb column reads it (the numerical columns' rebuilds, which
@@ -57,7 +52,7 @@ impl<'a> Frame<'a> {
             s,
             cands,
             offs,
-            ncol: o,
+            ncol,
             form,
             smp,
             columns,

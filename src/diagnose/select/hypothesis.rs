@@ -37,6 +37,23 @@ pub struct Hypothesis {
 }
 
 impl Hypothesis {
+    /// The same hypothesis on `rows` (its runs' rows built again), without
+    /// copying its own rows first.
+    pub fn with_rows(&self, rows: Vec<RunRows>) -> Hypothesis {
+        Hypothesis {
+            delay: self.delay,
+            clip: self.clip,
+            rows,
+            chosen: self.chosen.clone(),
+            fit: self.fit.clone(),
+            sigma: self.sigma.clone(),
+            log: self.log.clone(),
+            log_var_per_row: self.log_var_per_row,
+            beta_full: self.beta_full.clone(),
+            forced: self.forced.clone(),
+        }
+    }
+
     /// The fit's columns: the chosen candidates', then the forced ones.
     pub fn cols(&self, cands: &[Candidate]) -> Vec<usize> {
         let mut c = select::columns(cands, &self.chosen);

@@ -251,12 +251,7 @@ pub fn normals(runs: &[RunRows], sigma: &BTreeMap<NoiseKey, f64>, ncol: usize, h
 
 /// The column indices of a set of candidates.
 pub fn columns(cands: &[Candidate], set: &[usize]) -> Vec<usize> {
-    let mut offs = Vec::new();
-    let mut o = 0;
-    for c in cands {
-        offs.push(o);
-        o += c.columns();
-    }
+    let (offs, _) = crate::diagnose::candidates::column_offsets(cands);
     let mut cols = Vec::new();
     for &i in set {
         for k in 0..cands[i].columns() {
