@@ -509,6 +509,9 @@ fn adequacy_checks(
     // One value for all runs, or a value per run: each named effect's
     // columns split by run; the checks with each run's own values where
     // an effect varies.
+    // Each test over runs starts from the gate's values and σ (a refit on
+    // rebuilt rows replaces the test's, never adds to it).
+    let untested: Vec<Found> = found.to_vec();
     let mut per_run_beta = vary_between_runs(found, named_ci, best, &s.cands, s.params.file.imu.at);
     // A drag that differs between runs also moves each run's CM velocity,
     // which the drag's columns read: the runs' rows are rebuilt with the
@@ -521,6 +524,7 @@ fn adequacy_checks(
         };
         let before: Vec<f64> = per_run_beta.iter().flatten().map(|b| b[dcol]).collect();
         let h = best.with_rows(rows);
+        found.clone_from_slice(&untested);
         per_run_beta = vary_between_runs(found, named_ci, &h, &s.cands, s.params.file.imu.at);
         own_drag = Some(h.rows);
         let after: Vec<f64> = per_run_beta.iter().flatten().map(|b| b[dcol]).collect();
@@ -591,7 +595,7 @@ fn rows_with_own_drag(
     let dcol = select::columns(&s.cands, &[drag])[0];
     if betas.len() != s.runs.len()
         || betas.iter().any(|b| b.len() != s.ncol)
-        || betas.iter().all(|b| b[dcol] == best.beta_full[dcol])
+        || betas.iter().all(|b| b[dcol] == betas[0][dcol])
     {
         return None;
     }
